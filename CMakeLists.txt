@@ -1,0 +1,103 @@
+# emonav: emotion-aware social robot navigation. The C++ core (library `emonav`), its Python
+# extension `emonav._core` (built by scikit-build-core for `pip install .`), GoogleTest tests
+# run by ctest, and C++ examples and benchmarks that double as smoke tests.
+cmake_minimum_required(VERSION 3.18)
+
+# One version for C++ and Python: read from version.hpp (pyproject reads the same line).
+file(STRINGS cpp/include/emonav/version.hpp _emonav_version_line REGEX "kVersion = ")
+string(REGEX MATCH "[0-9]+\\.[0-9]+\\.[0-9]+" EMONAV_VERSION "${_emonav_version_line}")
+project(emonav VERSION ${EMONAV_VERSION} LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(EMONAV_WERROR "Treat compiler warnings as errors" OFF)
+if(DEFINED SKBUILD)  # set by scikit-build-core during `pip install`
+  set(_emonav_python_default ON)
+else()
+  set(_emonav_python_default OFF)
+endif()
+option(EMONAV_BUILD_PYTHON "Build the emonav._core Python extension" ${_emonav_python_default})
+option(EMONAV_BUILD_EXAMPLES "Build the C++ examples and benchmarks" ON)
+include(CTest)  # defines BUILD_TESTING (ON unless told otherwise)
+
+# ---- the library ---------------------------------------------------------------------------------
+add_library(emonav STATIC
+  cpp/src/kdtree.cpp
+  cpp/src/obstacles.cpp
+  cpp/src/orca.cpp
+)
+add_library(emonav::emonav ALIAS emonav)
+target_include_directories(emonav PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
+  $<INSTALL_INTERFACE:include>)
+target_compile_features(emonav PUBLIC cxx_std_17)
+
+set(EMONAV_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+if(EMONAV_WERROR)
+  list(APPEND EMONAV_WARNINGS -Werror)
+endif()
+target_compile_options(emonav PRIVATE ${EMONAV_WARNINGS})
+
+# ---- Python extension ----------------------------------------------------------------------------
+if(EMONAV_BUILD_PYTHON)
+  find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG REQUIRED)
+  pybind11_add_module(_core
+    bindings/module.cpp
+    bindings/bind_obstacles.cpp
+    bindings/bind_orca.cpp
+  )
+  target_link_libraries(_core PRIVATE emonav)
+  target_compile_options(_core PRIVATE ${EMONAV_WARNINGS})
+  install(TARGETS _core DESTINATION emonav)
+endif()
+
+# ---- C++ tests, examples, benchmarks -------------------------------------------------------------
+if(EMONAV_BUILD_EXAMPLES)
+  add_executable(crowd_example examples/crowd.cpp)
+  target_link_libraries(crowd_example PRIVATE emonav)
+  target_compile_options(crowd_example PRIVATE ${EMONAV_WARNINGS})
+  add_executable(bench_orca benchmarks/bench_orca.cpp)
+  target_link_libraries(bench_orca PRIVATE emonav)
+  target_compile_options(bench_orca PRIVATE ${EMONAV_WARNINGS})
+endif()
+
+if(BUILD_TESTING AND NOT SKBUILD)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_executable(emonav_tests
+    tests/cpp/test_kdtree.cpp
+    tests/cpp/test_obstacles.cpp
+    tests/cpp/test_orca.cpp
+  )
+  target_link_libraries(emonav_tests PRIVATE emonav GTest::gtest GTest::gtest_main)
+  target_compile_options(emonav_tests PRIVATE ${EMONAV_WARNINGS})
+  gtest_discover_tests(emonav_tests DISCOVERY_TIMEOUT 60)
+  if(EMONAV_BUILD_EXAMPLES)
+    add_test(NAME example_crowd COMMAND crowd_example)
+    add_test(NAME benchmark_orca_smoke COMMAND bench_orca --agents 50 --steps 5)
+  endif()
+endif()
+
+# ---- install for C++ users (an embedded control loop links emonav::emonav) --------------------
+if(NOT SKBUILD)
+  include(GNUInstallDirs)
+  include(CMakePackageConfigHelpers)
+  install(TARGETS emonav EXPORT emonavTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY cpp/include/emonav DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(EXPORT emonavTargets NAMESPACE emonav:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/emonav)
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/emonavConfig.cmake
+       "include(\${CMAKE_CURRENT_LIST_DIR}/emonavTargets.cmake)\n")
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/emonavConfigVersion.cmake
+                                   COMPATIBILITY SameMinorVersion)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/emonavConfig.cmake
+                ${CMAKE_CURRENT_BINARY_DIR}/emonavConfigVersion.cmake
+          DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/emonav)
+endif()

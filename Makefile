@@ -1,0 +1,51 @@
+# emonav: the two commands a newcomer needs are `make demo` and `make test`; both set up
+# everything first (Debian packages, .venv, the build).
+VENV      := .venv
+PY        := $(VENV)/bin/python
+BIN       := $(VENV)/bin
+CPP_BUILD := build/cpp
+OUT       := out
+CXX_SOURCES := $(wildcard cpp/include/emonav/*.hpp cpp/src/*.cpp cpp/src/*.hpp bindings/*.cpp \
+                 bindings/*.hpp tests/cpp/*.cpp examples/*.cpp benchmarks/*.cpp)
+
+.PHONY: setup test demo lint cpp-test py-test bench stubs format clean
+
+setup:
+	@scripts/setup.sh
+
+demo: setup
+	$(BIN)/emonav demo --out $(OUT)
+
+test: setup lint cpp-test py-test
+
+cpp-test: setup
+	$(BIN)/cmake -S . -B $(CPP_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DEMONAV_WERROR=ON \
+	  -DCMAKE_MAKE_PROGRAM=$(abspath $(BIN)/ninja) > $(CPP_BUILD).configure.log 2>&1 \
+	  || { cat $(CPP_BUILD).configure.log; exit 1; }
+	$(BIN)/cmake --build $(CPP_BUILD)
+	$(BIN)/ctest --test-dir $(CPP_BUILD) --output-on-failure
+
+py-test: setup
+	$(BIN)/pytest
+
+lint: setup
+	$(BIN)/ruff check python tests benchmarks
+	$(BIN)/ruff format --check python tests benchmarks
+	$(BIN)/mypy
+	$(BIN)/clang-format --dry-run --Werror $(CXX_SOURCES)
+	$(PY) scripts/stubs.py --check
+
+# Regenerate python/emonav/_core.pyi from the built extension (`make lint` checks it is current).
+stubs: setup
+	$(PY) scripts/stubs.py
+
+format: setup
+	$(BIN)/ruff format python tests benchmarks
+	$(BIN)/ruff check --fix python tests benchmarks
+	$(BIN)/clang-format -i $(CXX_SOURCES)
+
+bench: setup
+	$(BIN)/emonav bench perf --json $(OUT)/bench_perf.json
+
+clean:
+	rm -rf build $(OUT) $(VENV) *.egg-info

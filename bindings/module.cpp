@@ -1,0 +1,19 @@
+// Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
+// emonav._core: the C++ core as seen from Python. Private: users import `emonav`.
+#include <pybind11/pybind11.h>
+
+#include "emonav/version.hpp"
+
+namespace py = pybind11;
+
+namespace emonav::bindings {
+void bind_obstacles(py::module_& m);
+void bind_orca(py::module_& m);
+}  // namespace emonav::bindings
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "emonav C++ core (private; use the emonav package)";
+  m.attr("__version__") = emonav::kVersion;
+  emonav::bindings::bind_obstacles(m);
+  emonav::bindings::bind_orca(m);
+}

@@ -1,0 +1,11 @@
+// Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
+#pragma once
+/// @file
+/// The whole emonav C++ API: include this, link the `emonav::emonav` CMake target.
+
+#include "emonav/error.hpp"
+#include "emonav/kdtree.hpp"
+#include "emonav/obstacles.hpp"
+#include "emonav/orca.hpp"
+#include "emonav/vec2.hpp"
+#include "emonav/version.hpp"

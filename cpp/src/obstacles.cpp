@@ -1,0 +1,261 @@
+// Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
+#include "emonav/obstacles.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "emonav/error.hpp"
+
+namespace emonav {
+
+namespace {
+
+std::ostream& operator<<(std::ostream& os, const Vec2& v) {
+  return os << '(' << v.x << ", " << v.y << ')';
+}
+
+double signed_area(const std::vector<Vec2>& poly) {
+  double a = 0.0;
+  for (std::size_t i = 0; i < poly.size(); ++i) a += det(poly[i], poly[(i + 1) % poly.size()]);
+  return 0.5 * a;
+}
+
+bool segments_intersect(const Vec2& p1, const Vec2& p2, const Vec2& q1, const Vec2& q2) {
+  const double d1 = left_of(q1, q2, p1);
+  const double d2 = left_of(q1, q2, p2);
+  const double d3 = left_of(p1, p2, q1);
+  const double d4 = left_of(p1, p2, q2);
+  if (((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0)))
+    return true;
+  auto on_segment = [](const Vec2& a, const Vec2& b, const Vec2& c) {  // c collinear with a, b
+    return std::min(a.x, b.x) <= c.x && c.x <= std::max(a.x, b.x) && std::min(a.y, b.y) <= c.y &&
+           c.y <= std::max(a.y, b.y);
+  };
+  return (d1 == 0 && on_segment(q1, q2, p1)) || (d2 == 0 && on_segment(q1, q2, p2)) ||
+         (d3 == 0 && on_segment(p1, p2, q1)) || (d4 == 0 && on_segment(p1, p2, q2));
+}
+
+}  // namespace
+
+ObstacleMap::ObstacleMap(const std::vector<Segment>& segments,
+                         const std::vector<std::vector<Vec2>>& polygons)
+    : segments_(segments), polygons_(polygons) {
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    const Segment& s = segments[i];
+    EMONAV_CHECK(is_finite(s[0]) && is_finite(s[1]),
+                 "obstacle segment " << i << " has a non-finite coordinate: " << s[0] << " - "
+                                     << s[1]);
+    EMONAV_CHECK(s[0] != s[1], "obstacle segment " << i << " has zero length: " << s[0] << " - "
+                                                   << s[1]);
+    add_closed_chain({s[0], s[1]}, true);
+  }
+  for (std::size_t i = 0; i < polygons.size(); ++i) {
+    const std::vector<Vec2>& poly = polygons[i];
+    EMONAV_CHECK(poly.size() >= 3,
+                 "obstacle polygon " << i << " needs at least 3 vertices, got " << poly.size());
+    for (std::size_t k = 0; k < poly.size(); ++k) {
+      EMONAV_CHECK(is_finite(poly[k]),
+                   "obstacle polygon " << i << " vertex " << k << " is not finite: " << poly[k]);
+      EMONAV_CHECK(poly[k] != poly[(k + 1) % poly.size()],
+                   "obstacle polygon " << i << " repeats vertex " << k << " " << poly[k]);
+    }
+    const double area = signed_area(poly);
+    EMONAV_CHECK(area > 0.0, "obstacle polygon " << i
+                                                 << " must be listed counter-clockwise (signed area "
+                                                 << area << " ≤ 0)");
+    add_closed_chain(poly, false);
+  }
+  std::vector<std::size_t> edges(vertices_.size());
+  for (std::size_t e = 0; e < edges.size(); ++e) edges[e] = e;
+  root_ = build(edges);
+}
+
+void ObstacleMap::add_closed_chain(const std::vector<Vec2>& points, bool is_segment) {
+  const std::size_t first = vertices_.size();
+  const std::size_t n = points.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    ObstacleVertex v;
+    v.point = points[k];
+    const Vec2& next = points[(k + 1) % n];
+    const Vec2& prev = points[(k + n - 1) % n];
+    v.direction = normalized(next - points[k]);
+    v.point_f = Vec2f(points[k]);
+    v.direction_f = normalized(Vec2f(next) - v.point_f);
+    v.next = first + (k + 1) % n;
+    v.previous = first + (k + n - 1) % n;
+    // RVO2's convexity rule: a vertex is convex when the previous vertex is not to the right of
+    // the turn; a segment's two ends are always convex.
+    v.convex = is_segment || left_of(prev, points[k], next) >= 0.0;
+    vertices_.push_back(v);
+  }
+}
+
+namespace {
+constexpr double kSplitEpsilon = 1e-5;  // RVO2's RVO_EPSILON: the "on the line" tolerance
+}  // namespace
+
+long ObstacleMap::build(const std::vector<std::size_t>& edges) {
+  if (edges.empty()) return -1;
+  // The splitting edge minimises (larger side, smaller side), as in RVO2; the scan over j stops
+  // as soon as edge i cannot beat the best so far.
+  auto key = [](std::size_t l, std::size_t r) { return std::make_pair(std::max(l, r), std::min(l, r)); };
+  std::size_t best = 0;
+  std::size_t min_left = edges.size();
+  std::size_t min_right = edges.size();
+  for (std::size_t i = 0; i < edges.size(); ++i) {
+    const Vec2& i1 = vertices_[edges[i]].point;
+    const Vec2& i2 = vertices_[vertices_[edges[i]].next].point;
+    std::size_t left = 0;
+    std::size_t right = 0;
+    for (std::size_t j = 0; j < edges.size(); ++j) {
+      if (j == i) continue;
+      const double j1 = left_of(i1, i2, vertices_[edges[j]].point);
+      const double j2 = left_of(i1, i2, vertices_[vertices_[edges[j]].next].point);
+      if (j1 >= -kSplitEpsilon && j2 >= -kSplitEpsilon) {
+        ++left;
+      } else if (j1 <= kSplitEpsilon && j2 <= kSplitEpsilon) {
+        ++right;
+      } else {
+        ++left;
+        ++right;
+      }
+      if (key(left, right) >= key(min_left, min_right)) break;
+    }
+    if (key(left, right) < key(min_left, min_right)) {
+      min_left = left;
+      min_right = right;
+      best = i;
+    }
+  }
+
+  std::vector<std::size_t> left_edges;
+  std::vector<std::size_t> right_edges;
+  left_edges.reserve(min_left);
+  right_edges.reserve(min_right);
+  const std::size_t split_edge = edges[best];
+  const Vec2 i1 = vertices_[split_edge].point;
+  const Vec2 i2 = vertices_[vertices_[split_edge].next].point;
+  for (std::size_t j = 0; j < edges.size(); ++j) {
+    if (j == best) continue;
+    const std::size_t e1 = edges[j];
+    const std::size_t e2 = vertices_[e1].next;
+    const double j1 = left_of(i1, i2, vertices_[e1].point);
+    const double j2 = left_of(i1, i2, vertices_[e2].point);
+    if (j1 >= -kSplitEpsilon && j2 >= -kSplitEpsilon) {
+      left_edges.push_back(e1);
+    } else if (j1 <= kSplitEpsilon && j2 <= kSplitEpsilon) {
+      right_edges.push_back(e1);
+    } else {
+      // Edge j crosses the splitting line: cut it there into e1 → s and s → e2.
+      const Vec2 p1 = vertices_[e1].point;
+      const Vec2 p2 = vertices_[e2].point;
+      const double t = det(i2 - i1, p1 - i1) / det(i2 - i1, p1 - p2);
+      ObstacleVertex split;
+      split.point = p1 + t * (p2 - p1);
+      split.direction = vertices_[e1].direction;
+      const Vec2f i1f = vertices_[split_edge].point_f;
+      const Vec2f i2f = vertices_[vertices_[split_edge].next].point_f;
+      const Vec2f p1f = vertices_[e1].point_f;
+      const Vec2f p2f = vertices_[e2].point_f;
+      const float tf = det(i2f - i1f, p1f - i1f) / det(i2f - i1f, p1f - p2f);
+      split.point_f = p1f + tf * (p2f - p1f);
+      split.direction_f = vertices_[e1].direction_f;
+      split.next = e2;
+      split.previous = e1;
+      split.convex = true;
+      const std::size_t s = vertices_.size();
+      vertices_.push_back(split);
+      vertices_[e1].next = s;
+      vertices_[e2].previous = s;
+      if (j1 > 0.0) {
+        left_edges.push_back(e1);
+        right_edges.push_back(s);
+      } else {
+        right_edges.push_back(e1);
+        left_edges.push_back(s);
+      }
+    }
+  }
+  const long node = static_cast<long>(nodes_.size());
+  nodes_.push_back({split_edge, -1, -1});
+  const long l = build(left_edges);
+  const long r = build(right_edges);
+  nodes_[static_cast<std::size_t>(node)].left = l;
+  nodes_[static_cast<std::size_t>(node)].right = r;
+  return node;
+}
+
+void ObstacleMap::query(const Vec2& p, double range_sq,
+                        std::vector<std::pair<double, std::size_t>>& out) const {
+  out.clear();
+  if (root_ >= 0 && range_sq > 0.0) query(root_, p, range_sq, out);
+}
+
+void ObstacleMap::query(long node, const Vec2& p, double range_sq,
+                        std::vector<std::pair<double, std::size_t>>& out) const {
+  if (node < 0) return;
+  const Node& nd = nodes_[static_cast<std::size_t>(node)];
+  const Vec2& a = vertices_[nd.edge].point;
+  const Vec2& b = vertices_[vertices_[nd.edge].next].point;
+  const double side = left_of(a, b, p);
+  query(side >= 0.0 ? nd.left : nd.right, p, range_sq, out);
+  if (side * side / abs_sq(b - a) >= range_sq) return;  // the far side is out of range
+  if (side < 0.0) {  // p is on the right-hand side: the edge faces it
+    const double d = dist_sq_point_segment(a, b, p);
+    if (d < range_sq) {
+      out.emplace_back(d, nd.edge);
+      std::size_t j = out.size() - 1;
+      while (j > 0 && d < out[j - 1].first) {
+        out[j] = out[j - 1];
+        --j;
+      }
+      out[j] = {d, nd.edge};
+    }
+  }
+  query(side >= 0.0 ? nd.right : nd.left, p, range_sq, out);
+}
+
+bool ObstacleMap::visible(const Vec2& p, const Vec2& q, double radius) const {
+  return visible(root_, p, q, radius);
+}
+
+bool ObstacleMap::visible(long node, const Vec2& p, const Vec2& q, double radius) const {
+  if (node < 0) return true;
+  const Node& nd = nodes_[static_cast<std::size_t>(node)];
+  const Vec2& a = vertices_[nd.edge].point;
+  const Vec2& b = vertices_[vertices_[nd.edge].next].point;
+  const double p_side = left_of(a, b, p);
+  const double q_side = left_of(a, b, q);
+  const double inv_len_sq = 1.0 / abs_sq(b - a);
+  const double r_sq = radius * radius;
+  const bool clear_of_line =
+      p_side * p_side * inv_len_sq >= r_sq && q_side * q_side * inv_len_sq >= r_sq;
+  if (p_side >= 0.0 && q_side >= 0.0)
+    return visible(nd.left, p, q, radius) && (clear_of_line || visible(nd.right, p, q, radius));
+  if (p_side <= 0.0 && q_side <= 0.0)
+    return visible(nd.right, p, q, radius) && (clear_of_line || visible(nd.left, p, q, radius));
+  if (p_side >= 0.0 && q_side <= 0.0)  // crossing from the left: edges are one-sided
+    return visible(nd.left, p, q, radius) && visible(nd.right, p, q, radius);
+  const double a_side = left_of(p, q, a);
+  const double b_side = left_of(p, q, b);
+  const double inv_pq_sq = 1.0 / abs_sq(q - p);
+  return a_side * b_side >= 0.0 && a_side * a_side * inv_pq_sq > r_sq &&
+         b_side * b_side * inv_pq_sq > r_sq && visible(nd.left, p, q, radius) &&
+         visible(nd.right, p, q, radius);
+}
+
+double ObstacleMap::distance(const Vec2& p) const {
+  double best = std::numeric_limits<double>::infinity();
+  for (const ObstacleVertex& v : vertices_)
+    best = std::min(best, dist_sq_point_segment(v.point, vertices_[v.next].point, p));
+  return std::sqrt(best);
+}
+
+bool ObstacleMap::intersects(const Vec2& a, const Vec2& b) const {
+  for (const ObstacleVertex& v : vertices_)
+    if (segments_intersect(a, b, v.point, vertices_[v.next].point)) return true;
+  return false;
+}
+
+}  // namespace emonav

@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Set-up from nothing on Debian 12, idempotent: the Debian packages the build needs (installed
+# only when missing), the virtual environment .venv, and emonav installed into it (editable, with
+# its test extras). Re-running it rebuilds only what changed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+APT_PACKAGES=(
+  build-essential pkg-config git
+  python3 python3-venv python3-dev
+  libeigen3-dev libfcl-dev libopencv-dev libgtest-dev
+)
+VENV=${VENV:-.venv}
+PYTHON=${PYTHON:-python3}
+
+missing=()
+for pkg in "${APT_PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing Debian packages: ${missing[*]}"
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+if [ ! -x "$VENV/bin/python" ]; then
+  echo "setup: creating $VENV with $($PYTHON --version)"
+  "$PYTHON" -m venv "$VENV"
+fi
+PIP=("$VENV/bin/python" -m pip --disable-pip-version-check -q)
+
+# Build tools in the venv so that rebuilds are incremental (no isolated build environment) and so
+# that `cmake`/`ctest` for the C++ tests come from the same place on every machine.
+"${PIP[@]}" install "scikit-build-core>=0.10" "pybind11>=2.12" "cmake>=3.18" ninja
+
+# Reinstall emonav only when its build inputs changed since the last install. Python sources are
+# picked up live (editable install); C++ and build files need a rebuild.
+stamp="$VENV/.emonav-build-inputs"
+inputs=$(cat pyproject.toml CMakeLists.txt cpp/include/emonav/*.hpp cpp/src/* bindings/* | sha256sum)
+if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$inputs" ] || ! "$VENV/bin/python" -c "import emonav" 2>/dev/null; then
+  echo "setup: building and installing emonav into $VENV"
+  "${PIP[@]}" install --no-build-isolation -e ".[test]"
+  echo "$inputs" > "$stamp"
+fi
+version=$("$VENV/bin/python" -c 'import emonav; print(emonav.__version__)')
+echo "setup: ready (emonav $version in $VENV)"
