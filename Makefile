@@ -29,8 +29,8 @@ py-test: setup
 	$(BIN)/pytest
 
 lint: setup
-	$(BIN)/ruff check python tests benchmarks
-	$(BIN)/ruff format --check python tests benchmarks
+	$(BIN)/ruff check python tests benchmarks examples scripts
+	$(BIN)/ruff format --check python tests benchmarks examples scripts
 	$(BIN)/mypy
 	$(BIN)/clang-format --dry-run --Werror $(CXX_SOURCES)
 	$(PY) scripts/stubs.py --check
@@ -40,8 +40,8 @@ stubs: setup
 	$(PY) scripts/stubs.py
 
 format: setup
-	$(BIN)/ruff format python tests benchmarks
-	$(BIN)/ruff check --fix python tests benchmarks
+	$(BIN)/ruff format python tests benchmarks examples scripts
+	$(BIN)/ruff check --fix python tests benchmarks examples scripts
 	$(BIN)/clang-format -i $(CXX_SOURCES)
 
 bench: setup

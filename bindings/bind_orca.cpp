@@ -2,6 +2,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+#include <pybind11/typing.h>
 
 #include <sstream>
 #include <string>
@@ -20,6 +21,12 @@ py::array_t<double> vec(const Vec2& v) {
   return out;
 }
 
+// An optional ObstacleMap argument: None or a bound ObstacleMap (typed `ObstacleMap | None`).
+using OptionalObstacles = py::typing::Optional<ObstacleMap>;
+const ObstacleMap* obstacles_or_null(const OptionalObstacles& o) {
+  return o.is_none() ? nullptr : o.cast<const ObstacleMap*>();
+}
+
 Vec2 point(const DoubleArray& a, const char* name) {
   EMONAV_CHECK(a.ndim() == 1 && a.shape(0) == 2,
                name << " must have shape (2,), got " << shape_of(a));
@@ -29,13 +36,11 @@ Vec2 point(const DoubleArray& a, const char* name) {
 }
 
 // Per-agent parameters from (N,) arrays, all validated before anything is changed.
-std::vector<AgentParams> agent_params(py::ssize_t n, const DoubleArray& radius,
-                                      const DoubleArray& time_horizon,
-                                      const DoubleArray& obstacle_time_horizon,
-                                      const DoubleArray& max_speed,
-                                      const DoubleArray& neighbor_dist,
-                                      const py::array_t<long, py::array::c_style | py::array::forcecast>&
-                                          max_neighbors) {
+std::vector<AgentParams> agent_params(
+    py::ssize_t n, const DoubleArray& radius, const DoubleArray& time_horizon,
+    const DoubleArray& obstacle_time_horizon, const DoubleArray& max_speed,
+    const DoubleArray& neighbor_dist,
+    const py::array_t<long, py::array::c_style | py::array::forcecast>& max_neighbors) {
   const auto r = values(radius, "radius", n);
   const auto tau = values(time_horizon, "time_horizon", n);
   const auto tau_o = values(obstacle_time_horizon, "obstacle_time_horizon", n);
@@ -52,7 +57,8 @@ std::vector<AgentParams> agent_params(py::ssize_t n, const DoubleArray& radius,
     p.max_speed = vmax[i];
     p.neighbor_dist = nd[i];
     const long k = max_neighbors.at(static_cast<py::ssize_t>(i));
-    EMONAV_CHECK(k >= 0 && k <= 100000, "max_neighbors[" << i << "] must be in [0, 100000], got " << k);
+    EMONAV_CHECK(k >= 0 && k <= 100000,
+                 "max_neighbors[" << i << "] must be in [0, 100000], got " << k);
     p.max_neighbors = static_cast<int>(k);
     try {
       validate(p);
@@ -87,7 +93,8 @@ void bind_orca(py::module_& m) {
       [](const DoubleArray& position, const DoubleArray& velocity, const DoubleArray& pref_velocity,
          const AgentParams& params, const DoubleArray& neighbor_positions,
          const DoubleArray& neighbor_velocities, const DoubleArray& neighbor_radii,
-         const ObstacleMap* obstacles, double time_step) {
+         const OptionalObstacles& obstacles_arg, double time_step) {
+        const ObstacleMap* obstacles = obstacles_or_null(obstacles_arg);
         const AgentState agent{point(position, "position"), point(velocity, "velocity"),
                                point(pref_velocity, "pref_velocity")};
         const auto np = points(neighbor_positions, "neighbor_positions");
@@ -101,19 +108,20 @@ void bind_orca(py::module_& m) {
       },
       py::arg("position"), py::arg("velocity"), py::arg("pref_velocity"), py::arg("params"),
       py::arg("neighbor_positions"), py::arg("neighbor_velocities"), py::arg("neighbor_radii"),
-      py::arg("obstacles").none(true), py::arg("time_step"));
+      py::arg("obstacles"), py::arg("time_step"));
 
   py::class_<Crowd>(m, "Crowd", "ORCA agents advanced in lock-step (see orca.hpp).")
-      .def(py::init([](double time_step, const ObstacleMap* obstacles,
+      .def(py::init([](double time_step, const OptionalObstacles& obstacles,
                        const std::string& precision) {
              EMONAV_CHECK(precision == "double" || precision == "float",
                           "precision must be 'double' or 'float', got '" << precision << "'");
              CrowdParams params;
              params.time_step = time_step;
              params.precision = precision == "float" ? Precision::kFloat : Precision::kDouble;
-             return Crowd(params, obstacles ? *obstacles : ObstacleMap{});
+             const ObstacleMap* map = obstacles_or_null(obstacles);
+             return Crowd(params, map != nullptr ? *map : ObstacleMap{});
            }),
-           py::arg("time_step"), py::arg("obstacles").none(true), py::arg("precision") = "double")
+           py::arg("time_step"), py::arg("obstacles"), py::arg("precision") = "double")
       .def(
           "add_agents",
           [](Crowd& c, const DoubleArray& positions, const DoubleArray& velocities,

@@ -43,11 +43,11 @@ ObstacleMap::ObstacleMap(const std::vector<Segment>& segments,
     : segments_(segments), polygons_(polygons) {
   for (std::size_t i = 0; i < segments.size(); ++i) {
     const Segment& s = segments[i];
-    EMONAV_CHECK(is_finite(s[0]) && is_finite(s[1]),
-                 "obstacle segment " << i << " has a non-finite coordinate: " << s[0] << " - "
-                                     << s[1]);
-    EMONAV_CHECK(s[0] != s[1], "obstacle segment " << i << " has zero length: " << s[0] << " - "
-                                                   << s[1]);
+    EMONAV_CHECK(
+        is_finite(s[0]) && is_finite(s[1]),
+        "obstacle segment " << i << " has a non-finite coordinate: " << s[0] << " - " << s[1]);
+    EMONAV_CHECK(s[0] != s[1],
+                 "obstacle segment " << i << " has zero length: " << s[0] << " - " << s[1]);
     add_closed_chain({s[0], s[1]}, true);
   }
   for (std::size_t i = 0; i < polygons.size(); ++i) {
@@ -61,9 +61,9 @@ ObstacleMap::ObstacleMap(const std::vector<Segment>& segments,
                    "obstacle polygon " << i << " repeats vertex " << k << " " << poly[k]);
     }
     const double area = signed_area(poly);
-    EMONAV_CHECK(area > 0.0, "obstacle polygon " << i
-                                                 << " must be listed counter-clockwise (signed area "
-                                                 << area << " ≤ 0)");
+    EMONAV_CHECK(area > 0.0, "obstacle polygon "
+                                 << i << " must be listed counter-clockwise (signed area " << area
+                                 << " ≤ 0)");
     add_closed_chain(poly, false);
   }
   std::vector<std::size_t> edges(vertices_.size());
@@ -99,7 +99,9 @@ long ObstacleMap::build(const std::vector<std::size_t>& edges) {
   if (edges.empty()) return -1;
   // The splitting edge minimises (larger side, smaller side), as in RVO2; the scan over j stops
   // as soon as edge i cannot beat the best so far.
-  auto key = [](std::size_t l, std::size_t r) { return std::make_pair(std::max(l, r), std::min(l, r)); };
+  auto key = [](std::size_t l, std::size_t r) {
+    return std::make_pair(std::max(l, r), std::min(l, r));
+  };
   std::size_t best = 0;
   std::size_t min_left = edges.size();
   std::size_t min_right = edges.size();

@@ -71,8 +71,8 @@ bool linear_program1(const std::vector<Line<T>>& lines, std::size_t line_no, T r
   }
 
   if (direction_opt) {
-    result = line.point + (dot(opt_velocity, line.direction) > T(0) ? t_right : t_left) *
-                              line.direction;
+    result =
+        line.point + (dot(opt_velocity, line.direction) > T(0) ? t_right : t_left) * line.direction;
   } else {
     const T t = dot(line.direction, opt_velocity - line.point);
     result = line.point + std::clamp(t, t_left, t_right) * line.direction;
@@ -115,13 +115,14 @@ void linear_program3(const std::vector<Line<T>>& lines, std::size_t num_obstacle
   T distance = 0;
   for (std::size_t i = begin_line; i < lines.size(); ++i) {
     if (det(lines[i].direction, lines[i].point - result) <= distance) continue;
-    projected.assign(lines.begin(), lines.begin() + static_cast<std::ptrdiff_t>(num_obstacle_lines));
+    projected.assign(lines.begin(),
+                     lines.begin() + static_cast<std::ptrdiff_t>(num_obstacle_lines));
     for (std::size_t j = num_obstacle_lines; j < i; ++j) {
       Line<T> line;
       const T determinant = det(lines[i].direction, lines[j].direction);
       if (std::fabs(determinant) <= T(kEpsilon)) {
         if (dot(lines[i].direction, lines[j].direction) > T(0)) continue;  // same direction
-        line.point = T(0.5) * (lines[i].point + lines[j].point);          // opposite directions
+        line.point = T(0.5) * (lines[i].point + lines[j].point);           // opposite directions
       } else {
         line.point = lines[i].point +
                      (det(lines[j].direction, lines[i].point - lines[j].point) / determinant) *
@@ -403,8 +404,7 @@ void validate(const AgentParams& p) {
 void validate(const AgentState& s) {
   EMONAV_CHECK(is_finite(s.position), "position must be finite, got " << s.position);
   EMONAV_CHECK(is_finite(s.velocity), "velocity must be finite, got " << s.velocity);
-  EMONAV_CHECK(is_finite(s.pref_velocity),
-               "pref_velocity must be finite, got " << s.pref_velocity);
+  EMONAV_CHECK(is_finite(s.pref_velocity), "pref_velocity must be finite, got " << s.pref_velocity);
 }
 
 OrcaResult OrcaSolver::velocity(const AgentState& agent, const AgentParams& params,
@@ -498,8 +498,8 @@ void Crowd::clear() {
 }
 
 void Crowd::check_index(std::size_t i) const {
-  EMONAV_CHECK(i < states_.size(), "agent index " << i << " out of range for a crowd of "
-                                                  << states_.size());
+  EMONAV_CHECK(i < states_.size(),
+               "agent index " << i << " out of range for a crowd of " << states_.size());
 }
 
 const AgentState& Crowd::state(std::size_t i) const {
@@ -527,21 +527,20 @@ void Crowd::set_agent_params(std::size_t i, const AgentParams& params) {
 }
 void Crowd::set_position(std::size_t i, const Vec2& position) {
   check_index(i);
-  EMONAV_CHECK(is_finite(position), "position of agent " << i << " must be finite, got "
-                                                         << position);
+  EMONAV_CHECK(is_finite(position),
+               "position of agent " << i << " must be finite, got " << position);
   states_[i].position = position;
 }
 void Crowd::set_velocity(std::size_t i, const Vec2& velocity) {
   check_index(i);
-  EMONAV_CHECK(is_finite(velocity), "velocity of agent " << i << " must be finite, got "
-                                                         << velocity);
+  EMONAV_CHECK(is_finite(velocity),
+               "velocity of agent " << i << " must be finite, got " << velocity);
   states_[i].velocity = velocity;
 }
 void Crowd::set_pref_velocity(std::size_t i, const Vec2& pref_velocity) {
   check_index(i);
-  EMONAV_CHECK(is_finite(pref_velocity), "pref_velocity of agent " << i
-                                                                   << " must be finite, got "
-                                                                   << pref_velocity);
+  EMONAV_CHECK(is_finite(pref_velocity),
+               "pref_velocity of agent " << i << " must be finite, got " << pref_velocity);
   states_[i].pref_velocity = pref_velocity;
 }
 

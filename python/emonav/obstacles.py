@@ -22,9 +22,7 @@ class ObstacleMap:
         Simple polygons with V ≥ 3 vertices listed counter-clockwise (seen from outside).
     """
 
-    def __init__(
-        self, *, segments: Any = None, polygons: Sequence[Any] | None = None
-    ) -> None:
+    def __init__(self, *, segments: Any = None, polygons: Sequence[Any] | None = None) -> None:
         segs = np.zeros((0, 2, 2)) if segments is None else as_float_array(segments, "segments")
         if segs.size == 0:
             segs = segs.reshape(0, 2, 2)

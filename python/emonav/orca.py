@@ -264,11 +264,10 @@ def preferred_velocities_towards(
     positions: FloatArray, goals: FloatArray, speed: FloatArray, time_step: float
 ) -> FloatArray:
     """(N, 2) velocities from positions towards goals at `speed`, capped at distance / Δt."""
-    d = goals - positions
-    dist = np.linalg.norm(d, axis=1)
-    scale = np.divide(
-        np.minimum(speed, dist / time_step), dist, out=np.zeros_like(dist), where=dist > 1e-12
-    )
+    d: FloatArray = goals - positions
+    dist: FloatArray = np.linalg.norm(d, axis=1)
+    scale = np.zeros_like(dist)
+    np.divide(np.minimum(speed, dist / time_step), dist, out=scale, where=dist > 1e-12)
     return d * scale[:, None]
 
 
@@ -290,7 +289,11 @@ def orca_velocity(
     neighbor_positions, neighbor_velocities : (K, 2) float; neighbor_radii : (K,) float or scalar
     The neighbour selection of a crowd step applies (max_neighbors nearest within neighbor_dist).
     """
-    npos = np.zeros((0, 2)) if neighbor_positions is None else as_points(neighbor_positions, "neighbor_positions")
+    npos = (
+        np.zeros((0, 2))
+        if neighbor_positions is None
+        else as_points(neighbor_positions, "neighbor_positions")
+    )
     k = len(npos)
     nvel = (
         np.zeros((k, 2))

@@ -30,7 +30,8 @@ TEST(ObstacleMap, SegmentBecomesTwoConvexDirectedEdges) {
 TEST(ObstacleMap, PolygonConvexityFollowsTheTurn) {
   // An L-shaped (non-convex) polygon, counter-clockwise; the vertex at (1, 1) is reflex.
   const ObstacleMap map({}, {{{0, 0}, {2, 0}, {2, 1}, {1, 1}, {1, 2}, {0, 2}}});
-  // The partition may split edges (appending vertices flagged convex); the input vertices come first.
+  // The partition may split edges (appending vertices flagged convex); the input vertices come
+  // first.
   ASSERT_GE(map.num_edges(), 6u);
   for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(map.vertex(i).convex, i != 3) << "vertex " << i;
   // Following `next` from vertex 0 visits the polygon's outline, split pieces included.
@@ -94,7 +95,8 @@ TEST(ObstacleMap, BadObstaclesAreRejectedNamingThem) {
   };
   EXPECT_EQ(error_of({{Vec2{0, 0}, Vec2{1, 0}}, {Vec2{2, 2}, Vec2{2, 2}}}, {}),
             "obstacle segment 1 has zero length: (2, 2) - (2, 2)");
-  EXPECT_EQ(error_of({}, {{{0, 0}, {1, 0}}}), "obstacle polygon 0 needs at least 3 vertices, got 2");
+  EXPECT_EQ(error_of({}, {{{0, 0}, {1, 0}}}),
+            "obstacle polygon 0 needs at least 3 vertices, got 2");
   EXPECT_EQ(error_of({}, {{{0, 0}, {0, 1}, {1, 0}}}),
             "obstacle polygon 0 must be listed counter-clockwise (signed area -0.5 ≤ 0)");
   EXPECT_EQ(error_of({{Vec2{0, std::nan("")}, Vec2{1, 0}}}, {}),

@@ -217,8 +217,7 @@ TEST(Orca, SingleAgentQueryMatchesCrowdStep) {
   for (std::size_t i = 0; i < copy.size(); ++i) {
     std::vector<Neighbor> others;
     for (std::size_t j = 0; j < copy.size(); ++j)
-      if (j != i)
-        others.push_back({copy.state(j).position, copy.state(j).velocity, p.radius});
+      if (j != i) others.push_back({copy.state(j).position, copy.state(j).velocity, p.radius});
     const OrcaResult r = solver.velocity(copy.state(i), p, others, &map, 0.1);
     EXPECT_EQ(r.velocity, crowd.state(i).velocity) << "agent " << i;
     EXPECT_EQ(r.feasible, crowd.result(i).feasible);
@@ -268,7 +267,8 @@ TEST(Orca, InvalidParametersAreRejectedQuotingTheValue) {
   EXPECT_EQ(error_of([&] { validate(p); }), "max_neighbors must be >= 0, got -3");
   p = AgentParams{};
   p.obstacle_time_horizon = -1.5;
-  EXPECT_EQ(error_of([&] { validate(p); }), "obstacle_time_horizon must be finite and > 0, got -1.5");
+  EXPECT_EQ(error_of([&] { validate(p); }),
+            "obstacle_time_horizon must be finite and > 0, got -1.5");
   p = AgentParams{};
   p.neighbor_dist = -2;
   EXPECT_EQ(error_of([&] { validate(p); }), "neighbor_dist must be finite and >= 0, got -2");
@@ -285,8 +285,9 @@ TEST(Orca, InvalidParametersAreRejectedQuotingTheValue) {
   OrcaSolver solver;
   EXPECT_EQ(error_of([&] { solver.velocity({}, AgentParams{}, {}, nullptr, -0.1); }),
             "time_step must be finite and > 0, got -0.1");
-  EXPECT_EQ(error_of([&] { solver.velocity({}, AgentParams{}, {{{1, 1}, {}, -2.0}}, nullptr, 0.1); }),
-            "neighbor 0 radius must be finite and > 0, got -2");
+  EXPECT_EQ(
+      error_of([&] { solver.velocity({}, AgentParams{}, {{{1, 1}, {}, -2.0}}, nullptr, 0.1); }),
+      "neighbor 0 radius must be finite and > 0, got -2");
 }
 
 }  // namespace

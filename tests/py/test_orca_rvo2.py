@@ -13,12 +13,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pyrvo  # the reference: a test dependency that `make setup` installs
 import pytest
 
 import emonav
 from emonav.orca import preferred_velocities_towards
-
-pyrvo = pytest.importorskip("pyrvo", reason="pyrvo (RVO2) is a test dependency: make setup")
 
 TOL = 1e-4  # m/s: float32 rounding of velocities of order 1 m/s, accumulated over one step
 DT = 0.1
@@ -136,7 +135,9 @@ def test_float_mode_reproduces_rvo2_free_running(seed: int, n: int, obstacles: b
         _, vel = rvo2_state(sim, n)
         err = np.abs(crowd.velocities - vel).max(axis=1)
         worst = int(err.argmax())
-        assert err[worst] <= TOL, f"step {step}, agent {worst}: {crowd.velocities[worst]} vs {vel[worst]}"
+        assert err[worst] <= TOL, (
+            f"step {step}, agent {worst}: {crowd.velocities[worst]} vs {vel[worst]}"
+        )
 
 
 @pytest.mark.parametrize("obstacles", [False, True], ids=["open", "obstacles"])

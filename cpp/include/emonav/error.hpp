@@ -21,11 +21,11 @@ class invalid_argument : public std::invalid_argument {
 
 /// Throws emonav::invalid_argument with a streamed message when cond is false, e.g.
 /// `EMONAV_CHECK(radius > 0, "radius must be > 0, got " << radius)`.
-#define EMONAV_CHECK(cond, msg)                   \
-  do {                                            \
-    if (!(cond)) {                                \
-      std::ostringstream emonav_check_stream_;    \
-      emonav_check_stream_ << msg;                \
+#define EMONAV_CHECK(cond, msg)                                     \
+  do {                                                              \
+    if (!(cond)) {                                                  \
+      std::ostringstream emonav_check_stream_;                      \
+      emonav_check_stream_ << msg;                                  \
       throw ::emonav::invalid_argument(emonav_check_stream_.str()); \
-    }                                             \
+    }                                                               \
   } while (false)

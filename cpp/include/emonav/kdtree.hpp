@@ -32,8 +32,8 @@ class PointKdTree {
 
  private:
   struct Node {
-    std::size_t begin = 0, end = 0;  // range of points_ in this subtree
-    std::size_t left = 0, right = 0; // child node indices (inner nodes only)
+    std::size_t begin = 0, end = 0;   // range of points_ in this subtree
+    std::size_t left = 0, right = 0;  // child node indices (inner nodes only)
     double min_x = 0, max_x = 0, min_y = 0, max_y = 0;
   };
   static constexpr std::size_t kLeafSize = 8;
@@ -43,8 +43,8 @@ class PointKdTree {
                        std::size_t exclude, std::vector<std::pair<double, std::size_t>>& out) const;
 
   std::vector<Node> nodes_;
-  std::vector<Vec2> points_;         // in tree order
-  std::vector<std::size_t> index_;   // tree order → caller's index
+  std::vector<Vec2> points_;        // in tree order
+  std::vector<std::size_t> index_;  // tree order → caller's index
 };
 
 }  // namespace emonav

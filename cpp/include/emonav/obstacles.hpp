@@ -23,13 +23,13 @@ namespace emonav {
 
 /// One obstacle vertex and the edge that leaves it towards `next`.
 struct ObstacleVertex {
-  Vec2 point;           ///< vertex position [m], world frame
-  Vec2 direction;       ///< unit vector from this vertex to the next one
-  std::size_t next;     ///< index of the next vertex of the same obstacle
-  std::size_t previous; ///< index of the previous vertex of the same obstacle
-  bool convex;          ///< the polygon is convex at this vertex (always true for a segment)
-  Vec2f point_f;        ///< `point` as RVO2 computes it in float (ORCA's float mode)
-  Vec2f direction_f;    ///< `direction` as RVO2 computes it in float (ORCA's float mode)
+  Vec2 point;            ///< vertex position [m], world frame
+  Vec2 direction;        ///< unit vector from this vertex to the next one
+  std::size_t next;      ///< index of the next vertex of the same obstacle
+  std::size_t previous;  ///< index of the previous vertex of the same obstacle
+  bool convex;           ///< the polygon is convex at this vertex (always true for a segment)
+  Vec2f point_f;         ///< `point` as RVO2 computes it in float (ORCA's float mode)
+  Vec2f direction_f;     ///< `direction` as RVO2 computes it in float (ORCA's float mode)
 };
 
 /// An immutable set of static obstacles with a spatial index.
@@ -64,7 +64,8 @@ class ObstacleMap {
   /// Appends to `out` every edge whose distance to `p` is below sqrt(range_sq) and that has `p`
   /// strictly on its right-hand side, as (squared distance, edge index), sorted by distance
   /// (the neighbour set and order of RVO2's obstacle query). `out` is cleared first.
-  void query(const Vec2& p, double range_sq, std::vector<std::pair<double, std::size_t>>& out) const;
+  void query(const Vec2& p, double range_sq,
+             std::vector<std::pair<double, std::size_t>>& out) const;
 
   /// Smallest distance from `p` to any obstacle edge [m]; +inf for an empty map.
   double distance(const Vec2& p) const;

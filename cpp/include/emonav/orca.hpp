@@ -26,12 +26,13 @@ namespace emonav {
 
 /// Per-agent ORCA parameters. Defaults describe a walking pedestrian.
 struct AgentParams {
-  double radius = 0.3;                 ///< effective radius r [m], finite, > 0
-  double time_horizon = 2.0;           ///< planning horizon τ against other agents [s], finite, > 0
-  double obstacle_time_horizon = 2.0;  ///< planning horizon against static obstacles [s], finite, > 0
-  double max_speed = 2.0;              ///< speed limit [m/s], finite, ≥ 0
-  double neighbor_dist = 5.0;          ///< agents farther than this are ignored [m], finite, ≥ 0
-  int max_neighbors = 10;              ///< at most this many nearest agents are considered, ≥ 0
+  double radius = 0.3;        ///< effective radius r [m], finite, > 0
+  double time_horizon = 2.0;  ///< planning horizon τ against other agents [s], finite, > 0
+  double obstacle_time_horizon =
+      2.0;                     ///< planning horizon against static obstacles [s], finite, > 0
+  double max_speed = 2.0;      ///< speed limit [m/s], finite, ≥ 0
+  double neighbor_dist = 5.0;  ///< agents farther than this are ignored [m], finite, ≥ 0
+  int max_neighbors = 10;      ///< at most this many nearest agents are considered, ≥ 0
 };
 
 /// Throws invalid_argument naming the first field outside its range and quoting its value.
@@ -67,9 +68,9 @@ struct OrcaLine {
 
 /// Outcome of one ORCA velocity query.
 struct OrcaResult {
-  Vec2 velocity;                    ///< the collision-avoiding velocity [m/s], |v| ≤ max_speed
-  bool feasible = true;             ///< every half-plane was satisfied (false: least violation, 3-D LP)
-  std::size_t num_agent_lines = 0;  ///< half-planes from neighbouring agents
+  Vec2 velocity;         ///< the collision-avoiding velocity [m/s], |v| ≤ max_speed
+  bool feasible = true;  ///< every half-plane was satisfied (false: least violation, 3-D LP)
+  std::size_t num_agent_lines = 0;     ///< half-planes from neighbouring agents
   std::size_t num_obstacle_lines = 0;  ///< half-planes from obstacle edges
 };
 
@@ -121,7 +122,7 @@ class OrcaSolver {
 
 /// Crowd-wide parameters.
 struct CrowdParams {
-  double time_step = 0.1;                  ///< simulation step Δt [s], finite, > 0
+  double time_step = 0.1;                    ///< simulation step Δt [s], finite, > 0
   Precision precision = Precision::kDouble;  ///< arithmetic (kFloat: RVO2's numbers)
 };
 

@@ -1,0 +1,1 @@
+"""Benchmarks behind `emonav bench`: speed (`perf`); later issues add navigation and prediction."""

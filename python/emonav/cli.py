@@ -1,0 +1,103 @@
+"""The `emonav` command line.
+
+emonav demo [--out DIR] [--seed K] [--no-gif]
+emonav bench perf [--json FILE] [--sizes 100,1000] [--steps N] [--repeats R]
+emonav --version
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from emonav import __version__
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from emonav import demo
+
+    written = demo.main(Path(args.out), seed=args.seed, gif=not args.no_gif)
+    print("\nwrote:")
+    for path in written:
+        print(f"  {path}")
+    return 0
+
+
+def _sizes(text: str) -> tuple[int, ...]:
+    try:
+        sizes = tuple(int(s) for s in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--sizes must be integers like 100,1000, got {text!r}"
+        ) from None
+    if not sizes or min(sizes) < 1:
+        raise argparse.ArgumentTypeError(f"--sizes must be positive, got {text!r}")
+    return sizes
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def _cmd_bench_perf(args: argparse.Namespace) -> int:
+    from emonav import io
+    from emonav.bench import perf
+
+    def progress(msg: str) -> None:
+        print(msg, file=sys.stderr, flush=True)
+
+    figures = perf.orca_figures(args.sizes, args.steps, args.repeats, progress)
+    if not any(k.startswith("orca_vs_rvo2") for k in figures):
+        print("note: pyrvo (RVO2) is not installed, so no ratios: pip install 'emonav[test]'")
+    width = max(len(k) for k in figures)
+    for key, value in figures.items():
+        print(f"{key.ljust(width)}  {value:.4f}")
+    if args.json:
+        io.write_json(args.json, {**figures, "environment": perf.environment()})
+        print(f"wrote {args.json}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="emonav", description="Emotion-aware social robot navigation."
+    )
+    parser.add_argument("--version", action="version", version=f"emonav {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    demo = sub.add_parser("demo", help="simulate ORCA crowds; write a table, plots and a GIF")
+    demo.add_argument("--out", default="out", help="output folder (default: out)")
+    demo.add_argument("--seed", type=int, default=0, help="scenario seed (default: 0)")
+    demo.add_argument("--no-gif", action="store_true", help="skip the animation")
+    demo.set_defaults(func=_cmd_demo)
+
+    bench = sub.add_parser("bench", help="benchmarks")
+    bench_sub = bench.add_subparsers(dest="bench", required=True)
+    perf = bench_sub.add_parser("perf", help="speed figures, side by side with RVO2")
+    perf.add_argument("--json", type=Path, help="also write the figures to this JSON file")
+    perf.add_argument("--sizes", type=_sizes, default=(100, 1000), help="crowd sizes")
+    perf.add_argument("--steps", type=_positive, default=100, help="steps per run")
+    perf.add_argument("--repeats", type=_positive, default=5, help="interleaved repetitions")
+    perf.set_defaults(func=_cmd_bench_perf)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ValueError as exc:  # bad input: a message, not a traceback
+        print(f"emonav: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
