@@ -28,7 +28,10 @@ option(EMONAV_BUILD_EXAMPLES "Build the C++ examples and benchmarks" ON)
 include(CTest)  # defines BUILD_TESTING (ON unless told otherwise)
 
 # ---- the library ---------------------------------------------------------------------------------
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
 add_library(emonav STATIC
+  cpp/src/enkf.cpp
   cpp/src/kdtree.cpp
   cpp/src/obstacles.cpp
   cpp/src/orca.cpp
@@ -38,6 +41,7 @@ target_include_directories(emonav PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
   $<INSTALL_INTERFACE:include>)
 target_compile_features(emonav PUBLIC cxx_std_17)
+target_link_libraries(emonav PRIVATE Eigen3::Eigen)
 
 set(EMONAV_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 if(EMONAV_WERROR)
@@ -51,6 +55,7 @@ if(EMONAV_BUILD_PYTHON)
   find_package(pybind11 CONFIG REQUIRED)
   pybind11_add_module(_core
     bindings/module.cpp
+    bindings/bind_enkf.cpp
     bindings/bind_obstacles.cpp
     bindings/bind_orca.cpp
   )
@@ -73,6 +78,7 @@ if(BUILD_TESTING AND NOT SKBUILD)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_executable(emonav_tests
+    tests/cpp/test_enkf.cpp
     tests/cpp/test_kdtree.cpp
     tests/cpp/test_obstacles.cpp
     tests/cpp/test_orca.cpp
@@ -94,6 +100,7 @@ if(NOT SKBUILD)
   install(DIRECTORY cpp/include/emonav DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
   install(EXPORT emonavTargets NAMESPACE emonav:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/emonav)
   file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/emonavConfig.cmake
+       "include(CMakeFindDependencyMacro)\nfind_dependency(Eigen3 3.3 NO_MODULE)\n"
        "include(\${CMAKE_CURRENT_LIST_DIR}/emonavTargets.cmake)\n")
   write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/emonavConfigVersion.cmake
                                    COMPATIBILITY SameMinorVersion)

@@ -7,6 +7,7 @@
 namespace py = pybind11;
 
 namespace emonav::bindings {
+void bind_enkf(py::module_& m);
 void bind_obstacles(py::module_& m);
 void bind_orca(py::module_& m);
 }  // namespace emonav::bindings
@@ -16,4 +17,5 @@ PYBIND11_MODULE(_core, m) {
   m.attr("__version__") = emonav::kVersion;
   emonav::bindings::bind_obstacles(m);
   emonav::bindings::bind_orca(m);
+  emonav::bindings::bind_enkf(m);
 }

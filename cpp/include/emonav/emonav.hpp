@@ -3,6 +3,7 @@
 /// @file
 /// The whole emonav C++ API: include this, link the `emonav::emonav` CMake target.
 
+#include "emonav/enkf.hpp"
 #include "emonav/error.hpp"
 #include "emonav/kdtree.hpp"
 #include "emonav/obstacles.hpp"

@@ -1,0 +1,164 @@
+// Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
+#pragma once
+/// @file
+/// EnKF-EM motion-parameter estimation (after BRVO, Kim et al., IJRR 2015, and §IV of the IROS
+/// paper): one ensemble Kalman filter per tracked pedestrian, all pedestrians of a frame updated
+/// in one call, with the process noise re-estimated by EM.
+///
+/// Model (DESIGN.md, "EnKF-EM"):
+/// - State x = [p (2), v (2), v_pref (2), τ, r] in the world frame; measurement z = p, H = [I₂ 0].
+/// - Transition f: v' = ORCA(p, v, v_pref; τ, r) among the other pedestrians held at their current
+///   posterior means (position, velocity; radius: `neighbor_radius`, or their estimated r);
+///   p' = p + v'·Δt; v_pref, τ, r a random walk.
+///   ORCA's other parameters are fixed (EnkfParams: max_speed, neighbor_dist, max_neighbors;
+///   obstacle_time_horizon = τ).
+/// - Predict x̂ⁱ = f(xⁱ) + qⁱ, qⁱ ~ N(0, Q); update with perturbed observations
+///   xⁱ ← x̂ⁱ + K(z + rⁱ − H x̂ⁱ), K = Σ̂Hᵀ(HΣ̂Hᵀ + R)⁻¹, R = σ²I.
+/// - EM: Q = mean over the last `em_window` frames of e eᵀ, e = x̄_k − f(x̄_{k−1}) (posterior
+///   means), plus diag(floor²) so that it never collapses. Until the window holds two residuals,
+///   Q = diag((2 · floor)²).
+/// - Bounds: τ, r and |v_pref| are kept inside the paper's Table I ranges widened by
+///   `bound_margin` of each range's width on both sides (default 10 %), except that the preferred
+///   speed may go down to 0 (see speed_min): after every predict and every update each member is
+///   clamped (|v_pref| by rescaling).
+/// - Initialisation from the first two observations: p = z₂, v = (z₂ − z₁)/Δt, v_pref = v rescaled
+///   into the speed bounds (direction +x if v = 0); members spread by N(0, σ²) in p, N(0, 2σ²/Δt²)
+///   in v, N(0, init_pref_sigma²) in v_pref, τ and r uniform over their bounds (a flat prior).
+/// - Convergence: a pedestrian's parameters are reported as converged after `converged_frames`
+///   updates (default 8, i.e. 3.2 s at 0.4 s — the observation length of the standard prediction
+///   protocol, and long enough for the EM window to hold several residuals and for v_pref to
+///   settle after a turn).
+/// - Tracking confidence α ∈ [0, 1]: with NIS_k = νᵀS⁻¹ν (ν the innovation, S = HΣ̂Hᵀ + R), whose
+///   expectation is 2 when observations agree with the model, α = min(1, 2 / mean NIS over the
+///   last `em_window` updates); α = 1 until the first update. A track whose innovations are ten
+///   times larger than the filter expects has α = 0.1.
+/// - τ is observable only through interactions: with nobody within `neighbor_dist`, it follows its
+///   random walk and its variance (in the reported covariance) stays near the prior's.
+/// - Determinism: each track has its own random stream seeded from (seed, id), so results do not
+///   depend on the order of ids in a frame.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <vector>
+
+#include "emonav/obstacles.hpp"
+#include "emonav/vec2.hpp"
+
+namespace emonav {
+
+/// Parameters of the estimator; every field is checked at construction.
+struct EnkfParams {
+  int members = 64;                 ///< ensemble size M, ≥ 2
+  double measurement_sigma = 0.05;  ///< tracker position noise σ [m], ≥ 0 (R = σ²I)
+  int em_window = 10;               ///< frames in the EM window for Q (and for α), ≥ 1
+  int converged_frames = 8;         ///< updates before parameters count as converged, ≥ 1
+  // Process-noise floor: standard deviation per frame of each state component.
+  double floor_position = 0.02;  ///< [m], ≥ 0
+  double floor_velocity = 0.05;  ///< [m/s], ≥ 0
+  double floor_pref = 0.1;       ///< preferred velocity [m/s], ≥ 0
+  double floor_tau = 0.03;       ///< planning horizon τ [s], ≥ 0
+  double floor_radius = 0.01;    ///< effective radius r [m], ≥ 0
+  double init_pref_sigma = 0.2;  ///< initial spread of v_pref [m/s], ≥ 0
+  bool init_uniform_tau_radius =
+      true;  ///< prior of τ, r: uniform over bounds (false: at mid-range)
+  // Bounds: Table I of the IROS paper.
+  double tau_min = 0.09;     ///< [s], > 0
+  double tau_max = 2.21;     ///< [s], > tau_min
+  double radius_min = 0.30;  ///< [m], > 0
+  double radius_max = 0.92;  ///< [m], > radius_min
+  /// Lower bound of the preferred speed [m/s], ≥ 0. Table I says 0.93, a statistic of people
+  /// walking; real scenes have people standing (the hotel's tram stop), whom a 0.93 m/s floor
+  /// drives into motion: their one-step error was 6× constant velocity's. 0 admits them.
+  double speed_min = 0.0;
+  double speed_max = 2.33;    ///< preferred speed [m/s], > speed_min
+  double bound_margin = 0.1;  ///< widen each range by this fraction of its width per side, ≥ 0
+  // Fixed ORCA parameters of the transition.
+  double max_speed = 3.0;      ///< [m/s], > 0
+  double neighbor_dist = 5.0;  ///< [m], ≥ 0
+  int max_neighbors = 10;      ///< ≥ 0
+  /// The others count in the transition by their centres plus this radius [m], > 0: r is the
+  /// clearance a pedestrian keeps (its effective radius), and adding the neighbour's own r as well
+  /// would count personal space twice (measured: one-step errors 10–20 % higher on eth and hotel).
+  double neighbor_radius = 0.05;
+  /// Use each neighbour's estimated r instead (the model of ORCA-simulated crowds, where the
+  /// combined radius is r_i + r_j), e.g. for validation against synthetic truth.
+  bool neighbors_estimated_radius = false;
+  std::uint64_t seed = 0;  ///< random seed
+};
+
+/// Throws invalid_argument naming the first field out of range and quoting its value.
+void validate(const EnkfParams& params);
+
+/// One tracked position in a frame.
+struct Observation {
+  long id;        ///< track id (any integer)
+  Vec2 position;  ///< [m], world frame
+};
+
+/// A pedestrian's current estimate.
+struct PedestrianEstimate {
+  long id = 0;
+  double tau = 0;                      ///< mean planning horizon τ [s]
+  double radius = 0;                   ///< mean effective radius r [m]
+  double speed = 0;                    ///< mean preferred speed s = |v_pref| [m/s]
+  std::array<double, 9> covariance{};  ///< 3×3 ensemble covariance of (τ, r, s), row-major
+  double alpha = 1;                    ///< tracking confidence α ∈ [0, 1]
+  Vec2 position;                       ///< posterior mean position [m]
+  Vec2 velocity;                       ///< posterior mean velocity [m/s]
+  Vec2 pref_velocity;                  ///< posterior mean preferred velocity [m/s]
+  Vec2 predicted_position;             ///< f(x̄) one more step ahead (Δt of the last frame) [m]
+  int updates = 0;                     ///< measurement updates so far
+  bool converged = false;              ///< updates ≥ converged_frames
+  double last_time = 0;                ///< time of the last observation [s]
+};
+
+/// The estimator for a whole scene: call update() once per frame, in time order.
+class EnkfEstimator {
+ public:
+  explicit EnkfEstimator(const EnkfParams& params = {}, ObstacleMap obstacles = {});
+  ~EnkfEstimator();
+  EnkfEstimator(EnkfEstimator&&) noexcept;
+  EnkfEstimator& operator=(EnkfEstimator&&) noexcept;
+
+  const EnkfParams& params() const { return params_; }
+
+  /// Processes one frame: every pedestrian seen at `time`. Tracks seen for the first time wait for
+  /// a second observation; tracks absent from the frame end (their last estimate moves to
+  /// finished()). Throws invalid_argument, changing nothing, on a non-finite time or position, a
+  /// duplicate id, or a time not after the previous frame's; the message names the id and value.
+  void update(double time, const std::vector<Observation>& frame);
+
+  /// Estimates of the pedestrians being tracked (initialised), sorted by id.
+  std::vector<PedestrianEstimate> estimates() const;
+  /// Last estimates of the tracks that ended, in the order they ended.
+  const std::vector<PedestrianEstimate>& finished() const { return finished_; }
+  /// Ends every track now (moving them to finished()).
+  void finish_all();
+  /// The ensemble of track `id`: M members of [px, py, vx, vy, vpx, vpy, τ, r], row-major (M × 8).
+  /// Throws invalid_argument when no initialised track has this id.
+  std::vector<double> members(long id) const;
+
+  /// The bounds in use (after the margin): {τ_min, τ_max, r_min, r_max, s_min, s_max}.
+  std::array<double, 6> bounds() const;
+
+ private:
+  struct Track;
+  void predict_and_update(Track& track, const Vec2& z, double dt);
+  void refresh_prediction(Track& track);
+  PedestrianEstimate estimate_of(const Track& track) const;
+
+  EnkfParams params_;
+  ObstacleMap obstacles_;
+  std::map<long, std::unique_ptr<Track>> tracks_;
+  std::map<long, std::pair<double, Vec2>> pending_;  // first observation of new ids
+  std::vector<PedestrianEstimate> finished_;
+  double last_time_ = 0;
+  bool has_time_ = false;
+  struct Scratch;
+  std::unique_ptr<Scratch> scratch_;
+};
+
+}  // namespace emonav

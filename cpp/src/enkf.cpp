@@ -1,0 +1,424 @@
+// Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
+#include "emonav/enkf.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <set>
+
+#include "emonav/error.hpp"
+#include "emonav/kdtree.hpp"
+#include "emonav/orca.hpp"
+#include "rng.hpp"
+
+namespace emonav {
+
+namespace {
+
+using State = Eigen::Matrix<double, 8, 1>;
+using Matrix8 = Eigen::Matrix<double, 8, 8>;
+enum : int { kPx = 0, kPy, kVx, kVy, kPrefX, kPrefY, kTau, kRadius };
+
+std::ostream& operator<<(std::ostream& os, const Vec2& v) {
+  return os << '(' << v.x << ", " << v.y << ')';
+}
+
+struct Bounds {
+  double tau_lo, tau_hi, r_lo, r_hi, s_lo, s_hi;
+};
+
+Bounds widened(const EnkfParams& p) {
+  const double m = p.bound_margin;
+  auto lo = [m](double a, double b, double floor) { return std::max(floor, a - m * (b - a)); };
+  auto hi = [m](double a, double b) { return b + m * (b - a); };
+  return {lo(p.tau_min, p.tau_max, 1e-3),       hi(p.tau_min, p.tau_max),
+          lo(p.radius_min, p.radius_max, 1e-3), hi(p.radius_min, p.radius_max),
+          lo(p.speed_min, p.speed_max, 0.0),    hi(p.speed_min, p.speed_max)};
+}
+
+// Keeps τ, r and |v_pref| of one member inside the bounds (v_pref rescaled along itself, or set
+// along +x at the lower bound when it is zero).
+void clamp(State& x, const Bounds& b) {
+  x[kTau] = std::clamp(x[kTau], b.tau_lo, b.tau_hi);
+  x[kRadius] = std::clamp(x[kRadius], b.r_lo, b.r_hi);
+  const double s = std::hypot(x[kPrefX], x[kPrefY]);
+  if (s < 1e-12) {
+    x[kPrefX] = b.s_lo;
+    x[kPrefY] = 0.0;
+  } else if (s < b.s_lo || s > b.s_hi) {
+    const double scale = std::clamp(s, b.s_lo, b.s_hi) / s;
+    x[kPrefX] *= scale;
+    x[kPrefY] *= scale;
+  }
+}
+
+State floor_std(const EnkfParams& p) {
+  State f;
+  f << p.floor_position, p.floor_position, p.floor_velocity, p.floor_velocity, p.floor_pref,
+      p.floor_pref, p.floor_tau, p.floor_radius;
+  return f;
+}
+
+}  // namespace
+
+// ----------------------------------------------------------------------------------------------
+
+struct EnkfEstimator::Track {
+  long id = 0;
+  Rng rng{0};
+  std::vector<State> members;
+  State mean = State::Zero();
+  State propagated = State::Zero();  // f(mean) with dt_last, computed after the last update
+  bool has_propagated = false;
+  double dt_last = 0;
+  double last_time = 0;
+  std::deque<State> residuals;  // EM window: x̄_k − f(x̄_{k−1})
+  std::deque<double> nis;       // normalised innovation squared of the last updates
+  Matrix8 Q = Matrix8::Zero();
+  int updates = 0;
+};
+
+struct EnkfEstimator::Scratch {
+  OrcaSolver solver;
+  PointKdTree tree;
+  std::vector<Vec2> positions;     // snapshot of posterior means
+  std::vector<Neighbor> snapshot;  // same, as ORCA neighbours
+  std::vector<long> snapshot_ids;
+  std::vector<std::pair<double, std::size_t>> nearest;
+  std::vector<Neighbor> candidates;
+
+  void take_snapshot(const std::map<long, std::unique_ptr<Track>>& tracks, const EnkfParams& p) {
+    positions.clear();
+    snapshot.clear();
+    snapshot_ids.clear();
+    for (const auto& [id, t] : tracks) {
+      const State& m = t->mean;
+      positions.push_back({m[kPx], m[kPy]});
+      snapshot.push_back({{m[kPx], m[kPy]},
+                          {m[kVx], m[kVy]},
+                          p.neighbors_estimated_radius ? m[kRadius] : p.neighbor_radius});
+      snapshot_ids.push_back(id);
+    }
+    tree.build(positions);
+  }
+
+  // The neighbours of track `id` at `p`: the 2·max_neighbors nearest other tracks within
+  // neighbor_dist + 1 m, from which each member's ORCA query selects its own nearest.
+  void gather(long id, const Vec2& p, const EnkfParams& params) {
+    candidates.clear();
+    if (params.max_neighbors == 0 || snapshot.empty()) return;
+    const auto self = std::lower_bound(snapshot_ids.begin(), snapshot_ids.end(), id);
+    const std::size_t exclude = (self != snapshot_ids.end() && *self == id)
+                                    ? static_cast<std::size_t>(self - snapshot_ids.begin())
+                                    : PointKdTree::kNone;
+    const double range = params.neighbor_dist + 1.0;
+    tree.nearest(p, range * range, 2 * static_cast<std::size_t>(params.max_neighbors), exclude,
+                 nearest);
+    for (const auto& e : nearest) candidates.push_back(snapshot[e.second]);
+  }
+};
+
+// ----------------------------------------------------------------------------------------------
+
+void validate(const EnkfParams& p) {
+  EMONAV_CHECK(p.members >= 2, "members must be >= 2, got " << p.members);
+  EMONAV_CHECK(std::isfinite(p.measurement_sigma) && p.measurement_sigma >= 0,
+               "measurement_sigma must be finite and >= 0, got " << p.measurement_sigma);
+  EMONAV_CHECK(p.em_window >= 1, "em_window must be >= 1, got " << p.em_window);
+  EMONAV_CHECK(p.converged_frames >= 1,
+               "converged_frames must be >= 1, got " << p.converged_frames);
+  const std::pair<const char*, double> nonneg[] = {
+      {"floor_position", p.floor_position}, {"floor_velocity", p.floor_velocity},
+      {"floor_pref", p.floor_pref},         {"floor_tau", p.floor_tau},
+      {"floor_radius", p.floor_radius},     {"init_pref_sigma", p.init_pref_sigma},
+      {"bound_margin", p.bound_margin},     {"speed_min", p.speed_min},
+      {"neighbor_dist", p.neighbor_dist}};
+  for (const auto& [name, value] : nonneg)
+    EMONAV_CHECK(std::isfinite(value) && value >= 0,
+                 name << " must be finite and >= 0, got " << value);
+  EMONAV_CHECK(std::isfinite(p.tau_min) && p.tau_min > 0, "tau_min must be > 0, got " << p.tau_min);
+  EMONAV_CHECK(std::isfinite(p.tau_max) && p.tau_max > p.tau_min,
+               "tau_max must be > tau_min (" << p.tau_min << "), got " << p.tau_max);
+  EMONAV_CHECK(std::isfinite(p.radius_min) && p.radius_min > 0,
+               "radius_min must be > 0, got " << p.radius_min);
+  EMONAV_CHECK(std::isfinite(p.radius_max) && p.radius_max > p.radius_min,
+               "radius_max must be > radius_min (" << p.radius_min << "), got " << p.radius_max);
+  EMONAV_CHECK(std::isfinite(p.speed_max) && p.speed_max > p.speed_min,
+               "speed_max must be > speed_min (" << p.speed_min << "), got " << p.speed_max);
+  EMONAV_CHECK(std::isfinite(p.max_speed) && p.max_speed > 0,
+               "max_speed must be finite and > 0, got " << p.max_speed);
+  EMONAV_CHECK(p.max_neighbors >= 0, "max_neighbors must be >= 0, got " << p.max_neighbors);
+  EMONAV_CHECK(std::isfinite(p.neighbor_radius) && p.neighbor_radius > 0,
+               "neighbor_radius must be finite and > 0, got " << p.neighbor_radius);
+}
+
+EnkfEstimator::EnkfEstimator(const EnkfParams& params, ObstacleMap obstacles)
+    : params_(params), obstacles_(std::move(obstacles)), scratch_(std::make_unique<Scratch>()) {
+  validate(params_);
+}
+EnkfEstimator::~EnkfEstimator() = default;
+EnkfEstimator::EnkfEstimator(EnkfEstimator&& other) noexcept = default;
+EnkfEstimator& EnkfEstimator::operator=(EnkfEstimator&& other) noexcept = default;
+
+std::array<double, 6> EnkfEstimator::bounds() const {
+  const Bounds b = widened(params_);
+  return {b.tau_lo, b.tau_hi, b.r_lo, b.r_hi, b.s_lo, b.s_hi};
+}
+
+void EnkfEstimator::update(double time, const std::vector<Observation>& frame) {
+  // Check everything before changing anything.
+  EMONAV_CHECK(std::isfinite(time), "frame time is not finite: " << time);
+  EMONAV_CHECK(!has_time_ || time > last_time_,
+               "frame time " << time << " is not after the previous frame's " << last_time_);
+  std::set<long> seen;
+  for (const Observation& o : frame) {
+    EMONAV_CHECK(is_finite(o.position), "pedestrian " << o.id << " at time " << time
+                                                      << " has a non-finite position "
+                                                      << o.position);
+    EMONAV_CHECK(seen.insert(o.id).second,
+                 "pedestrian " << o.id << " appears twice in the frame at time " << time);
+  }
+
+  // End the tracks that are absent from this frame (and forget unconfirmed ones).
+  for (auto it = tracks_.begin(); it != tracks_.end();) {
+    if (seen.count(it->first) == 0) {
+      finished_.push_back(estimate_of(*it->second));
+      it = tracks_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  for (auto it = pending_.begin(); it != pending_.end();)
+    it = seen.count(it->first) == 0 ? pending_.erase(it) : std::next(it);
+
+  // Neighbours during the transition are the tracks as they stood at the previous frame.
+  scratch_->take_snapshot(tracks_, params_);
+  const Bounds b = widened(params_);
+  for (const Observation& o : frame) {
+    auto it = tracks_.find(o.id);
+    if (it != tracks_.end()) {
+      predict_and_update(*it->second, o.position, time - it->second->last_time);
+      it->second->last_time = time;
+      continue;
+    }
+    auto pend = pending_.find(o.id);
+    if (pend == pending_.end()) {
+      pending_[o.id] = {time, o.position};
+      continue;
+    }
+    // Second observation: start the filter.
+    const double dt = time - pend->second.first;
+    const Vec2 z1 = pend->second.second;
+    pending_.erase(pend);
+    auto track = std::make_unique<Track>();
+    track->id = o.id;
+    track->rng = Rng(mix_seed(params_.seed, static_cast<std::uint64_t>(o.id)));
+    const Vec2 v = (o.position - z1) / dt;
+    State init;
+    init << o.position.x, o.position.y, v.x, v.y, v.x, v.y, 0.5 * (b.tau_lo + b.tau_hi),
+        0.5 * (b.r_lo + b.r_hi);
+    clamp(init, b);
+    const double sp = params_.measurement_sigma;
+    const double sv = std::sqrt(2.0) * sp / dt;
+    track->members.resize(static_cast<std::size_t>(params_.members));
+    for (State& x : track->members) {
+      Rng& g = track->rng;
+      x = init;
+      x[kPx] += sp * g.normal();
+      x[kPy] += sp * g.normal();
+      x[kVx] += sv * g.normal();
+      x[kVy] += sv * g.normal();
+      x[kPrefX] += params_.init_pref_sigma * g.normal();
+      x[kPrefY] += params_.init_pref_sigma * g.normal();
+      if (params_.init_uniform_tau_radius) {
+        x[kTau] = b.tau_lo + (b.tau_hi - b.tau_lo) * g.uniform();
+        x[kRadius] = b.r_lo + (b.r_hi - b.r_lo) * g.uniform();
+      }
+      clamp(x, b);
+    }
+    State mean = State::Zero();
+    for (const State& x : track->members) mean += x;
+    track->mean = mean / static_cast<double>(track->members.size());
+    track->dt_last = dt;
+    track->last_time = time;
+    const State f = floor_std(params_);
+    track->Q = (2.0 * f).cwiseProduct(2.0 * f).asDiagonal();
+    tracks_[o.id] = std::move(track);
+  }
+
+  // One more step ahead for every track, among everyone's posterior means: the predicted next
+  // position, and f(x̄_k) for the next EM residual.
+  scratch_->take_snapshot(tracks_, params_);
+  for (auto& [id, track] : tracks_) refresh_prediction(*track);
+  last_time_ = time;
+  has_time_ = true;
+}
+
+void EnkfEstimator::predict_and_update(Track& track, const Vec2& z, double dt) {
+  const EnkfParams& p = params_;
+  const Bounds b = widened(p);
+  Scratch& s = *scratch_;
+  const std::size_t m = track.members.size();
+
+  // Predict: ORCA among the neighbours' means, then the random walk x̂ⁱ = f(xⁱ) + qⁱ.
+  s.gather(track.id, {track.mean[kPx], track.mean[kPy]}, p);
+  Eigen::LLT<Matrix8> llt(track.Q);
+  const Matrix8 L = llt.info() == Eigen::Success ? Matrix8(llt.matrixL()) : Matrix8::Zero();
+  AgentParams ap;
+  ap.max_speed = p.max_speed;
+  ap.neighbor_dist = p.neighbor_dist;
+  ap.max_neighbors = p.max_neighbors;
+  const ObstacleMap* obstacles = obstacles_.empty() ? nullptr : &obstacles_;
+  for (State& x : track.members) {
+    ap.radius = x[kRadius];
+    ap.time_horizon = ap.obstacle_time_horizon = x[kTau];
+    const AgentState st{{x[kPx], x[kPy]}, {x[kVx], x[kVy]}, {x[kPrefX], x[kPrefY]}};
+    const Vec2 v = s.solver.velocity(st, ap, s.candidates, obstacles, dt).velocity;
+    x[kVx] = v.x;
+    x[kVy] = v.y;
+    x[kPx] += v.x * dt;
+    x[kPy] += v.y * dt;
+    State xi;
+    for (int k = 0; k < 8; ++k) xi[k] = track.rng.normal();
+    x += L * xi;
+    clamp(x, b);
+  }
+
+  // Update with perturbed observations.
+  State mean = State::Zero();
+  for (const State& x : track.members) mean += x;
+  mean /= static_cast<double>(m);
+  Eigen::Matrix<double, 8, 2> pht = Eigen::Matrix<double, 8, 2>::Zero();
+  for (const State& x : track.members) {
+    const State d = x - mean;
+    pht.col(0) += d * d[kPx];
+    pht.col(1) += d * d[kPy];
+  }
+  pht /= static_cast<double>(m - 1);
+  const double r2 = p.measurement_sigma * p.measurement_sigma;
+  Eigen::Matrix2d S = pht.topRows<2>();
+  S(0, 0) += r2;
+  S(1, 1) += r2;
+  const Eigen::Vector2d zv(z.x, z.y);
+  const double det_s = S.determinant();
+  if (det_s > 1e-18) {  // a collapsed ensemble with exact measurements carries no information
+    const Eigen::Matrix2d S_inv = S.inverse();
+    const Eigen::Matrix<double, 8, 2> K = pht * S_inv;
+    const Eigen::Vector2d innovation = zv - mean.head<2>();
+    track.nis.push_back(innovation.dot(S_inv * innovation));
+    if (static_cast<int>(track.nis.size()) > p.em_window) track.nis.pop_front();
+    for (State& x : track.members) {
+      const Eigen::Vector2d noisy(zv.x() + p.measurement_sigma * track.rng.normal(),
+                                  zv.y() + p.measurement_sigma * track.rng.normal());
+      x += K * (noisy - x.head<2>());
+      clamp(x, b);
+    }
+    mean.setZero();
+    for (const State& x : track.members) mean += x;
+    mean /= static_cast<double>(m);
+  }
+  track.mean = mean;
+  ++track.updates;
+
+  // EM: re-estimate Q from the window of residuals x̄_k − f(x̄_{k−1}) (same Δt only).
+  if (track.has_propagated && std::fabs(dt - track.dt_last) < 1e-9) {
+    track.residuals.push_back(mean - track.propagated);
+    if (static_cast<int>(track.residuals.size()) > p.em_window) track.residuals.pop_front();
+  }
+  const State f = floor_std(p);
+  if (track.residuals.size() >= 2) {
+    Matrix8 q = Matrix8::Zero();
+    for (const State& e : track.residuals) q += e * e.transpose();
+    track.Q = q / static_cast<double>(track.residuals.size());
+    track.Q.diagonal() += f.cwiseProduct(f);
+  } else {
+    track.Q = (2.0 * f).cwiseProduct(2.0 * f).asDiagonal();
+  }
+  track.dt_last = dt;
+}
+
+void EnkfEstimator::refresh_prediction(Track& track) {
+  Scratch& s = *scratch_;
+  const State& x = track.mean;
+  s.gather(track.id, {x[kPx], x[kPy]}, params_);
+  AgentParams ap;
+  ap.max_speed = params_.max_speed;
+  ap.neighbor_dist = params_.neighbor_dist;
+  ap.max_neighbors = params_.max_neighbors;
+  ap.radius = x[kRadius];
+  ap.time_horizon = ap.obstacle_time_horizon = x[kTau];
+  const AgentState st{{x[kPx], x[kPy]}, {x[kVx], x[kVy]}, {x[kPrefX], x[kPrefY]}};
+  const double dt = track.dt_last;
+  const Vec2 v =
+      s.solver.velocity(st, ap, s.candidates, obstacles_.empty() ? nullptr : &obstacles_, dt)
+          .velocity;
+  track.propagated = x;
+  track.propagated[kVx] = v.x;
+  track.propagated[kVy] = v.y;
+  track.propagated[kPx] += v.x * dt;
+  track.propagated[kPy] += v.y * dt;
+  track.has_propagated = true;
+}
+
+PedestrianEstimate EnkfEstimator::estimate_of(const Track& t) const {
+  PedestrianEstimate e;
+  e.id = t.id;
+  const State& m = t.mean;
+  e.position = {m[kPx], m[kPy]};
+  e.velocity = {m[kVx], m[kVy]};
+  e.pref_velocity = {m[kPrefX], m[kPrefY]};
+  e.predicted_position = {t.propagated[kPx], t.propagated[kPy]};
+  // Mean and covariance of P = (τ, r, s) over the members.
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> ps;
+  ps.reserve(t.members.size());
+  for (const State& x : t.members) {
+    ps.emplace_back(x[kTau], x[kRadius], std::hypot(x[kPrefX], x[kPrefY]));
+    mean += ps.back();
+  }
+  mean /= static_cast<double>(ps.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& v : ps) cov += (v - mean) * (v - mean).transpose();
+  cov /= static_cast<double>(ps.size() - 1);
+  e.tau = mean[0];
+  e.radius = mean[1];
+  e.speed = mean[2];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) e.covariance[static_cast<std::size_t>(3 * i + j)] = cov(i, j);
+  if (!t.nis.empty()) {
+    double sum = 0;
+    for (double v : t.nis) sum += v;
+    const double mean_nis = sum / static_cast<double>(t.nis.size());
+    e.alpha = mean_nis > 2.0 ? 2.0 / mean_nis : 1.0;
+  }
+  e.updates = t.updates;
+  e.converged = t.updates >= params_.converged_frames;
+  e.last_time = t.last_time;
+  return e;
+}
+
+std::vector<PedestrianEstimate> EnkfEstimator::estimates() const {
+  std::vector<PedestrianEstimate> out;
+  out.reserve(tracks_.size());
+  for (const auto& [id, t] : tracks_) out.push_back(estimate_of(*t));
+  return out;
+}
+
+void EnkfEstimator::finish_all() {
+  for (const auto& [id, t] : tracks_) finished_.push_back(estimate_of(*t));
+  tracks_.clear();
+  pending_.clear();
+}
+
+std::vector<double> EnkfEstimator::members(long id) const {
+  const auto it = tracks_.find(id);
+  EMONAV_CHECK(it != tracks_.end(), "no initialised track with id " << id);
+  std::vector<double> out;
+  out.reserve(it->second->members.size() * 8);
+  for (const State& x : it->second->members)
+    for (int k = 0; k < 8; ++k) out.push_back(x[k]);
+  return out;
+}
+
+}  // namespace emonav

@@ -1,0 +1,202 @@
+// Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
+#include "emonav/enkf.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <random>
+#include <string>
+
+#include "emonav/error.hpp"
+#include "emonav/orca.hpp"
+
+namespace emonav {
+namespace {
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const invalid_argument& e) {
+    return e.what();
+  }
+  return "<no error>";
+}
+
+std::vector<Observation> frame_of(const Crowd& crowd) {
+  std::vector<Observation> frame;
+  for (std::size_t i = 0; i < crowd.size(); ++i)
+    frame.push_back({static_cast<long>(10 * i + 7), crowd.state(i).position});
+  return frame;
+}
+
+TEST(Enkf, ZeroNoiseReproducesTheExactOrcaPropagation) {
+  // No process noise, no measurement noise, no initial spread: every member is the mean, and the
+  // estimator's one-step prediction must be exactly ORCA's next position, interactions included.
+  EnkfParams p;
+  p.measurement_sigma = 0;
+  p.floor_position = p.floor_velocity = p.floor_pref = p.floor_tau = p.floor_radius = 0;
+  p.init_pref_sigma = 0;
+  p.init_uniform_tau_radius = false;
+  p.neighbors_estimated_radius = true;  // the crowd below is plain ORCA: radii r_i + r_j
+  p.speed_min = 0.93;                   // Table I
+  p.members = 4;
+  EnkfEstimator est(p);
+  const auto b = est.bounds();
+  AgentParams ap;
+  ap.time_horizon = ap.obstacle_time_horizon = 0.5 * (b[0] + b[1]);
+  ap.radius = 0.5 * (b[2] + b[3]);
+  ap.max_speed = p.max_speed;
+  ap.neighbor_dist = p.neighbor_dist;
+  ap.max_neighbors = p.max_neighbors;
+  const double dt = 0.4;
+  Crowd crowd(CrowdParams{dt});
+  // Three people converging on one spot: far apart at first, so their first step is free.
+  crowd.add_agent({{-6.0, 0.3}, {1.2, 0.0}, {1.2, 0.0}}, ap);
+  crowd.add_agent({{6.0, -0.2}, {-1.1, 0.0}, {-1.1, 0.0}}, ap);
+  crowd.add_agent({{0.2, -7.0}, {0.0, 1.3}, {0.0, 1.3}}, ap);
+  double t = 0;
+  est.update(t, frame_of(crowd));
+  int checked = 0;
+  for (int k = 1; k <= 14; ++k) {
+    const std::vector<PedestrianEstimate> before = est.estimates();
+    crowd.step();
+    t += dt;
+    for (const PedestrianEstimate& e : before) {
+      const Vec2 truth = crowd.state(static_cast<std::size_t>((e.id - 7) / 10)).position;
+      ASSERT_NEAR(e.predicted_position.x, truth.x, 1e-9) << "id " << e.id << " frame " << k;
+      ASSERT_NEAR(e.predicted_position.y, truth.y, 1e-9) << "id " << e.id << " frame " << k;
+      ++checked;
+    }
+    est.update(t, frame_of(crowd));
+  }
+  EXPECT_EQ(checked, 13 * 3);
+  // They did interact: somebody's velocity left its preferred one.
+  double deviation = 0;
+  for (std::size_t i = 0; i < 3; ++i)
+    deviation = std::max(deviation, norm(crowd.state(i).velocity - crowd.state(i).pref_velocity));
+  EXPECT_GT(deviation, 0.1);
+}
+
+TEST(Enkf, EnsembleMeanConvergesOnAStraightWalker) {
+  EnkfParams p;
+  p.seed = 3;
+  EnkfEstimator est(p);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, p.measurement_sigma);
+  const Vec2 v{1.3 * std::cos(0.4), 1.3 * std::sin(0.4)};
+  for (int k = 0; k < 40; ++k) {
+    const Vec2 truth = Vec2{-10.0, -4.0} + v * (0.4 * k);
+    est.update(0.4 * k, {{42, truth + Vec2{noise(rng), noise(rng)}}});
+  }
+  const auto e = est.estimates().at(0);
+  EXPECT_TRUE(e.converged);
+  EXPECT_NEAR(e.speed, 1.3, 0.05 * 1.3);
+  EXPECT_NEAR(norm(e.velocity - v), 0.0, 0.1);
+  EXPECT_GT(e.alpha, 0.3) << "the observations agree with the model";
+  // Alone, τ is unobservable: its spread stays near the prior's (uniform: var = width² / 12).
+  const auto bd = est.bounds();
+  EXPECT_GT(e.covariance[0], 0.25 * (bd[1] - bd[0]) * (bd[1] - bd[0]) / 12.0);
+}
+
+TEST(Enkf, MembersNeverLeaveTheBounds) {
+  EnkfParams p;
+  p.members = 16;
+  EnkfEstimator est(p);
+  const auto b = est.bounds();
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(-6.0, 6.0);
+  std::normal_distribution<double> noise(0.0, 0.08);
+  Crowd crowd(CrowdParams{0.4});
+  for (int i = 0; i < 25; ++i) {
+    AgentParams ap;
+    ap.time_horizon = 0.1 + 2.0 * (i % 5) / 4.0;
+    ap.radius = 0.25 + 0.05 * (i % 3);
+    crowd.add_agent({{u(rng), u(rng)}, {}, {u(rng) / 4.0, u(rng) / 4.0}}, ap);
+  }
+  for (int k = 0; k < 30; ++k) {
+    std::vector<Observation> frame;
+    for (std::size_t i = 0; i < crowd.size(); ++i)
+      frame.push_back(
+          {static_cast<long>(i), crowd.state(i).position + Vec2{noise(rng), noise(rng)}});
+    est.update(0.4 * k, frame);
+    for (const auto& e : est.estimates()) {
+      const std::vector<double> m = est.members(e.id);
+      for (std::size_t j = 0; j < m.size(); j += 8) {
+        const double s = std::hypot(m[j + 4], m[j + 5]);
+        ASSERT_GE(m[j + 6], b[0]);
+        ASSERT_LE(m[j + 6], b[1]);
+        ASSERT_GE(m[j + 7], b[2]);
+        ASSERT_LE(m[j + 7], b[3]);
+        ASSERT_GE(s, b[4] - 1e-12);
+        ASSERT_LE(s, b[5] + 1e-12);
+      }
+      ASSERT_GE(e.alpha, 0.0);
+      ASSERT_LE(e.alpha, 1.0);
+    }
+    crowd.step();
+  }
+}
+
+TEST(Enkf, ResultsDependOnlyOnTheSeedNotOnTheOrderOfIds) {
+  auto run = [](bool reversed, std::uint64_t seed) {
+    EnkfParams p;
+    p.seed = seed;
+    EnkfEstimator est(p);
+    for (int k = 0; k < 10; ++k) {
+      std::vector<Observation> frame{
+          {1, {0.4 * k, 0.0}}, {2, {5.0 - 0.4 * k, 0.3}}, {3, {2.0, -4.0 + 0.5 * k}}};
+      if (reversed) std::reverse(frame.begin(), frame.end());
+      est.update(0.4 * k, frame);
+    }
+    return est.estimates();
+  };
+  const auto a = run(false, 1);
+  const auto b = run(true, 1);
+  const auto c = run(false, 2);
+  ASSERT_EQ(a.size(), 3u);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].tau, b[i].tau);
+    EXPECT_EQ(a[i].speed, b[i].speed);
+    EXPECT_EQ(a[i].predicted_position, b[i].predicted_position);
+  }
+  EXPECT_NE(a[0].tau, c[0].tau);
+}
+
+TEST(Enkf, TracksAppearAndEnd) {
+  EnkfEstimator est;
+  est.update(0.0, {{5, {0, 0}}});
+  EXPECT_TRUE(est.estimates().empty()) << "one observation is not enough to start";
+  est.update(0.4, {{5, {0.5, 0}}, {-3, {4, 4}}});
+  ASSERT_EQ(est.estimates().size(), 1u);
+  EXPECT_EQ(est.estimates()[0].id, 5);
+  est.update(0.8, {{-3, {4.5, 4}}});  // 5 is gone
+  ASSERT_EQ(est.finished().size(), 1u);
+  EXPECT_EQ(est.finished()[0].id, 5);
+  ASSERT_EQ(est.estimates().size(), 1u);
+  EXPECT_EQ(est.estimates()[0].id, -3);
+}
+
+TEST(Enkf, BadFramesAreRejectedNamingTheProblemAndChangeNothing) {
+  EnkfEstimator est;
+  est.update(0.0, {{1, {0, 0}}, {2, {1, 1}}});
+  est.update(0.4, {{1, {0.4, 0}}, {2, {1, 1.4}}});
+  EXPECT_EQ(error_of([&] { est.update(0.8, {{1, {0.8, 0}}, {2, {std::nan(""), 1.8}}}); }),
+            "pedestrian 2 at time 0.8 has a non-finite position (nan, 1.8)");
+  EXPECT_EQ(error_of([&] { est.update(0.8, {{1, {0.8, 0}}, {1, {1, 1.8}}}); }),
+            "pedestrian 1 appears twice in the frame at time 0.8");
+  EXPECT_EQ(error_of([&] { est.update(0.4, {{1, {0.8, 0}}}); }),
+            "frame time 0.4 is not after the previous frame's 0.4");
+  EXPECT_EQ(est.estimates().size(), 2u) << "a rejected frame must not end any track";
+  EXPECT_EQ(error_of([&] { est.members(99); }), "no initialised track with id 99");
+  EnkfParams p;
+  p.members = 1;
+  EXPECT_EQ(error_of([&] { EnkfEstimator e(p); }), "members must be >= 2, got 1");
+  p = EnkfParams{};
+  p.radius_max = 0.2;
+  EXPECT_EQ(error_of([&] { EnkfEstimator e(p); }),
+            "radius_max must be > radius_min (0.3), got 0.2");
+}
+
+}  // namespace
+}  // namespace emonav
