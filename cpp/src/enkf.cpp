@@ -3,6 +3,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <deque>
 #include <set>
@@ -166,7 +167,15 @@ std::array<double, 6> EnkfEstimator::bounds() const {
   return {b.tau_lo, b.tau_hi, b.r_lo, b.r_hi, b.s_lo, b.s_hi};
 }
 
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+}  // namespace
+
 void EnkfEstimator::update(double time, const std::vector<Observation>& frame) {
+  const Clock::time_point started = Clock::now();
   // Check everything before changing anything.
   EMONAV_CHECK(std::isfinite(time), "frame time is not finite: " << time);
   EMONAV_CHECK(!has_time_ || time > last_time_,
@@ -253,6 +262,7 @@ void EnkfEstimator::update(double time, const std::vector<Observation>& frame) {
   for (auto& [id, track] : tracks_) refresh_prediction(*track);
   last_time_ = time;
   has_time_ = true;
+  timing_.update_seconds += seconds_since(started);
 }
 
 void EnkfEstimator::predict_and_update(Track& track, const Vec2& z, double dt) {
@@ -274,7 +284,10 @@ void EnkfEstimator::predict_and_update(Track& track, const Vec2& z, double dt) {
     ap.radius = x[kRadius];
     ap.time_horizon = ap.obstacle_time_horizon = x[kTau];
     const AgentState st{{x[kPx], x[kPy]}, {x[kVx], x[kVy]}, {x[kPrefX], x[kPrefY]}};
+    const Clock::time_point t0 = Clock::now();
     const Vec2 v = s.solver.velocity(st, ap, s.candidates, obstacles, dt).velocity;
+    timing_.orca_seconds += seconds_since(t0);
+    ++timing_.orca_queries;
     x[kVx] = v.x;
     x[kVy] = v.y;
     x[kPx] += v.x * dt;
@@ -350,9 +363,12 @@ void EnkfEstimator::refresh_prediction(Track& track) {
   ap.time_horizon = ap.obstacle_time_horizon = x[kTau];
   const AgentState st{{x[kPx], x[kPy]}, {x[kVx], x[kVy]}, {x[kPrefX], x[kPrefY]}};
   const double dt = track.dt_last;
+  const Clock::time_point t0 = Clock::now();
   const Vec2 v =
       s.solver.velocity(st, ap, s.candidates, obstacles_.empty() ? nullptr : &obstacles_, dt)
           .velocity;
+  timing_.orca_seconds += seconds_since(t0);
+  ++timing_.orca_queries;
   track.propagated = x;
   track.propagated[kVx] = v.x;
   track.propagated[kVy] = v.y;

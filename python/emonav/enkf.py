@@ -107,7 +107,7 @@ class Estimates:
         return len(self.id)
 
     @property
-    def P(self) -> FloatArray:  # noqa: N802 - the paper's name
+    def P(self) -> FloatArray:
         """(N, 3) motion parameters (τ, r, s)."""
         return np.stack([self.tau, self.radius, self.speed], axis=1)
 

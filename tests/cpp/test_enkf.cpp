@@ -200,3 +200,33 @@ TEST(Enkf, BadFramesAreRejectedNamingTheProblemAndChangeNothing) {
 
 }  // namespace
 }  // namespace emonav
+
+#include "../../cpp/src/rng.hpp"
+
+namespace emonav {
+namespace {
+
+TEST(Rng, NormalDrawsHaveTheNormalMomentsAndTails) {
+  Rng rng(12345);
+  const int n = 2'000'000;
+  double sum = 0, sum_sq = 0, sum_4 = 0;
+  int beyond_2 = 0, beyond_3 = 0, beyond_r = 0;
+  for (int i = 0; i < n; ++i) {
+    const double x = rng.normal();
+    sum += x;
+    sum_sq += x * x;
+    sum_4 += x * x * x * x;
+    beyond_2 += std::fabs(x) > 2.0;
+    beyond_3 += std::fabs(x) > 3.0;
+    beyond_r += std::fabs(x) > 3.442619855899;
+  }
+  EXPECT_NEAR(sum / n, 0.0, 0.003);
+  EXPECT_NEAR(sum_sq / n, 1.0, 0.003);
+  EXPECT_NEAR(sum_4 / n, 3.0, 0.02);
+  EXPECT_NEAR(beyond_2 / double(n), 0.0455003, 0.0005);  // P(|X| > 2)
+  EXPECT_NEAR(beyond_3 / double(n), 0.0026998, 0.0001);  // P(|X| > 3)
+  EXPECT_GT(beyond_r, 0) << "the tail beyond the ziggurat's base is sampled";
+}
+
+}  // namespace
+}  // namespace emonav

@@ -115,6 +115,14 @@ struct PedestrianEstimate {
   double last_time = 0;                ///< time of the last observation [s]
 };
 
+/// Where the estimator's time went (for `emonav bench perf`): all update() calls, and the part
+/// spent in ORCA queries (each member's transition and each track's one-step prediction).
+struct EnkfTiming {
+  double update_seconds = 0;  ///< wall time inside update()
+  double orca_seconds = 0;    ///< of which in ORCA queries (includes one clock read per query)
+  std::size_t orca_queries = 0;
+};
+
 /// The estimator for a whole scene: call update() once per frame, in time order.
 class EnkfEstimator {
  public:
@@ -144,6 +152,9 @@ class EnkfEstimator {
   /// The bounds in use (after the margin): {τ_min, τ_max, r_min, r_max, s_min, s_max}.
   std::array<double, 6> bounds() const;
 
+  /// Accumulated timing since construction.
+  const EnkfTiming& timing() const { return timing_; }
+
  private:
   struct Track;
   void predict_and_update(Track& track, const Vec2& z, double dt);
@@ -157,6 +168,7 @@ class EnkfEstimator {
   std::vector<PedestrianEstimate> finished_;
   double last_time_ = 0;
   bool has_time_ = false;
+  EnkfTiming timing_;
   struct Scratch;
   std::unique_ptr<Scratch> scratch_;
 };

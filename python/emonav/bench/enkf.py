@@ -1,0 +1,156 @@
+"""EnKF-EM validation and speed figures (`emonav bench enkf`, `emonav bench perf`).
+
+Synthetic truth: an ORCA crowd (emonav itself) whose pedestrians have τ, r, s drawn from the
+IROS paper's Table I ranges, observed every 0.4 s with Gaussian position noise; after the
+observation time, the estimator's P is compared with the truth. Speed: one update of a frame of
+50 pedestrians with neighbours, against the ORCA queries it cannot avoid.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from emonav._validate import FloatArray
+from emonav.enkf import EnkfEstimator, EnkfParams
+from emonav.orca import Crowd, preferred_velocities_towards
+
+TABLE_I = {"tau": (0.09, 2.21), "radius": (0.30, 0.92), "speed": (0.93, 2.33)}
+
+
+def _spawn(rng: np.random.Generator, radius: FloatArray, side: float) -> FloatArray:
+    """Positions in a side × side square with no two discs overlapping."""
+    pts: list[FloatArray] = []
+    for r in radius:
+        for _ in range(10_000):
+            p = rng.uniform(-side / 2, side / 2, 2)
+            if all(np.linalg.norm(p - q) > r + rq for q, rq in zip(pts, radius, strict=False)):
+                pts.append(p)
+                break
+        else:
+            raise ValueError(f"cannot place {len(radius)} pedestrians in a {side} m square")
+    return np.array(pts)
+
+
+def synthetic_crowd(
+    n: int = 40,
+    seconds: float = 10.0,
+    *,
+    dt: float = 0.4,
+    sigma: float = 0.05,
+    side: float = 14.0,
+    seed: int = 0,
+) -> dict[str, Any]:
+    """An ORCA crowd with Table I parameters walking between random goals, observed with noise.
+
+    Returns truth (tau, radius, speed: (n,)), frames (list of (time, ids, noisy positions)), and
+    min_gap (n,): each pedestrian's smallest centre distance to another minus both radii."""
+    rng = np.random.default_rng(seed)
+    truth = {k: rng.uniform(lo, hi, n) for k, (lo, hi) in TABLE_I.items()}
+    pos = _spawn(rng, truth["radius"], side)
+    crowd = Crowd(
+        pos,
+        radius=truth["radius"],
+        time_horizon=truth["tau"],
+        obstacle_time_horizon=truth["tau"],
+        max_speed=EnkfParams().max_speed,
+        neighbor_dist=EnkfParams().neighbor_dist,
+        max_neighbors=EnkfParams().max_neighbors,
+        time_step=dt,
+    )
+    goals = rng.uniform(-side / 2, side / 2, (n, 2))
+    ids = np.arange(n) * 3 + 100
+    frames = []
+    min_gap = np.full(n, np.inf)
+    for k in range(int(round(seconds / dt)) + 1):
+        p = crowd.positions
+        frames.append((k * dt, ids, p + rng.normal(0.0, sigma, p.shape)))
+        d = np.linalg.norm(p[:, None] - p[None], axis=2) + np.eye(n) * 1e9
+        min_gap = np.minimum(min_gap, (d - truth["radius"][:, None] - truth["radius"][None]).min(1))
+        arrived = np.linalg.norm(goals - p, axis=1) < 1.0
+        goals[arrived] = rng.uniform(-side / 2, side / 2, (int(arrived.sum()), 2))
+        crowd.preferred_velocities = preferred_velocities_towards(p, goals, truth["speed"], dt)
+        crowd.step()
+    return {"truth": truth, "frames": frames, "ids": ids, "min_gap": min_gap}
+
+
+def synthetic_validation(
+    n: int = 40, seconds: float = 10.0, *, sigma: float = 0.05, seeds: tuple[int, ...] = (0, 1, 2)
+) -> dict[str, float]:
+    """Median absolute relative errors of s, r and τ after `seconds` of observation, and the
+    coverage of the ensemble's 90 % interval, over crowds with the given seeds. τ is split into
+    pedestrians that came within 1 m of another's disc (interacted) and those that did not."""
+    params = EnkfParams(
+        measurement_sigma=sigma,
+        speed_min=TABLE_I["speed"][0],
+        neighbors_estimated_radius=True,  # the truth is plain ORCA: combined radius r_i + r_j
+    )
+    rel: dict[str, list[float]] = {"speed": [], "radius": [], "tau_interacting": [], "tau_alone": []}
+    covered: dict[str, list[bool]] = {"speed": [], "radius": [], "tau": []}
+    for seed in seeds:
+        world = synthetic_crowd(n, seconds, sigma=sigma, seed=seed)
+        est = EnkfEstimator(EnkfParams(**{**params.__dict__, "seed": seed}))
+        for t, ids, xy in world["frames"]:
+            est.update(t, ids, xy)
+        final = est.estimates()
+        truth = world["truth"]
+        index = {int(i): k for k, i in enumerate(world["ids"])}
+        for row, track in enumerate(final.id):
+            k = index[int(track)]
+            members = est.members(int(track))
+            values = {
+                "tau": members[:, 6],
+                "radius": members[:, 7],
+                "speed": np.hypot(members[:, 4], members[:, 5]),
+            }
+            means = {"tau": final.tau[row], "radius": final.radius[row], "speed": final.speed[row]}
+            for name in ("speed", "radius"):
+                rel[name].append(abs(means[name] - truth[name][k]) / truth[name][k])
+            key = "tau_interacting" if world["min_gap"][k] < 1.0 else "tau_alone"
+            rel[key].append(abs(means["tau"] - truth["tau"][k]) / truth["tau"][k])
+            for name, v in values.items():
+                lo, hi = np.quantile(v, [0.05, 0.95])
+                covered[name].append(bool(lo <= truth[name][k] <= hi))
+    out = {f"enkf_median_rel_error_{k}": float(np.median(v)) for k, v in rel.items() if v}
+    out.update({f"enkf_coverage90_{k}": float(np.mean(v)) for k, v in covered.items()})
+    out["enkf_coverage90_all"] = float(np.mean(sum(covered.values(), [])))
+    out["enkf_validation_pedestrians"] = float(len(rel["speed"]))
+    out["enkf_validation_interacting"] = float(len(rel["tau_interacting"]))
+    return out
+
+
+def perf_figures(repeats: int = 5) -> dict[str, float]:
+    """enkf_us_per_ped_frame: one update() of a frame of 50 pedestrians with neighbours, M = 64,
+    per pedestrian; enkf_vs_orca_limit_ratio: the time of update() ÷ the time it spent in its
+    ORCA queries (M per pedestrian plus one for the one-step prediction), timed inside the
+    estimator on the very same queries — 1.0 would be an estimator that costs nothing beyond the
+    ORCA evaluations it cannot avoid. orca_query_us: the mean time of one of those queries."""
+    world = synthetic_crowd(50, 8.0, side=12.0, seed=7)
+    params = EnkfParams(members=64)
+    per_ped: list[float] = []
+    ratios: list[float] = []
+    per_query: list[float] = []
+    for _ in range(repeats):
+        est = EnkfEstimator(params)
+        frames = world["frames"]
+        for t, ids, xy in frames[:3]:  # tracks start on their second frame
+            est.update(t, ids, xy)
+        before = est._impl.timing()
+        spent = 0.0
+        for t, ids, xy in frames[3:]:
+            t0 = time.perf_counter()
+            est.update(t, ids, xy)
+            spent += time.perf_counter() - t0
+        after = est._impl.timing()
+        inside = after[0] - before[0]
+        orca = after[1] - before[1]
+        per_ped.append(spent / (len(frames[3:]) * 50))
+        ratios.append(inside / orca)
+        per_query.append(orca / (after[2] - before[2]))
+    return {
+        "enkf_us_per_ped_frame": float(np.median(per_ped)) * 1e6,
+        "enkf_orca_query_us": float(np.median(per_query)) * 1e6,
+        "enkf_vs_orca_limit_ratio": float(np.median(ratios)),
+    }
