@@ -43,7 +43,7 @@ Bounds widened(const EnkfParams& p) {
 void clamp(State& x, const Bounds& b) {
   x[kTau] = std::clamp(x[kTau], b.tau_lo, b.tau_hi);
   x[kRadius] = std::clamp(x[kRadius], b.r_lo, b.r_hi);
-  const double s = std::hypot(x[kPrefX], x[kPrefY]);
+  const double s = std::sqrt(x[kPrefX] * x[kPrefX] + x[kPrefY] * x[kPrefY]);
   if (s < 1e-12) {
     x[kPrefX] = b.s_lo;
     x[kPrefY] = 0.0;
@@ -294,7 +294,7 @@ void EnkfEstimator::predict_and_update(Track& track, const Vec2& z, double dt) {
     x[kPy] += v.y * dt;
     State xi;
     for (int k = 0; k < 8; ++k) xi[k] = track.rng.normal();
-    x += L * xi;
+    x += L.triangularView<Eigen::Lower>() * xi;
     clamp(x, b);
   }
 

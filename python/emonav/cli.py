@@ -47,9 +47,15 @@ def _positive(text: str) -> int:
     return value
 
 
+def _print_figures(figures: dict[str, float]) -> None:
+    width = max(len(k) for k in figures)
+    for key, value in figures.items():
+        print(f"{key.ljust(width)}  {value:.4f}")
+
+
 def _cmd_bench_perf(args: argparse.Namespace) -> int:
     from emonav import io
-    from emonav.bench import perf
+    from emonav.bench import enkf, perf
 
     def progress(msg: str) -> None:
         print(msg, file=sys.stderr, flush=True)
@@ -57,12 +63,41 @@ def _cmd_bench_perf(args: argparse.Namespace) -> int:
     figures = perf.orca_figures(args.sizes, args.steps, args.repeats, progress)
     if not any(k.startswith("orca_vs_rvo2") for k in figures):
         print("note: pyrvo (RVO2) is not installed, so no ratios: pip install 'emonav[test]'")
-    width = max(len(k) for k in figures)
-    for key, value in figures.items():
-        print(f"{key.ljust(width)}  {value:.4f}")
+    figures.update(enkf.perf_figures(args.repeats))
+    progress("enkf: done")
+    _print_figures(figures)
     if args.json:
         io.write_json(args.json, {**figures, "environment": perf.environment()})
         print(f"wrote {args.json}")
+    return 0
+
+
+def _cmd_bench_enkf(args: argparse.Namespace) -> int:
+    from emonav import io
+    from emonav.bench import enkf
+
+    figures = enkf.synthetic_validation(seeds=args.seeds)
+    _print_figures(figures)
+    if args.json:
+        io.write_json(args.json, figures)
+        print(f"wrote {args.json}")
+    return 0
+
+
+def _cmd_estimate(args: argparse.Namespace) -> int:
+    from emonav import estimate
+    from emonav.datasets import load_scene
+    from emonav.enkf import EnkfParams
+
+    scene = load_scene(args.scene)
+    params = EnkfParams(members=args.members, measurement_sigma=args.sigma, seed=args.seed)
+    result = estimate.run(scene, params)
+    print(estimate.format_report(result))
+    if args.json:
+        print(f"wrote {estimate.write_json(result, args.json)}")
+    if args.plots:
+        for path in estimate.write_plots(result, args.plots):
+            print(f"wrote {path}")
     return 0
 
 
@@ -79,6 +114,19 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--no-gif", action="store_true", help="skip the animation")
     demo.set_defaults(func=_cmd_demo)
 
+    est = sub.add_parser(
+        "estimate", help="EnKF-EM + TEM over a real scene: P, α, emotion per pedestrian"
+    )
+    est.add_argument(
+        "--scene", required=True, help="eth, hotel, zara01, … or a path to a scene folder/file"
+    )
+    est.add_argument("--json", type=Path, help="write per-pedestrian results and a summary")
+    est.add_argument("--plots", type=Path, help="folder for the parameter and emotion plots")
+    est.add_argument("--members", type=_positive, default=64, help="ensemble size (default 64)")
+    est.add_argument("--sigma", type=float, default=0.05, help="tracker noise σ [m] (default 0.05)")
+    est.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    est.set_defaults(func=_cmd_estimate)
+
     bench = sub.add_parser("bench", help="benchmarks")
     bench_sub = bench.add_subparsers(dest="bench", required=True)
     perf = bench_sub.add_parser("perf", help="speed figures, side by side with RVO2")
@@ -87,6 +135,12 @@ def build_parser() -> argparse.ArgumentParser:
     perf.add_argument("--steps", type=_positive, default=100, help="steps per run")
     perf.add_argument("--repeats", type=_positive, default=5, help="interleaved repetitions")
     perf.set_defaults(func=_cmd_bench_perf)
+    validation = bench_sub.add_parser(
+        "enkf", help="EnKF-EM against synthetic truth (ORCA crowds with Table I parameters)"
+    )
+    validation.add_argument("--json", type=Path, help="also write the figures to this JSON file")
+    validation.add_argument("--seeds", type=_sizes, default=(0, 1, 2), help="crowd seeds")
+    validation.set_defaults(func=_cmd_bench_enkf)
     return parser
 
 
@@ -94,7 +148,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except ValueError as exc:  # bad input: a message, not a traceback
+    except (ValueError, FileNotFoundError) as exc:  # bad input: a message, not a traceback
         print(f"emonav: error: {exc}", file=sys.stderr)
         return 2
 

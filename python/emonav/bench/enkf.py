@@ -77,20 +77,31 @@ def synthetic_crowd(
 
 
 def synthetic_validation(
-    n: int = 40, seconds: float = 10.0, *, sigma: float = 0.05, seeds: tuple[int, ...] = (0, 1, 2)
+    n: int = 40,
+    seconds: float = 10.0,
+    *,
+    sigma: float = 0.05,
+    side: float = 25.0,
+    seeds: tuple[int, ...] = (0, 1, 2),
 ) -> dict[str, float]:
     """Median absolute relative errors of s, r and τ after `seconds` of observation, and the
-    coverage of the ensemble's 90 % interval, over crowds with the given seeds. τ is split into
-    pedestrians that came within 1 m of another's disc (interacted) and those that did not."""
+    coverage of the ensemble's 90 % interval, over crowds with the given seeds (n pedestrians in
+    a side × side square). τ is split into pedestrians that came within 1 m of another's disc
+    (interacted) and those that did not: alone, τ is unobservable."""
     params = EnkfParams(
         measurement_sigma=sigma,
         speed_min=TABLE_I["speed"][0],
         neighbors_estimated_radius=True,  # the truth is plain ORCA: combined radius r_i + r_j
     )
-    rel: dict[str, list[float]] = {"speed": [], "radius": [], "tau_interacting": [], "tau_alone": []}
+    rel: dict[str, list[float]] = {
+        "speed": [],
+        "radius": [],
+        "tau_interacting": [],
+        "tau_alone": [],
+    }
     covered: dict[str, list[bool]] = {"speed": [], "radius": [], "tau": []}
     for seed in seeds:
-        world = synthetic_crowd(n, seconds, sigma=sigma, seed=seed)
+        world = synthetic_crowd(n, seconds, sigma=sigma, side=side, seed=seed)
         est = EnkfEstimator(EnkfParams(**{**params.__dict__, "seed": seed}))
         for t, ids, xy in world["frames"]:
             est.update(t, ids, xy)

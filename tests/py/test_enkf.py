@@ -1,0 +1,124 @@
+"""The EnKF-EM estimator from Python, the estimate command on real scenes, and its benchmarks."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from emonav import cli, estimate
+from emonav.bench import enkf as enkf_bench
+from emonav.datasets import find_data_root, load_scene
+from emonav.enkf import EnkfEstimator, EnkfParams, one_step_errors
+
+
+def data_available() -> bool:
+    try:
+        find_data_root()
+    except FileNotFoundError:
+        return False
+    return True
+
+
+needs_data = pytest.mark.skipif(
+    not data_available(), reason="the ETH/UCY data folder is absent (set EMONAV_DATA)"
+)
+
+
+def straight_walk(n: int = 30, speed: float = 1.2, seed: int = 0) -> tuple[np.ndarray, ...]:
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) * 0.4
+    xy = np.stack([-8 + speed * t, np.full(n, 1.0)], 1) + rng.normal(0, 0.05, (n, 2))
+    return t, np.full(n, 4), xy
+
+
+def test_a_straight_walker_is_estimated_at_its_speed() -> None:
+    t, ids, xy = straight_walk()
+    final, enkf_err, cv_err = one_step_errors(t, ids, xy)
+    assert len(final) == 1 and final.converged[0]
+    assert final.speed[0] == pytest.approx(1.2, rel=0.05)
+    assert 0 <= final.alpha[0] <= 1
+    assert len(enkf_err) == len(cv_err) == 30 - 2  # from the third frame on
+    assert enkf_err.mean() < cv_err.mean(), "filtering beats differencing noisy positions"
+
+
+def test_estimates_are_deterministic_and_respect_bounds() -> None:
+    world = enkf_bench.synthetic_crowd(12, 4.0, side=8.0, seed=5)
+    runs = []
+    for _ in range(2):
+        est = EnkfEstimator(EnkfParams(seed=9, members=16))
+        for t, ids, xy in world["frames"]:
+            est.update(t, ids, xy)
+        runs.append(est.estimates())
+    np.testing.assert_array_equal(runs[0].P, runs[1].P)
+    b = est.bounds
+    for i in runs[0].id:
+        m = est.members(int(i))
+        assert (m[:, 6] >= b["tau"][0]).all() and (m[:, 6] <= b["tau"][1]).all()
+        assert (m[:, 7] >= b["radius"][0]).all() and (m[:, 7] <= b["radius"][1]).all()
+    assert runs[0].covariance.shape == (12, 3, 3)
+
+
+def test_bad_frames_raise_naming_the_problem() -> None:
+    est = EnkfEstimator()
+    est.update(0.0, [1, 2], [[0, 0], [1, 1]])
+    with pytest.raises(ValueError, match=r"pedestrian 2 at time 0.4 has a non-finite position"):
+        est.update(0.4, [1, 2], [[0.4, 0], [np.nan, 1]])
+    with pytest.raises(ValueError, match="pedestrian 1 appears twice in the frame at time 0.4"):
+        est.update(0.4, [1, 1], [[0.4, 0], [1, 1]])
+    with pytest.raises(ValueError, match=r"positions must have shape \(2, 2\), got \(3, 2\)"):
+        est.update(0.4, [1, 2], np.zeros((3, 2)))
+    with pytest.raises(ValueError, match="ids must be integers"):
+        est.update(0.4, [1.5, 2], np.zeros((2, 2)))
+    with pytest.raises(ValueError, match="members must be >= 2, got 1"):
+        EnkfParams(members=1)
+    with pytest.raises(ValueError, match=r"measurement_sigma must be finite and >= 0, got -1"):
+        EnkfParams(measurement_sigma=-1)
+
+
+@needs_data
+@pytest.mark.parametrize("name", ["eth", "hotel"])
+def test_one_step_prediction_beats_constant_velocity_on_eth_and_hotel(name: str) -> None:
+    r = estimate.run(load_scene(name))
+    s = estimate.summary(r)
+    assert s["pedestrians"] >= 359
+    assert s["one_step"]["enkf_over_cv"] < 0.95, s["one_step"]
+    P = r.estimates.P  # noqa: N806
+    assert np.isfinite(P).all() and (r.estimates.alpha >= 0).all()
+
+
+@needs_data
+def test_estimate_command_writes_json_and_plots(tmp_path: Path) -> None:
+    code = cli.main(
+        [
+            "estimate",
+            "--scene",
+            "zara01",
+            "--json",
+            str(tmp_path / "e.json"),
+            "--plots",
+            str(tmp_path),
+        ]
+    )
+    assert code == 0
+    out = json.loads((tmp_path / "e.json").read_text())
+    assert out["scene"] == "zara01"
+    assert len(out["pedestrians"]) == 148
+    first = out["pedestrians"][0]
+    assert set(first) >= {"id", "tau", "radius", "speed", "alpha", "E", "label", "converged"}
+    assert first["label"] in ("happy", "angry", "sad", "neutral")
+    assert set(out["summary"]["P"]) == {"tau", "radius", "speed"}
+    assert (tmp_path / "estimate_zara01_emotions.png").stat().st_size > 0
+
+
+def test_estimate_of_an_unknown_scene_is_a_clear_error(capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(["estimate", "--scene", "no-such-scene"]) == 2
+    assert "no-such-scene" in capsys.readouterr().err
+
+
+def test_perf_figures_are_named_and_positive() -> None:
+    figures = enkf_bench.perf_figures(repeats=1)
+    assert figures["enkf_us_per_ped_frame"] > 0
+    assert figures["enkf_vs_orca_limit_ratio"] >= 1.0  # the ORCA queries are part of the update
