@@ -66,7 +66,7 @@ def test_bad_frames_raise_naming_the_problem() -> None:
     est.update(0.0, [1, 2], [[0, 0], [1, 1]])
     with pytest.raises(ValueError, match=r"pedestrian 2 at time 0.4 has a non-finite position"):
         est.update(0.4, [1, 2], [[0.4, 0], [np.nan, 1]])
-    with pytest.raises(ValueError, match="pedestrian 1 appears twice in the frame at time 0.4"):
+    with pytest.raises(ValueError, match=r"pedestrian 1 appears twice in the frame at time 0\.4"):
         est.update(0.4, [1, 1], [[0.4, 0], [1, 1]])
     with pytest.raises(ValueError, match=r"positions must have shape \(2, 2\), got \(3, 2\)"):
         est.update(0.4, [1, 2], np.zeros((3, 2)))
@@ -85,8 +85,7 @@ def test_one_step_prediction_beats_constant_velocity_on_eth_and_hotel(name: str)
     s = estimate.summary(r)
     assert s["pedestrians"] >= 359
     assert s["one_step"]["enkf_over_cv"] < 0.95, s["one_step"]
-    P = r.estimates.P  # noqa: N806
-    assert np.isfinite(P).all() and (r.estimates.alpha >= 0).all()
+    assert np.isfinite(r.estimates.P).all() and (r.estimates.alpha >= 0).all()
 
 
 @needs_data

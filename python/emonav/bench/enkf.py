@@ -64,7 +64,7 @@ def synthetic_crowd(
     ids = np.arange(n) * 3 + 100
     frames = []
     min_gap = np.full(n, np.inf)
-    for k in range(int(round(seconds / dt)) + 1):
+    for k in range(round(seconds / dt) + 1):
         p = crowd.positions
         frames.append((k * dt, ids, p + rng.normal(0.0, sigma, p.shape)))
         d = np.linalg.norm(p[:, None] - p[None], axis=2) + np.eye(n) * 1e9
@@ -126,7 +126,7 @@ def synthetic_validation(
                 covered[name].append(bool(lo <= truth[name][k] <= hi))
     out = {f"enkf_median_rel_error_{k}": float(np.median(v)) for k, v in rel.items() if v}
     out.update({f"enkf_coverage90_{k}": float(np.mean(v)) for k, v in covered.items()})
-    out["enkf_coverage90_all"] = float(np.mean(sum(covered.values(), [])))
+    out["enkf_coverage90_all"] = float(np.mean([c for v in covered.values() for c in v]))
     out["enkf_validation_pedestrians"] = float(len(rel["speed"]))
     out["enkf_validation_interacting"] = float(len(rel["tau_interacting"]))
     return out
