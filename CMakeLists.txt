@@ -35,6 +35,10 @@ add_library(emonav STATIC
   cpp/src/kdtree.cpp
   cpp/src/obstacles.cpp
   cpp/src/orca.cpp
+  cpp/src/planner.cpp
+  cpp/src/proxemics.cpp
+  cpp/src/replay.cpp
+  cpp/src/robot.cpp
 )
 add_library(emonav::emonav ALIAS emonav)
 target_include_directories(emonav PUBLIC
@@ -58,6 +62,7 @@ if(EMONAV_BUILD_PYTHON)
     bindings/bind_enkf.cpp
     bindings/bind_obstacles.cpp
     bindings/bind_orca.cpp
+    bindings/bind_replay.cpp
   )
   target_link_libraries(_core PRIVATE emonav)
   target_compile_options(_core PRIVATE ${EMONAV_WARNINGS})
@@ -82,6 +87,7 @@ if(BUILD_TESTING AND NOT SKBUILD)
     tests/cpp/test_kdtree.cpp
     tests/cpp/test_obstacles.cpp
     tests/cpp/test_orca.cpp
+    tests/cpp/test_replay.cpp
   )
   target_link_libraries(emonav_tests PRIVATE emonav GTest::gtest GTest::gtest_main)
   target_compile_options(emonav_tests PRIVATE ${EMONAV_WARNINGS})

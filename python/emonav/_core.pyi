@@ -18,7 +18,10 @@ __all__: list[str] = [
     "EnkfParams",
     "ObstacleMap",
     "OrcaResult",
+    "PedestrianTracks",
     "orca_velocity",
+    "planner_names",
+    "run_episodes",
 ]
 
 class ObstacleMap:
@@ -262,6 +265,29 @@ class EnkfEstimator:
         positions: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
     ) -> None: ...
 
+class PedestrianTracks:
+    """
+    Recorded tracks (see replay.hpp).
+    """
+    def __init__(
+        self,
+        t: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+        ids: typing.Annotated[numpy.typing.ArrayLike, numpy.int64],
+        xy: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+    ) -> None: ...
+    def at(
+        self, time: typing.SupportsFloat | typing.SupportsIndex
+    ) -> tuple[numpy.typing.NDArray[numpy.int64], numpy.typing.NDArray[numpy.float64]]:
+        """
+        (ids (n,), positions (n, 2)) of the pedestrians present at `time`.
+        """
+    @property
+    def end_time(self) -> float: ...
+    @property
+    def size(self) -> int: ...
+    @property
+    def start_time(self) -> float: ...
+
 def _time_orca_queries(
     positions: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
     velocities: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
@@ -279,5 +305,22 @@ def orca_velocity(
     obstacles: ObstacleMap | None,
     time_step: typing.SupportsFloat | typing.SupportsIndex,
 ) -> OrcaResult: ...
+def planner_names() -> list[str]: ...
+def run_episodes(
+    tracks: PedestrianTracks,
+    obstacles: ObstacleMap | None,
+    labels: collections.abc.Mapping[typing.SupportsInt | typing.SupportsIndex, str],
+    episodes: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+    planner: str,
+    dt: typing.SupportsFloat | typing.SupportsIndex,
+    goal_tolerance: typing.SupportsFloat | typing.SupportsIndex,
+    pedestrian_radius: typing.SupportsFloat | typing.SupportsIndex,
+    robot_radius: typing.SupportsFloat | typing.SupportsIndex,
+    max_speed: typing.SupportsFloat | typing.SupportsIndex,
+    max_accel: typing.SupportsFloat | typing.SupportsIndex,
+) -> list[tuple[dict[str, typing.Any], numpy.ndarray]]:
+    """
+    Runs the episodes with one planner in C++; returns [(metrics dict, (T, 3) [t, x, y])].
+    """
 
 __version__: str = "0.1.0"

@@ -55,7 +55,7 @@ def _print_figures(figures: dict[str, float]) -> None:
 
 def _cmd_bench_perf(args: argparse.Namespace) -> int:
     from emonav import io
-    from emonav.bench import enkf, perf
+    from emonav.bench import enkf, nav, perf
 
     def progress(msg: str) -> None:
         print(msg, file=sys.stderr, flush=True)
@@ -65,6 +65,8 @@ def _cmd_bench_perf(args: argparse.Namespace) -> int:
         print("note: pyrvo (RVO2) is not installed, so no ratios: pip install 'emonav[test]'")
     figures.update(enkf.perf_figures(args.repeats))
     progress("enkf: done")
+    figures["replay_steps_per_s"] = nav.replay_steps_per_s(args.repeats)
+    progress("replay: done")
     _print_figures(figures)
     if args.json:
         io.write_json(args.json, {**figures, "environment": perf.environment()})
@@ -81,6 +83,46 @@ def _cmd_bench_enkf(args: argparse.Namespace) -> int:
     if args.json:
         io.write_json(args.json, figures)
         print(f"wrote {args.json}")
+    return 0
+
+
+def _names(text: str) -> list[str]:
+    names = [s.strip() for s in text.split(",") if s.strip()]
+    if not names:
+        raise argparse.ArgumentTypeError(f"expected names like straight,orca, got {text!r}")
+    return names
+
+
+def _cmd_bench_nav(args: argparse.Namespace) -> int:
+    from emonav import io, replay
+    from emonav.bench import nav
+    from emonav.datasets import load_scene
+
+    known = replay.planner_names()
+    unknown = [p for p in args.planners if p not in known]
+    if unknown:
+        raise ValueError(f"unknown planner {unknown[0]!r}: known planners are {', '.join(known)}")
+    scene = load_scene(args.scene)
+    if args.episodes_file and Path(args.episodes_file).exists():
+        name, episodes = replay.load_episodes(args.episodes_file)
+        if name != scene.name:
+            raise ValueError(f"{args.episodes_file} holds episodes of {name!r}, not {scene.name!r}")
+        print(f"loaded {len(episodes)} episodes from {args.episodes_file}")
+    else:
+        episodes = replay.generate_episodes(scene, args.episodes, seed=args.seed)
+        if args.episodes_file:
+            replay.save_episodes(args.episodes_file, scene, args.seed, episodes)
+            print(f"wrote {len(episodes)} episodes to {args.episodes_file}")
+    labels = nav.evaluation_labels(scene)
+    report, results = nav.run(scene, episodes, args.planners, baseline=args.baseline, labels=labels)
+    print(nav.format_table(report))
+    if args.json:
+        print(f"wrote {io.write_json(args.json, report)}")
+    if args.plots:
+        written = nav.write_plots(
+            scene, episodes, results, report, args.plots, labels, gif=not args.no_gif
+        )
+        print(f"wrote {len(written)} plots to {args.plots}")
     return 0
 
 
@@ -135,6 +177,23 @@ def build_parser() -> argparse.ArgumentParser:
     perf.add_argument("--steps", type=_positive, default=100, help="steps per run")
     perf.add_argument("--repeats", type=_positive, default=5, help="interleaved repetitions")
     perf.set_defaults(func=_cmd_bench_perf)
+    bnav = bench_sub.add_parser(
+        "nav", help="planners on the same robot episodes of a real scene (replay benchmark)"
+    )
+    bnav.add_argument("--scene", required=True, help="eth, hotel, zara01, … or a path")
+    bnav.add_argument(
+        "--planners", type=_names, default=["straight", "orca"], help="comma-separated names"
+    )
+    bnav.add_argument("--baseline", help="planner the others are paired against (default: first)")
+    bnav.add_argument("--episodes", type=_positive, default=50, help="episodes (default 50)")
+    bnav.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    bnav.add_argument(
+        "--episodes-file", type=Path, help="load episodes from this JSON, or save them to it"
+    )
+    bnav.add_argument("--json", type=Path, help="write the report")
+    bnav.add_argument("--plots", type=Path, help="folder for paths, summary charts and a GIF")
+    bnav.add_argument("--no-gif", action="store_true", help="skip the animation")
+    bnav.set_defaults(func=_cmd_bench_nav)
     validation = bench_sub.add_parser(
         "enkf", help="EnKF-EM against synthetic truth (ORCA crowds with Table I parameters)"
     )

@@ -1,0 +1,121 @@
+// Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <pybind11/typing.h>
+
+#include "arrays.hpp"
+#include "emonav/planner.hpp"
+#include "emonav/replay.hpp"
+
+namespace emonav::bindings {
+
+namespace {
+
+py::typing::Dict<py::str, py::object> metrics_dict(const EpisodeMetrics& m) {
+  py::typing::Dict<py::str, py::object> d;
+  d["success"] = m.success;
+  d["time_s"] = m.time_s;
+  d["path_m"] = m.path_m;
+  d["collisions_moving"] = m.collisions_moving;
+  d["collisions_standing"] = m.collisions_standing;
+  d["comfort_intrusions"] = m.comfort_intrusions;
+  d["comfort_time_s"] = m.comfort_time_s;
+  d["reachability_intrusions"] = m.reachability_intrusions;
+  d["reachability_time_s"] = m.reachability_time_s;
+  d["min_distance_m"] = m.min_distance_m;
+  d["mean_accel"] = m.mean_accel;
+  d["max_accel"] = m.max_accel;
+  d["mean_jerk"] = m.mean_jerk;
+  d["max_jerk"] = m.max_jerk;
+  d["braked"] = m.braked;
+  return d;
+}
+
+}  // namespace
+
+void bind_replay(py::module_& m) {
+  py::class_<PedestrianTracks>(m, "PedestrianTracks", "Recorded tracks (see replay.hpp).")
+      .def(py::init([](const DoubleArray& t,
+                       const py::array_t<long, py::array::c_style | py::array::forcecast>& ids,
+                       const DoubleArray& xy) {
+             EMONAV_CHECK(t.ndim() == 1, "t must have shape (R,), got " << shape_of(t));
+             const py::ssize_t n = t.shape(0);
+             EMONAV_CHECK(ids.ndim() == 1 && ids.shape(0) == n,
+                          "ids must have shape (" << n << ",), got " << shape_of(ids));
+             const auto pts = points(xy, "xy", n);
+             return PedestrianTracks(std::vector<double>(t.data(), t.data() + n),
+                                     std::vector<long>(ids.data(), ids.data() + n), pts);
+           }),
+           py::arg("t"), py::arg("ids"), py::arg("xy"))
+      .def_property_readonly("start_time", &PedestrianTracks::start_time)
+      .def_property_readonly("end_time", &PedestrianTracks::end_time)
+      .def_property_readonly("size", &PedestrianTracks::size)
+      .def(
+          "at",
+          [](const PedestrianTracks& tr, double time) {
+            std::vector<long> ids;
+            std::vector<Vec2> pos;
+            tr.at(time, ids, pos);
+            return py::make_tuple(
+                py::array_t<long>(static_cast<py::ssize_t>(ids.size()), ids.data()),
+                to_array(pos.size(), [&](std::size_t i) { return pos[i]; }));
+          },
+          py::arg("time"), "(ids (n,), positions (n, 2)) of the pedestrians present at `time`.");
+
+  m.def("planner_names", &planner_names);
+
+  m.def(
+      "run_episodes",
+      [](const PedestrianTracks& tracks, const py::typing::Optional<ObstacleMap>& obstacles,
+         const std::map<long, std::string>& labels, const DoubleArray& episodes,
+         const std::string& planner_name, double dt, double goal_tolerance,
+         double pedestrian_radius, double robot_radius, double max_speed, double max_accel) {
+        EMONAV_CHECK(episodes.ndim() == 2 && episodes.shape(1) == 6,
+                     "episodes must have shape (E, 6) [start x, start y, goal x, goal y, "
+                     "start_time, timeout], got "
+                         << shape_of(episodes));
+        std::map<long, Emotion> emotions;
+        for (const auto& [id, name] : labels) emotions[id] = emotion_from_string(name);
+        ReplayParams params;
+        params.dt = dt;
+        params.goal_tolerance = goal_tolerance;
+        params.pedestrian_radius = pedestrian_radius;
+        params.robot.radius = robot_radius;
+        params.robot.max_speed = max_speed;
+        params.robot.max_accel = max_accel;
+        validate(params);
+        BaselineParams baseline;
+        baseline.pedestrian_radius = pedestrian_radius;
+        auto planner = make_planner(planner_name, baseline);
+        const ObstacleMap map = obstacles.is_none() ? ObstacleMap{} : obstacles.cast<ObstacleMap>();
+        auto e = episodes.unchecked<2>();
+        std::vector<EpisodeResult> results;
+        {
+          py::gil_scoped_release release;
+          for (py::ssize_t k = 0; k < episodes.shape(0); ++k)
+            results.push_back(run_episode(
+                tracks, map, emotions, {{e(k, 0), e(k, 1)}, {e(k, 2), e(k, 3)}, e(k, 4), e(k, 5)},
+                *planner, params));
+        }
+        py::typing::List<py::typing::Tuple<py::typing::Dict<py::str, py::object>, py::array>> out;
+        for (const EpisodeResult& r : results) {
+          py::array_t<double> traj({static_cast<py::ssize_t>(r.times.size()), py::ssize_t{3}});
+          auto w = traj.mutable_unchecked<2>();
+          for (std::size_t i = 0; i < r.times.size(); ++i) {
+            const auto row = static_cast<py::ssize_t>(i);
+            w(row, 0) = r.times[i];
+            w(row, 1) = r.positions[i].x;
+            w(row, 2) = r.positions[i].y;
+          }
+          out.append(py::make_tuple(metrics_dict(r.metrics), traj));
+        }
+        return out;
+      },
+      py::arg("tracks"), py::arg("obstacles"), py::arg("labels"), py::arg("episodes"),
+      py::arg("planner"), py::arg("dt"), py::arg("goal_tolerance"), py::arg("pedestrian_radius"),
+      py::arg("robot_radius"), py::arg("max_speed"), py::arg("max_accel"),
+      "Runs the episodes with one planner in C++; returns [(metrics dict, (T, 3) [t, x, y])].");
+}
+
+}  // namespace emonav::bindings

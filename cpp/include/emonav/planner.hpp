@@ -1,0 +1,66 @@
+// Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
+#pragma once
+/// @file
+/// The planner interface of the replay benchmark (and later of the Navigator), a registry by
+/// name, and the two baselines: `straight` and `orca`.
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "emonav/obstacles.hpp"
+#include "emonav/proxemics.hpp"
+#include "emonav/robot.hpp"
+
+namespace emonav {
+
+/// What a planner sees in one control cycle: only the past and the present.
+struct PlannerInput {
+  double time = 0;                          ///< [s]
+  double dt = 0.1;                          ///< control period [s]
+  RobotState robot;                         ///< current state
+  HolonomicLimits limits;                   ///< the robot's limits
+  Vec2 goal;                                ///< [m]
+  std::vector<long> pedestrian_ids;         ///< pedestrians visible now
+  std::vector<Vec2> pedestrian_positions;   ///< [m]
+  std::vector<Vec2> pedestrian_velocities;  ///< observed over the last control period [m/s]
+  const ObstacleMap* obstacles = nullptr;   ///< static map, may be null
+};
+
+/// A planner's answer.
+struct PlannerOutput {
+  Vec2 velocity;         ///< commanded velocity [m/s]
+  bool braking = false;  ///< the planner chose to stop for safety
+};
+
+class Planner {
+ public:
+  virtual ~Planner() = default;
+  /// Forgets per-episode state.
+  virtual void reset() {}
+  virtual PlannerOutput plan(const PlannerInput& input) = 0;
+  virtual std::string name() const = 0;
+};
+
+/// Parameters shared by the baseline planners.
+struct BaselineParams {
+  double pedestrian_radius = 0.25;  ///< body radius assumed for pedestrians [m], > 0
+  double brake_horizon = 1.5;  ///< straight: brake when contact is predicted within this [s], > 0
+  double time_horizon = 2.0;   ///< orca: τ against pedestrians [s], > 0
+  double obstacle_time_horizon = 1.0;  ///< orca: τ against obstacles [s], > 0
+  double neighbor_dist = 6.0;          ///< orca: [m], > 0
+  int max_neighbors = 10;              ///< orca: ≥ 1
+};
+
+void validate(const BaselineParams& params);
+
+/// Names known to make_planner().
+std::vector<std::string> planner_names();
+/// A new planner by name ("straight", "orca"); throws invalid_argument listing the known names.
+std::unique_ptr<Planner> make_planner(const std::string& name, const BaselineParams& params = {});
+/// Adds a planner to the registry (the GVO planners register here).
+void register_planner(const std::string& name,
+                      std::function<std::unique_ptr<Planner>(const BaselineParams&)> factory);
+
+}  // namespace emonav

@@ -1,0 +1,95 @@
+// Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
+#pragma once
+/// @file
+/// The replay benchmark (the IROS paper's Table IV, on real crowds): pedestrians follow their
+/// recorded tracks (linear interpolation between annotations) and do not react to the robot; the
+/// robot follows its dynamics under a planner that sees only the past and present; every metric is
+/// computed as the episode runs.
+
+#include <map>
+#include <vector>
+
+#include "emonav/obstacles.hpp"
+#include "emonav/planner.hpp"
+#include "emonav/proxemics.hpp"
+#include "emonav/robot.hpp"
+
+namespace emonav {
+
+/// Recorded tracks, interpolated linearly between annotations.
+class PedestrianTracks {
+ public:
+  /// Rows (t[i], id[i], xy[i]) sorted by time; each id's times strictly increasing. Throws
+  /// invalid_argument naming the row on unsorted, duplicate or non-finite input.
+  PedestrianTracks(const std::vector<double>& t, const std::vector<long>& id,
+                   const std::vector<Vec2>& xy);
+
+  /// Pedestrians present at `time` (between their first and last annotation), with positions.
+  void at(double time, std::vector<long>& ids, std::vector<Vec2>& positions) const;
+  /// Position of pedestrian `id` at `time`; false when it is not present then.
+  bool position(long id, double time, Vec2& out) const;
+
+  double start_time() const { return start_; }
+  double end_time() const { return end_; }
+  std::size_t size() const { return tracks_.size(); }
+
+ private:
+  struct Track {
+    long id;
+    std::vector<double> t;
+    std::vector<Vec2> xy;
+  };
+  static Vec2 interpolate(const Track& tr, double time);
+  std::vector<Track> tracks_;  // sorted by id
+  double start_ = 0, end_ = 0;
+};
+
+/// One robot task.
+struct Episode {
+  Vec2 start;         ///< [m]
+  Vec2 goal;          ///< [m]
+  double start_time;  ///< scene time at which the robot sets off [s]
+  double timeout;     ///< the episode fails if the goal is not reached within this [s], > 0
+};
+
+struct ReplayParams {
+  double dt = 0.1;                  ///< control period [s], > 0
+  double goal_tolerance = 0.5;      ///< success within this distance of the goal [m], > 0
+  double pedestrian_radius = 0.25;  ///< pedestrian body radius for collisions [m], > 0
+  double moving_speed = 0.05;       ///< a collision counts as the robot's above this speed [m/s]
+  HolonomicLimits robot;            ///< the robot
+};
+
+void validate(const ReplayParams& params);
+
+/// Metrics of one episode (DESIGN.md "Replay benchmark"). Distances are from a pedestrian's
+/// centre to the nearest point of the robot's body; comfort and reachability distances come from
+/// each pedestrian's evaluation label.
+struct EpisodeMetrics {
+  bool success = false;
+  double time_s = 0;                ///< time to goal, or the time spent when it failed [s]
+  double path_m = 0;                ///< path length [m]
+  int collisions_moving = 0;        ///< contact events while the robot moved
+  int collisions_standing = 0;      ///< contact events with the robot standing (walked into it)
+  int comfort_intrusions = 0;       ///< events of entering a comfort disc
+  double comfort_time_s = 0;        ///< time inside comfort discs (summed over pedestrians) [s]
+  int reachability_intrusions = 0;  ///< events of entering a reachability disc
+  double reachability_time_s = 0;   ///< [s]
+  double min_distance_m = 1e9;      ///< smallest pedestrian-centre-to-robot-body distance [m]
+  double mean_accel = 0, max_accel = 0;  ///< [m/s²]
+  double mean_jerk = 0, max_jerk = 0;    ///< [m/s³]
+  bool braked = false;                   ///< the planner braked at least once
+};
+
+struct EpisodeResult {
+  EpisodeMetrics metrics;
+  std::vector<double> times;    ///< robot trajectory: times [s]
+  std::vector<Vec2> positions;  ///< and positions [m]
+};
+
+/// Runs one episode. `labels` maps pedestrian ids to their evaluation emotion (others: neutral).
+EpisodeResult run_episode(const PedestrianTracks& tracks, const ObstacleMap& obstacles,
+                          const std::map<long, Emotion>& labels, const Episode& episode,
+                          Planner& planner, const ReplayParams& params = {});
+
+}  // namespace emonav

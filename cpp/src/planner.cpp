@@ -1,0 +1,144 @@
+// Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
+#include "emonav/planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <sstream>
+
+#include "emonav/error.hpp"
+#include "emonav/orca.hpp"
+
+namespace emonav {
+
+namespace {
+
+// Towards the goal at top speed, slowing so as not to overshoot within one period.
+Vec2 towards_goal(const PlannerInput& in) {
+  const Vec2 d = in.goal - in.robot.position;
+  const double n = norm(d);
+  if (n < 1e-9) return {};
+  return d * (std::min(in.limits.max_speed, n / in.dt) / n);
+}
+
+// Earliest time t ≥ 0 at which two discs at relative position p, relative velocity v come within
+// `r` of each other; 0 when already in contact, +inf when never.
+double time_to_contact(const Vec2& p, const Vec2& v, double r) {
+  const double c = abs_sq(p) - r * r;
+  if (c <= 0) return 0.0;
+  const double a = abs_sq(v);
+  const double b = dot(p, v);
+  if (a < 1e-12 || b >= 0) return INFINITY;
+  const double disc = b * b - a * c;
+  if (disc < 0) return INFINITY;
+  return (-b - std::sqrt(disc)) / a;
+}
+
+class StraightPlanner final : public Planner {
+ public:
+  explicit StraightPlanner(const BaselineParams& p) : p_(p) {}
+  std::string name() const override { return "straight"; }
+  PlannerOutput plan(const PlannerInput& in) override {
+    const Vec2 v = towards_goal(in);
+    const double r = in.limits.radius + p_.pedestrian_radius;
+    for (std::size_t i = 0; i < in.pedestrian_positions.size(); ++i) {
+      const Vec2 rel_p = in.pedestrian_positions[i] - in.robot.position;
+      const Vec2 rel_v = in.pedestrian_velocities[i] - v;
+      if (time_to_contact(rel_p, rel_v, r) < p_.brake_horizon) return {{0.0, 0.0}, true};
+    }
+    return {v, false};
+  }
+
+ private:
+  BaselineParams p_;
+};
+
+class OrcaPlanner final : public Planner {
+ public:
+  explicit OrcaPlanner(const BaselineParams& p) : p_(p) {}
+  std::string name() const override { return "orca"; }
+  PlannerOutput plan(const PlannerInput& in) override {
+    neighbors_.clear();
+    for (std::size_t i = 0; i < in.pedestrian_positions.size(); ++i)
+      neighbors_.push_back(
+          {in.pedestrian_positions[i], in.pedestrian_velocities[i], p_.pedestrian_radius});
+    AgentParams ap;
+    ap.radius = in.limits.radius;
+    ap.time_horizon = p_.time_horizon;
+    ap.obstacle_time_horizon = p_.obstacle_time_horizon;
+    ap.max_speed = in.limits.max_speed;
+    ap.neighbor_dist = p_.neighbor_dist;
+    ap.max_neighbors = p_.max_neighbors;
+    const AgentState s{in.robot.position, in.robot.velocity, towards_goal(in)};
+    const OrcaResult r = solver_.velocity(s, ap, neighbors_, in.obstacles, in.dt);
+    return {r.velocity, false};
+  }
+
+ private:
+  BaselineParams p_;
+  OrcaSolver solver_;
+  std::vector<Neighbor> neighbors_;
+};
+
+using Factory = std::function<std::unique_ptr<Planner>(const BaselineParams&)>;
+
+std::map<std::string, Factory>& registry() {
+  static std::map<std::string, Factory> r{
+      {"straight", [](const BaselineParams& p) { return std::make_unique<StraightPlanner>(p); }},
+      {"orca", [](const BaselineParams& p) { return std::make_unique<OrcaPlanner>(p); }},
+  };
+  return r;
+}
+
+std::mutex& registry_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+}  // namespace
+
+void validate(const BaselineParams& p) {
+  EMONAV_CHECK(std::isfinite(p.pedestrian_radius) && p.pedestrian_radius > 0,
+               "pedestrian_radius must be > 0, got " << p.pedestrian_radius);
+  EMONAV_CHECK(std::isfinite(p.brake_horizon) && p.brake_horizon > 0,
+               "brake_horizon must be > 0, got " << p.brake_horizon);
+  EMONAV_CHECK(std::isfinite(p.time_horizon) && p.time_horizon > 0,
+               "time_horizon must be > 0, got " << p.time_horizon);
+  EMONAV_CHECK(std::isfinite(p.obstacle_time_horizon) && p.obstacle_time_horizon > 0,
+               "obstacle_time_horizon must be > 0, got " << p.obstacle_time_horizon);
+  EMONAV_CHECK(std::isfinite(p.neighbor_dist) && p.neighbor_dist > 0,
+               "neighbor_dist must be > 0, got " << p.neighbor_dist);
+  EMONAV_CHECK(p.max_neighbors >= 1, "max_neighbors must be >= 1, got " << p.max_neighbors);
+}
+
+std::vector<std::string> planner_names() {
+  std::lock_guard<std::mutex> lock(registry_mutex());
+  std::vector<std::string> names;
+  for (const auto& [name, f] : registry()) names.push_back(name);
+  return names;
+}
+
+std::unique_ptr<Planner> make_planner(const std::string& name, const BaselineParams& params) {
+  validate(params);
+  Factory f;
+  {
+    std::lock_guard<std::mutex> lock(registry_mutex());
+    const auto it = registry().find(name);
+    if (it != registry().end()) f = it->second;
+  }
+  if (!f) {
+    std::ostringstream known;
+    for (const std::string& n : planner_names()) known << (known.tellp() > 0 ? ", " : "") << n;
+    EMONAV_CHECK(false, "unknown planner '" << name << "': known planners are " << known.str());
+  }
+  return f(params);
+}
+
+void register_planner(const std::string& name, Factory factory) {
+  EMONAV_CHECK(!name.empty() && factory, "register_planner needs a name and a factory");
+  std::lock_guard<std::mutex> lock(registry_mutex());
+  registry()[name] = std::move(factory);
+}
+
+}  // namespace emonav

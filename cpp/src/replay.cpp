@@ -1,0 +1,188 @@
+// Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
+#include "emonav/replay.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "emonav/error.hpp"
+
+namespace emonav {
+
+namespace {
+std::ostream& operator<<(std::ostream& os, const Vec2& v) {
+  return os << '(' << v.x << ", " << v.y << ')';
+}
+}  // namespace
+
+PedestrianTracks::PedestrianTracks(const std::vector<double>& t, const std::vector<long>& id,
+                                   const std::vector<Vec2>& xy) {
+  EMONAV_CHECK(t.size() == id.size() && t.size() == xy.size(),
+               "tracks need as many times, ids and positions, got " << t.size() << ", " << id.size()
+                                                                    << ", " << xy.size());
+  std::map<long, std::size_t> index;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    EMONAV_CHECK(std::isfinite(t[i]) && is_finite(xy[i]),
+                 "track row " << i << " (id " << id[i] << ") is not finite: time " << t[i]
+                              << ", position " << xy[i]);
+    EMONAV_CHECK(i == 0 || t[i] >= t[i - 1], "track rows must be sorted by time: row "
+                                                 << i << " has " << t[i] << " after " << t[i - 1]);
+    auto [it, added] = index.emplace(id[i], tracks_.size());
+    if (added) tracks_.push_back({id[i], {}, {}});
+    Track& tr = tracks_[it->second];
+    EMONAV_CHECK(tr.t.empty() || t[i] > tr.t.back(), "pedestrian " << id[i]
+                                                                   << " appears twice at time "
+                                                                   << t[i] << " (row " << i << ")");
+    tr.t.push_back(t[i]);
+    tr.xy.push_back(xy[i]);
+  }
+  std::sort(tracks_.begin(), tracks_.end(),
+            [](const Track& a, const Track& b) { return a.id < b.id; });
+  if (!t.empty()) {
+    start_ = t.front();
+    end_ = t.back();
+  }
+}
+
+Vec2 PedestrianTracks::interpolate(const Track& tr, double time) {
+  const auto hi = std::upper_bound(tr.t.begin(), tr.t.end(), time);
+  if (hi == tr.t.end()) return tr.xy.back();
+  if (hi == tr.t.begin()) return tr.xy.front();
+  const std::size_t k = static_cast<std::size_t>(hi - tr.t.begin());
+  const double a = (time - tr.t[k - 1]) / (tr.t[k] - tr.t[k - 1]);
+  return tr.xy[k - 1] + a * (tr.xy[k] - tr.xy[k - 1]);
+}
+
+void PedestrianTracks::at(double time, std::vector<long>& ids, std::vector<Vec2>& positions) const {
+  ids.clear();
+  positions.clear();
+  for (const Track& tr : tracks_) {
+    if (time < tr.t.front() || time > tr.t.back()) continue;
+    ids.push_back(tr.id);
+    positions.push_back(interpolate(tr, time));
+  }
+}
+
+bool PedestrianTracks::position(long id, double time, Vec2& out) const {
+  const auto it = std::lower_bound(tracks_.begin(), tracks_.end(), id,
+                                   [](const Track& tr, long v) { return tr.id < v; });
+  if (it == tracks_.end() || it->id != id || time < it->t.front() || time > it->t.back())
+    return false;
+  out = interpolate(*it, time);
+  return true;
+}
+
+void validate(const ReplayParams& p) {
+  EMONAV_CHECK(std::isfinite(p.dt) && p.dt > 0, "dt must be > 0, got " << p.dt);
+  EMONAV_CHECK(std::isfinite(p.goal_tolerance) && p.goal_tolerance > 0,
+               "goal_tolerance must be > 0, got " << p.goal_tolerance);
+  EMONAV_CHECK(std::isfinite(p.pedestrian_radius) && p.pedestrian_radius > 0,
+               "pedestrian_radius must be > 0, got " << p.pedestrian_radius);
+  EMONAV_CHECK(std::isfinite(p.moving_speed) && p.moving_speed >= 0,
+               "moving_speed must be >= 0, got " << p.moving_speed);
+  validate(p.robot);
+}
+
+EpisodeResult run_episode(const PedestrianTracks& tracks, const ObstacleMap& obstacles,
+                          const std::map<long, Emotion>& labels, const Episode& ep,
+                          Planner& planner, const ReplayParams& params) {
+  validate(params);
+  EMONAV_CHECK(is_finite(ep.start) && is_finite(ep.goal) && std::isfinite(ep.start_time),
+               "episode start " << ep.start << ", goal " << ep.goal << " and start_time "
+                                << ep.start_time << " must be finite");
+  EMONAV_CHECK(std::isfinite(ep.timeout) && ep.timeout > 0,
+               "episode timeout must be > 0, got " << ep.timeout);
+  planner.reset();
+  const double dt = params.dt;
+  const double r_robot = params.robot.radius;
+  EpisodeResult out;
+  EpisodeMetrics& m = out.metrics;
+  struct Contact {
+    bool collision = false, comfort = false, reach = false;
+  };
+  std::map<long, Contact> inside;
+
+  RobotState robot{ep.start, {0.0, 0.0}};
+  PlannerInput in;
+  in.dt = dt;
+  in.limits = params.robot;
+  in.goal = ep.goal;
+  in.obstacles = obstacles.empty() ? nullptr : &obstacles;
+  std::vector<long> ids;
+  std::vector<Vec2> pos;
+  Vec2 prev_accel;
+  double accel_sum = 0, jerk_sum = 0;
+  int accel_n = 0, jerk_n = 0;
+  const int max_steps = static_cast<int>(std::ceil(ep.timeout / dt));
+  double t = ep.start_time;
+  out.times.push_back(0.0);
+  out.positions.push_back(robot.position);
+
+  for (int k = 0; k < max_steps; ++k) {
+    // What the planner sees: pedestrians now, velocities over the last period (the past only).
+    tracks.at(t, ids, pos);
+    in.time = t;
+    in.robot = robot;
+    in.pedestrian_ids = ids;
+    in.pedestrian_positions = pos;
+    in.pedestrian_velocities.assign(ids.size(), Vec2{});
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      Vec2 before;
+      if (tracks.position(ids[i], t - dt, before))
+        in.pedestrian_velocities[i] = (pos[i] - before) / dt;
+    }
+    const PlannerOutput cmd = planner.plan(in);
+    m.braked = m.braked || cmd.braking;
+    const RobotState next = step_holonomic(robot, cmd.velocity, params.robot, dt);
+    m.path_m += norm(next.position - robot.position);
+    const Vec2 accel = (next.velocity - robot.velocity) / dt;
+    accel_sum += norm(accel);
+    m.max_accel = std::max(m.max_accel, norm(accel));
+    ++accel_n;
+    if (k > 0) {
+      const double jerk = norm(accel - prev_accel) / dt;
+      jerk_sum += jerk;
+      m.max_jerk = std::max(m.max_jerk, jerk);
+      ++jerk_n;
+    }
+    prev_accel = accel;
+    robot = next;
+    t += dt;
+    out.times.push_back(t - ep.start_time);
+    out.positions.push_back(robot.position);
+
+    // Metrics on the new state.
+    tracks.at(t, ids, pos);
+    const bool moving = norm(robot.velocity) > params.moving_speed;
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      const double d = norm(pos[i] - robot.position) - r_robot;  // centre to the robot's body
+      m.min_distance_m = std::min(m.min_distance_m, d);
+      const auto lab = labels.find(ids[i]);
+      const ProxemicDistances px =
+          proxemic_distances(lab == labels.end() ? Emotion::kNeutral : lab->second);
+      Contact& c = inside[ids[i]];
+      const bool collision = d < params.pedestrian_radius;
+      if (collision && !c.collision) ++(moving ? m.collisions_moving : m.collisions_standing);
+      const bool comfort = d < px.comfort;
+      if (comfort && !c.comfort) ++m.comfort_intrusions;
+      if (comfort) m.comfort_time_s += dt;
+      const bool reach = d < px.reachability;
+      if (reach && !c.reach) ++m.reachability_intrusions;
+      if (reach) m.reachability_time_s += dt;
+      c = {collision, comfort, reach};
+    }
+    // Pedestrians that left the scene are no longer inside anything.
+    for (auto it = inside.begin(); it != inside.end();)
+      it = std::binary_search(ids.begin(), ids.end(), it->first) ? std::next(it) : inside.erase(it);
+
+    if (norm(robot.position - ep.goal) <= params.goal_tolerance) {
+      m.success = true;
+      break;
+    }
+  }
+  m.time_s = out.times.back();
+  m.mean_accel = accel_n ? accel_sum / accel_n : 0.0;
+  m.mean_jerk = jerk_n ? jerk_sum / jerk_n : 0.0;
+  return out;
+}
+
+}  // namespace emonav

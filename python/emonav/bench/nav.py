@@ -1,0 +1,315 @@
+"""`emonav bench nav`: planners on the same episodes of a real scene, measured the same way.
+
+Every planner runs the same episodes (generated from the seed, or loaded with --episodes-file);
+intrusions are judged with each pedestrian's evaluation label — estimated once per scene from the
+whole recorded track (EnKF-EM + TEM) and shared by every planner. Counts in the JSON are totals
+over the episodes; times and paths are means over the successful episodes.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.animation import FuncAnimation, PillowWriter
+from matplotlib.axes import Axes
+from tqdm import tqdm
+
+from emonav import io, plots
+from emonav.datasets import Scene
+from emonav.estimate import EMOTION_COLOURS
+from emonav.estimate import run as estimate_scene
+from emonav.replay import Episode, RobotConfig, run_planner, tracks_of
+
+PLANNER_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
+SUMMARY_KEYS = (
+    "success_rate",
+    "collisions",
+    "comfort_intrusions",
+    "reachability_intrusions",
+    "mean_time_s",
+    "mean_path_m",
+    "min_distance_m",
+)
+
+
+def evaluation_labels(scene: Scene) -> dict[int, str]:
+    """Each pedestrian's label from its whole recorded track (EnKF-EM, then TEM)."""
+    r = estimate_scene(scene)
+    return {int(i): str(lab) for i, lab in zip(r.estimates.id, r.labels, strict=True)}
+
+
+def aggregate(metrics: list[dict[str, Any]]) -> dict[str, float | int]:
+    ok = [m for m in metrics if m["success"]]
+
+    def mean_ok(key: str) -> float:
+        return float(np.mean([m[key] for m in ok])) if ok else float("nan")
+
+    return {
+        "episodes": len(metrics),
+        "success_rate": len(ok) / len(metrics),
+        "collisions": int(sum(m["collisions_moving"] for m in metrics)),
+        "collisions_standing": int(sum(m["collisions_standing"] for m in metrics)),
+        "comfort_intrusions": int(sum(m["comfort_intrusions"] for m in metrics)),
+        "comfort_time_s": float(sum(m["comfort_time_s"] for m in metrics)),
+        "reachability_intrusions": int(sum(m["reachability_intrusions"] for m in metrics)),
+        "reachability_time_s": float(sum(m["reachability_time_s"] for m in metrics)),
+        "mean_time_s": mean_ok("time_s"),
+        "mean_path_m": mean_ok("path_m"),
+        "min_distance_m": float(min(m["min_distance_m"] for m in metrics)),
+        "mean_accel": float(np.mean([m["mean_accel"] for m in metrics])),
+        "max_accel": float(max(m["max_accel"] for m in metrics)),
+        "mean_jerk": float(np.mean([m["mean_jerk"] for m in metrics])),
+        "braked_episodes": int(sum(m["braked"] for m in metrics)),
+    }
+
+
+def paired(base: list[dict[str, Any]], other: list[dict[str, Any]]) -> dict[str, float | int]:
+    """`other` against `base` on the same episodes: additional time (%) over the episodes both
+    finished, and intrusions (comfort + reachability events) avoided over all of them."""
+    both = [(b, o) for b, o in zip(base, other, strict=True) if b["success"] and o["success"]]
+    tb = sum(b["time_s"] for b, _ in both)
+    to = sum(o["time_s"] for _, o in both)
+
+    def intrusions(ms: list[dict[str, Any]]) -> int:
+        return int(sum(m["comfort_intrusions"] + m["reachability_intrusions"] for m in ms))
+
+    return {
+        "both_succeeded": len(both),
+        "additional_time_pct": 100.0 * (to - tb) / tb if tb > 0 else float("nan"),
+        "intrusions_avoided": intrusions(base) - intrusions(other),
+        "comfort_intrusions_avoided": int(
+            sum(b["comfort_intrusions"] for b in base) - sum(o["comfort_intrusions"] for o in other)
+        ),
+    }
+
+
+def run(
+    scene: Scene,
+    episodes: list[Episode],
+    planners: list[str],
+    *,
+    baseline: str | None = None,
+    robot: RobotConfig | None = None,
+    labels: dict[int, str] | None = None,
+    progress: bool = True,
+) -> tuple[dict[str, Any], dict[str, list[tuple[dict[str, Any], np.ndarray]]]]:
+    """Runs the planners; returns (the JSON report, per-planner per-episode results).
+    `labels` are the evaluation labels (default: evaluation_labels(scene))."""
+    base = baseline or planners[0]
+    if base not in planners:
+        raise ValueError(f"baseline {base!r} is not among the planners {planners}")
+    labels = labels if labels is not None else evaluation_labels(scene)
+    tracks = tracks_of(scene)
+    results: dict[str, list[tuple[dict[str, Any], np.ndarray]]] = {}
+    seconds: dict[str, float] = {}
+    bar = tqdm(
+        total=len(planners) * len(episodes),
+        desc=f"bench nav {scene.name}",
+        unit="ep",
+        disable=not progress,
+        file=sys.stderr,
+    )
+    for name in planners:
+        t0 = time.perf_counter()
+        out = []
+        for ep in episodes:  # one C++ call per episode, for the progress bar
+            out += run_planner(scene, [ep], name, labels, robot=robot, tracks=tracks)
+            bar.update(1)
+        results[name] = out
+        seconds[name] = time.perf_counter() - t0
+    bar.close()
+    report: dict[str, Any] = {
+        "scene": scene.name,
+        "episodes": len(episodes),
+        "labels": {e: sum(1 for v in labels.values() if v == e) for e in EMOTION_COLOURS},
+        "planners": {
+            name: {**aggregate([m for m, _ in res]), "run_seconds": seconds[name]}
+            for name, res in results.items()
+        },
+        "paired": {
+            name: {"baseline": base, **paired([m for m, _ in results[base]], [m for m, _ in res])}
+            for name, res in results.items()
+            if name != base
+        },
+        "per_episode": {name: [m for m, _ in res] for name, res in results.items()},
+    }
+    return report, results
+
+
+def format_table(report: dict[str, Any]) -> str:
+    keys = (
+        "success_rate",
+        "collisions",
+        "collisions_standing",
+        "comfort_intrusions",
+        "reachability_intrusions",
+        "mean_time_s",
+        "mean_path_m",
+        "min_distance_m",
+    )
+    rows = [["planner", *keys]]
+    for name, agg in report["planners"].items():
+        rows.append(
+            [name, *(f"{agg[k]:.3g}" if isinstance(agg[k], float) else str(agg[k]) for k in keys)]
+        )
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    for name, p in report["paired"].items():
+        lines.append(
+            f"{name} vs {p['baseline']}: additional time {p['additional_time_pct']:+.1f}% "
+            f"({p['both_succeeded']} episodes both finished), intrusions avoided "
+            f"{p['intrusions_avoided']} (comfort {p['comfort_intrusions_avoided']})"
+        )
+    return "\n".join(lines)
+
+
+def _background(ax: Axes, scene: Scene) -> Callable[[np.ndarray], np.ndarray]:
+    """Draws the scene's reference image (in pixels, through the homography) or, without one,
+    the obstacles and where people walk (in metres); returns the map from world points (N, 2)
+    to the axes' coordinates."""
+    image = scene.reference_image
+    if image is not None and image.exists() and scene.homography is not None:
+        ax.imshow(plt.imread(str(image)), cmap="gray")
+        ax.set_axis_off()
+        return lambda xy: scene.world_to_pixel(np.atleast_2d(xy))
+    plots.draw_obstacles(ax, scene.obstacle_map() if not scene.obstacles.is_empty else None)
+    pos = scene.positions
+    ax.plot(pos[:, 0], pos[:, 1], ",", color="0.75")
+    ax.set_aspect("equal")
+    return lambda xy: np.atleast_2d(xy)
+
+
+def write_plots(
+    scene: Scene,
+    episodes: list[Episode],
+    results: dict[str, list[tuple[dict[str, Any], np.ndarray]]],
+    report: dict[str, Any],
+    folder: Path,
+    labels: dict[int, str],
+    *,
+    gif: bool = True,
+) -> list[Path]:
+    """Per-episode paths, one summary chart per metric, and one GIF of the first episode."""
+    written: list[Path] = []
+    names = list(results)
+    for k, ep in enumerate(episodes):
+        fig, ax = plt.subplots(figsize=(6, 5))
+        view = _background(ax, scene)
+        for c, name in enumerate(names):
+            m, traj = results[name][k]
+            path = view(traj[:, 1:3])
+            ax.plot(
+                path[:, 0],
+                path[:, 1],
+                color=PLANNER_COLOURS[c % 6],
+                lw=1.5,
+                label=f"{name} ({'ok' if m['success'] else 'failed'}, {m['time_s']:.1f} s)",
+            )
+        ends = view(np.array([ep.start, ep.goal]))
+        ax.plot(*ends[0], "ko")
+        ax.plot(*ends[1], "k*", ms=12)
+        ax.set_title(f"{scene.name} episode {k}: t0 = {ep.start_time:.1f} s")
+        ax.legend(fontsize=7)
+        written.append(
+            plots.save_figure(fig, folder / f"nav_{scene.name}_episode_{k:03d}.png", dpi=80)
+        )
+    for key in SUMMARY_KEYS:
+        fig, ax = plt.subplots(figsize=(5, 3.5))
+        values = [report["planners"][n][key] for n in names]
+        ax.bar(names, values, color=[PLANNER_COLOURS[i % 6] for i in range(len(names))])
+        ax.set_title(f"{scene.name}: {key} ({len(episodes)} episodes)")
+        fig.tight_layout()
+        written.append(plots.save_figure(fig, folder / f"nav_{scene.name}_{key}.png"))
+    if gif and episodes:
+        written.append(
+            _animate(
+                scene,
+                episodes[0],
+                {n: results[n][0][1] for n in names},
+                labels,
+                folder / f"nav_{scene.name}_episode_000.gif",
+            )
+        )
+    return written
+
+
+def _animate(
+    scene: Scene, ep: Episode, trajs: dict[str, np.ndarray], labels: dict[int, str], path: Path
+) -> Path:
+    fig, ax = plt.subplots(figsize=(6, 5))
+    view = _background(ax, scene)
+    ax.plot(*view(np.array(ep.goal))[0], "k*", ms=12)
+    tracks = tracks_of(scene)
+    peds = ax.scatter([], [], s=30)
+    robots = {
+        n: ax.plot([], [], "o-", color=PLANNER_COLOURS[i % 6], ms=3, lw=1, label=n)[0]
+        for i, n in enumerate(trajs)
+    }
+    ax.legend(fontsize=7, loc="upper right")
+    stamp = ax.set_title("")
+    n_frames = max(len(t) for t in trajs.values())
+    every = max(1, n_frames // 120)
+
+    def update(frame: int) -> list[Any]:
+        k = min(frame * every, n_frames - 1)
+        t = ep.start_time + k * 0.1
+        ids, xy = tracks.at(t)
+        if len(xy):
+            peds.set_offsets(view(xy))
+            peds.set_color([EMOTION_COLOURS[labels.get(int(i), "neutral")] for i in ids])
+        for n, traj in trajs.items():
+            j = min(k, len(traj) - 1)
+            path = view(traj[: j + 1, 1:3])
+            robots[n].set_data(path[:, 0], path[:, 1])
+        stamp.set_text(f"{scene.name}: t = {k * 0.1:.1f} s")
+        return [peds, stamp, *robots.values()]
+
+    anim = FuncAnimation(fig, update, frames=n_frames // every + 1, blit=False)
+    try:
+        return io.write_with(path, lambda tmp: anim.save(tmp, writer=PillowWriter(fps=10), dpi=70))
+    finally:
+        plt.close(fig)
+
+
+def replay_steps_per_s(repeats: int = 5) -> float:
+    """Replay speed: control steps per second of one episode with the `straight` planner among
+    20 pedestrians crossing the robot's way (1000 steps of 0.1 s), the median over repeats."""
+    from emonav import _core
+
+    rng = np.random.default_rng(3)
+    times = np.arange(0.0, 120.0, 0.4)
+    rows = []
+    for pid in range(20):
+        y0, speed = rng.uniform(-8, 8), rng.uniform(0.8, 1.5) * rng.choice([-1, 1])
+        x = rng.uniform(-10, 10) + speed * times
+        rows += [(t, pid, xi, y0 + 0.1 * np.sin(t)) for t, xi in zip(times, x, strict=True)]
+    rows.sort(key=lambda r: (r[0], r[1]))
+    arr = np.array(rows)
+    tracks = _core.PedestrianTracks(arr[:, 0], arr[:, 1].astype(np.int64), arr[:, 2:4])
+    episode = np.array([[-20.0, 0.0, 500.0, 0.0, 5.0, 100.0]])  # never reached: 1000 steps
+    cfg = RobotConfig()
+    rates = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        ((_, traj),) = _core.run_episodes(
+            tracks,
+            None,
+            {},
+            episode,
+            "straight",
+            cfg.dt,
+            cfg.goal_tolerance,
+            cfg.pedestrian_radius,
+            cfg.radius,
+            cfg.max_speed,
+            cfg.max_accel,
+        )
+        rates.append((len(traj) - 1) / (time.perf_counter() - t0))
+    return float(np.median(rates))

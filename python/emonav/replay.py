@@ -1,0 +1,168 @@
+"""The replay benchmark's Python side (C++ `replay.hpp`, `planner.hpp`): robot episodes on a
+real scene — generated deterministically, saved and reloaded as JSON so that every planner runs
+the same ones — and running them with a planner from the registry, in C++.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from emonav import _core, io
+from emonav._validate import FloatArray
+from emonav.datasets import Scene
+
+
+@dataclass(frozen=True)
+class Episode:
+    """One robot task: start and goal [m], the scene time it sets off [s], and its time limit."""
+
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    start_time: float
+    timeout: float
+
+    @property
+    def distance(self) -> float:
+        return float(np.hypot(self.goal[0] - self.start[0], self.goal[1] - self.start[1]))
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """The robot and the replay: Pepper-like holonomic disc, 0.1 s control period."""
+
+    radius: float = 0.3  #: [m]
+    max_speed: float = 0.83  #: [m/s], the IROS paper's Pepper
+    max_accel: float = 1.0  #: [m/s²]
+    dt: float = 0.1  #: control period [s]
+    goal_tolerance: float = 0.5  #: success within this of the goal [m]
+    pedestrian_radius: float = 0.25  #: body radius of pedestrians, for collisions [m]
+
+
+def generate_episodes(
+    scene: Scene, n: int, *, seed: int = 0, robot: RobotConfig | None = None
+) -> list[Episode]:
+    """`n` episodes, deterministic in (scene, n, seed): start and goal on opposite sides of the
+    walkable area (the central 90 % of all recorded positions) on a line through the crowd, both
+    clear of obstacles by 0.6 m and the start clear of pedestrians by 1.5 m when the robot sets
+    off; start times drawn among frames with at least the median number of people present;
+    timeout 3 × the straight-line time at top speed, plus 10 s."""
+    if n < 1:
+        raise ValueError(f"n must be >= 1, got {n}")
+    cfg = robot or RobotConfig()
+    rng = np.random.default_rng(seed)
+    pos = scene.positions
+    lo = np.percentile(pos, 5, axis=0)
+    hi = np.percentile(pos, 95, axis=0)
+    centre, half = (lo + hi) / 2, (hi - lo) / 2
+    times = scene.times()
+    counts = np.array([len(scene.frame(t)[0]) for t in times])
+    busy = times[counts >= max(1, int(np.median(counts)))]
+    walls = scene.obstacle_map() if not scene.obstacles.is_empty else None
+    episodes: list[Episode] = []
+    tries = 0
+    while len(episodes) < n:
+        tries += 1
+        if tries > 1000 * n:
+            raise ValueError(
+                f"could not place {n} episodes in {scene.name}: the area is too cluttered"
+            )
+        angle = rng.uniform(0, 2 * np.pi)
+        d = np.array([np.cos(angle), np.sin(angle)])
+        c = centre + rng.uniform(-0.2, 0.2, 2) * half
+        # Half the length of the line through c inside the box, shrunk by 10 %.
+        with np.errstate(divide="ignore"):
+            reach = np.where(np.abs(d) > 1e-9, (half - np.abs(c - centre)) / np.abs(d), np.inf)
+        length = 0.9 * float(reach.min())
+        if length < 2.0:
+            continue
+        start, goal = c - length * d, c + length * d
+        t0 = float(rng.choice(busy))
+        if walls is not None and walls.distance(np.stack([start, goal])).min() < 0.6:
+            continue
+        _, xy = scene.frame(t0)
+        if len(xy) and np.linalg.norm(xy - start, axis=1).min() < 1.5:
+            continue
+        timeout = 3.0 * 2 * length / cfg.max_speed + 10.0
+        episodes.append(
+            Episode(
+                (float(start[0]), float(start[1])),
+                (float(goal[0]), float(goal[1])),
+                t0,
+                round(timeout, 3),
+            )
+        )
+    return episodes
+
+
+def save_episodes(
+    path: str | os.PathLike[str], scene: Scene, seed: int, episodes: list[Episode]
+) -> Path:
+    """Writes the episodes as JSON (atomically)."""
+    return io.write_json(
+        path, {"scene": scene.name, "seed": seed, "episodes": [asdict(e) for e in episodes]}
+    )
+
+
+def load_episodes(path: str | os.PathLike[str]) -> tuple[str, list[Episode]]:
+    """(scene name, episodes) from a file written by save_episodes; errors name the file."""
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+        episodes = [
+            Episode(
+                tuple(e["start"]), tuple(e["goal"]), float(e["start_time"]), float(e["timeout"])
+            )
+            for e in doc["episodes"]
+        ]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ValueError(f"{path}: not an episodes file ({exc})") from None
+    return str(doc["scene"]), episodes
+
+
+def tracks_of(scene: Scene) -> Any:
+    """The scene's recorded tracks as the C++ replay reads them."""
+    return _core.PedestrianTracks(scene.t, scene.ped_id, scene.positions)
+
+
+def run_planner(
+    scene: Scene,
+    episodes: list[Episode],
+    planner: str,
+    labels: dict[int, str],
+    *,
+    robot: RobotConfig | None = None,
+    tracks: Any = None,
+) -> list[tuple[dict[str, Any], FloatArray]]:
+    """Runs every episode with `planner` (a name from planner_names()) in C++; returns, per
+    episode, its metrics and the robot's trajectory (T, 3) [t, x, y]."""
+    if planner not in planner_names():
+        raise ValueError(
+            f"unknown planner {planner!r}: known planners are {', '.join(planner_names())}"
+        )
+    cfg = robot or RobotConfig()
+    arr = np.array([[*e.start, *e.goal, e.start_time, e.timeout] for e in episodes], dtype=float)
+    walls = scene.obstacle_map()._impl if not scene.obstacles.is_empty else None
+    results = _core.run_episodes(
+        tracks if tracks is not None else tracks_of(scene),
+        walls,
+        dict[Any, str](labels),
+        arr.reshape(-1, 6),
+        planner,
+        cfg.dt,
+        cfg.goal_tolerance,
+        cfg.pedestrian_radius,
+        cfg.radius,
+        cfg.max_speed,
+        cfg.max_accel,
+    )
+    return [(dict(m), np.asarray(traj)) for m, traj in results]
+
+
+def planner_names() -> list[str]:
+    """The planners in the C++ registry."""
+    return list(_core.planner_names())

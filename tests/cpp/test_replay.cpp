@@ -1,0 +1,145 @@
+// Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
+#include "emonav/replay.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <string>
+
+#include "emonav/error.hpp"
+
+namespace emonav {
+namespace {
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const invalid_argument& e) {
+    return e.what();
+  }
+  return "<no error>";
+}
+
+// A pedestrian standing at `p` from time 0 to 100 s.
+PedestrianTracks standing(const Vec2& p, long id = 1) {
+  return PedestrianTracks({0.0, 100.0}, {id, id}, {p, p});
+}
+
+// A planner that always commands the same velocity (no safety at all).
+class Constant final : public Planner {
+ public:
+  explicit Constant(Vec2 v) : v_(v) {}
+  PlannerOutput plan(const PlannerInput&) override { return {v_, false}; }
+  std::string name() const override { return "constant"; }
+
+ private:
+  Vec2 v_;
+};
+
+TEST(Replay, TracksReproduceTheRecordedPositionsAndInterpolateLinearly) {
+  const PedestrianTracks tracks({0.0, 0.0, 0.4, 0.4, 0.8}, {7, 3, 7, 3, 7},
+                                {{0, 0}, {5, 5}, {0.4, 0.2}, {5, 4}, {1.0, 0.2}});
+  std::vector<long> ids;
+  std::vector<Vec2> pos;
+  tracks.at(0.4, ids, pos);
+  ASSERT_EQ(ids, (std::vector<long>{3, 7}));
+  EXPECT_EQ(pos[0], Vec2(5, 4));
+  EXPECT_EQ(pos[1], Vec2(0.4, 0.2));
+  tracks.at(0.6, ids, pos);  // 3 has left after 0.4 s
+  ASSERT_EQ(ids, (std::vector<long>{7}));
+  EXPECT_NEAR(pos[0].x, 0.7, 1e-12);
+  EXPECT_NEAR(pos[0].y, 0.2, 1e-12);
+  Vec2 p;
+  EXPECT_FALSE(tracks.position(3, 0.5, p));
+  EXPECT_TRUE(tracks.position(7, 0.8, p));
+  EXPECT_EQ(p, Vec2(1.0, 0.2));
+}
+
+TEST(Replay, PassingAPedestrianAtOneMetreIntrudesOnReachabilityNotComfort) {
+  // The robot's body passes 1.0 m from a neutral pedestrian's centre: inside rd = 1.3609 m,
+  // outside cd = 0.9203 m (Table III).
+  const ReplayParams params;
+  const PedestrianTracks tracks = standing({0.0, 1.0 + params.robot.radius});
+  auto planner = make_planner("straight");
+  const EpisodeResult r =
+      run_episode(tracks, ObstacleMap{}, {}, {{-5, 0}, {5, 0}, 0.0, 60.0}, *planner, params);
+  const EpisodeMetrics& m = r.metrics;
+  EXPECT_TRUE(m.success);
+  EXPECT_EQ(m.reachability_intrusions, 1);
+  EXPECT_GT(m.reachability_time_s, 0.5);
+  EXPECT_EQ(m.comfort_intrusions, 0);
+  EXPECT_EQ(m.collisions_moving + m.collisions_standing, 0);
+  EXPECT_NEAR(m.min_distance_m, 1.0, 0.01);
+  EXPECT_FALSE(m.braked);
+  EXPECT_NEAR(m.path_m, 9.5, 0.1);  // stops within the 0.5 m tolerance
+  EXPECT_LE(m.max_accel, params.robot.max_accel + 1e-9);
+  // A sad pedestrian (cd = 1.1271 m) at the same place is intruded on.
+  const EpisodeResult sad = run_episode(tracks, ObstacleMap{}, {{1, Emotion::kSad}},
+                                        {{-5, 0}, {5, 0}, 0.0, 60.0}, *planner, params);
+  EXPECT_EQ(sad.metrics.comfort_intrusions, 1);
+}
+
+TEST(Replay, CollisionsAreSplitIntoMovingAndStanding) {
+  // The robot drives into a standing pedestrian: its collision.
+  const PedestrianTracks in_the_way = standing({2.0, 0.0});
+  Constant forward({0.8, 0.0});
+  EpisodeResult r =
+      run_episode(in_the_way, ObstacleMap{}, {}, {{0, 0}, {9, 0}, 0.0, 8.0}, forward, {});
+  EXPECT_EQ(r.metrics.collisions_moving, 1) << "one event, however long the contact";
+  EXPECT_EQ(r.metrics.collisions_standing, 0);
+  // A pedestrian walks into the standing robot: not the robot's fault.
+  const PedestrianTracks walker({0.0, 10.0}, {4, 4}, {{-5, 0}, {5, 0}});
+  Constant still({0.0, 0.0});
+  r = run_episode(walker, ObstacleMap{}, {}, {{0, 0}, {9, 9}, 0.0, 9.0}, still, {});
+  EXPECT_EQ(r.metrics.collisions_moving, 0);
+  EXPECT_EQ(r.metrics.collisions_standing, 1);
+  EXPECT_FALSE(r.metrics.success);
+  EXPECT_NEAR(r.metrics.time_s, 9.0, 1e-9);
+}
+
+TEST(Replay, StraightBrakesForAnOncomingPedestrianAndOrcaGoesAround) {
+  const PedestrianTracks oncoming({0.0, 20.0}, {1, 1}, {{6, 0}, {-14, 0}});  // 1 m/s towards it
+  auto straight = make_planner("straight");
+  const EpisodeResult s =
+      run_episode(oncoming, ObstacleMap{}, {}, {{-4, 0}, {4, 0}, 0.0, 40.0}, *straight, {});
+  EXPECT_TRUE(s.metrics.braked);
+  EXPECT_EQ(s.metrics.collisions_moving, 0);
+  auto orca = make_planner("orca");
+  const EpisodeResult o =
+      run_episode(oncoming, ObstacleMap{}, {}, {{-4, 0.05}, {4, 0.05}, 0.0, 40.0}, *orca, {});
+  EXPECT_TRUE(o.metrics.success);
+  EXPECT_EQ(o.metrics.collisions_moving, 0);
+  EXPECT_GT(o.metrics.min_distance_m, 0.25);
+}
+
+TEST(Replay, RobotDynamicsRespectLimitsAndNeverActOnNaN) {
+  const HolonomicLimits lim;
+  RobotState s{{0, 0}, {0, 0}};
+  s = step_holonomic(s, {10.0, 0.0}, lim, 0.1);
+  EXPECT_NEAR(s.velocity.x, 0.1, 1e-12);  // 1 m/s² for 0.1 s
+  for (int k = 0; k < 50; ++k) s = step_holonomic(s, {10.0, 0.0}, lim, 0.1);
+  EXPECT_NEAR(norm(s.velocity), lim.max_speed, 1e-12);
+  const RobotState n = step_holonomic(s, {std::nan(""), 0.0}, lim, 0.1);
+  EXPECT_TRUE(is_finite(n.position) && is_finite(n.velocity));
+  EXPECT_LT(norm(n.velocity), norm(s.velocity)) << "a NaN command brakes";
+}
+
+TEST(Replay, BadInputIsRejectedNamingIt) {
+  EXPECT_EQ(error_of([] { make_planner("teleport"); }),
+            "unknown planner 'teleport': known planners are orca, straight");
+  EXPECT_EQ(error_of([] { PedestrianTracks({0.4, 0.0}, {1, 1}, {{0, 0}, {1, 1}}); }),
+            "track rows must be sorted by time: row 1 has 0 after 0.4");
+  EXPECT_EQ(error_of([] { PedestrianTracks({0.0, 0.0}, {1, 1}, {{0, 0}, {1, 1}}); }),
+            "pedestrian 1 appears twice at time 0 (row 1)");
+  auto p = make_planner("straight");
+  EXPECT_EQ(error_of([&] {
+              run_episode(standing({0, 0}), ObstacleMap{}, {}, {{0, 0}, {1, 0}, 0.0, 0.0}, *p, {});
+            }),
+            "episode timeout must be > 0, got 0");
+  EXPECT_EQ(error_of([] { emotion_from_string("furious"); }),
+            "unknown emotion 'furious': expected happy, angry, sad or neutral");
+}
+
+}  // namespace
+}  // namespace emonav

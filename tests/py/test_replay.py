@@ -1,0 +1,118 @@
+"""The replay benchmark from Python: episodes, planners, the report, and `emonav bench nav`."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from emonav import _core, cli, replay
+from emonav.bench import nav
+from emonav.datasets import find_data_root, load_scene
+
+
+def data_available() -> bool:
+    try:
+        find_data_root()
+    except FileNotFoundError:
+        return False
+    return True
+
+
+needs_data = pytest.mark.skipif(
+    not data_available(), reason="the ETH/UCY data folder is absent (set EMONAV_DATA)"
+)
+
+
+def metric(success: bool, t: float, comfort: int = 0, reach: int = 0) -> dict[str, float]:
+    return {
+        "success": success, "time_s": t, "path_m": t * 0.8, "collisions_moving": 0,
+        "collisions_standing": 0, "comfort_intrusions": comfort, "comfort_time_s": 0.1 * comfort,
+        "reachability_intrusions": reach, "reachability_time_s": 0.1 * reach,
+        "min_distance_m": 1.0, "mean_accel": 0.1, "max_accel": 1.0, "mean_jerk": 1.0,
+        "max_jerk": 10.0, "braked": False,
+    }  # fmt: skip
+
+
+def test_paired_figures_on_known_numbers() -> None:
+    base = [metric(True, 10.0, 2, 3), metric(True, 20.0, 1, 1), metric(False, 40.0, 5, 5)]
+    other = [metric(True, 11.0, 0, 1), metric(True, 22.0, 0, 0), metric(True, 30.0, 0, 0)]
+    p = nav.paired(base, other)
+    assert p["both_succeeded"] == 2
+    assert p["additional_time_pct"] == pytest.approx(10.0)  # (33 − 30) / 30
+    assert p["intrusions_avoided"] == 17 - 1
+    assert p["comfort_intrusions_avoided"] == 8
+    agg = nav.aggregate(base)
+    assert agg["success_rate"] == pytest.approx(2 / 3)
+    assert agg["mean_time_s"] == pytest.approx(15.0)  # successful episodes only
+    assert agg["comfort_intrusions"] == 8
+
+
+def test_planner_registry_and_unknown_names() -> None:
+    assert {"straight", "orca"} <= set(replay.planner_names())
+    with pytest.raises(ValueError, match="unknown planner 'teleport': known planners are"):
+        _core.run_episodes(
+            _core.PedestrianTracks(np.zeros(1), np.zeros(1, np.int64), np.zeros((1, 2))), None, {},
+            np.zeros((1, 6)) + [0, 0, 1, 0, 0, 5], "teleport", 0.1, 0.5, 0.25, 0.3, 0.83, 1.0,
+        )  # fmt: skip
+
+
+@needs_data
+def test_episodes_are_deterministic_and_round_trip(tmp_path: Path) -> None:
+    scene = load_scene("hotel")
+    a = replay.generate_episodes(scene, 5, seed=3)
+    assert a == replay.generate_episodes(scene, 5, seed=3)
+    assert a != replay.generate_episodes(scene, 5, seed=4)
+    for e in a:
+        assert e.distance > 3.0 and e.timeout > e.distance / 0.83
+        assert scene.obstacle_map().distance(np.array([e.start, e.goal])).min() >= 0.6
+    replay.save_episodes(tmp_path / "e.json", scene, 3, a)
+    name, b = replay.load_episodes(tmp_path / "e.json")
+    assert name == "hotel" and b == a
+    (tmp_path / "bad.json").write_text("{}")
+    with pytest.raises(ValueError, match=r"bad.json: not an episodes file"):
+        replay.load_episodes(tmp_path / "bad.json")
+
+
+@needs_data
+def test_bench_nav_report_has_the_stable_keys(tmp_path: Path) -> None:
+    code = cli.main(
+        ["bench", "nav", "--scene", "hotel", "--planners", "straight,orca", "--episodes", "3",
+         "--json", str(tmp_path / "nav.json"), "--plots", str(tmp_path), "--no-gif"]
+    )  # fmt: skip
+    assert code == 0
+    report = json.loads((tmp_path / "nav.json").read_text())
+    assert report["scene"] == "hotel" and report["episodes"] == 3
+    for name in ("straight", "orca"):
+        assert set(report["planners"][name]) >= {
+            "success_rate", "collisions", "comfort_intrusions", "reachability_intrusions",
+            "mean_time_s", "mean_path_m", "min_distance_m",
+        }  # fmt: skip
+    assert set(report["paired"]["orca"]) >= {
+        "baseline",
+        "additional_time_pct",
+        "intrusions_avoided",
+    }
+    assert report["paired"]["orca"]["baseline"] == "straight"
+    assert (tmp_path / "nav_hotel_episode_000.png").exists()
+    assert (tmp_path / "nav_hotel_success_rate.png").exists()
+
+
+@needs_data
+def test_animation_of_an_episode(tmp_path: Path) -> None:
+    scene = load_scene("zara01")
+    episodes = replay.generate_episodes(scene, 1, seed=0)
+    traj = np.array([[0.0, *episodes[0].start], [0.1, *episodes[0].start]])
+    path = nav._animate(scene, episodes[0], {"still": traj}, {}, tmp_path / "a.gif")
+    assert path.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+
+
+def test_bench_nav_rejects_unknown_planners(capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(["bench", "nav", "--scene", "hotel", "--planners", "teleport"]) == 2
+    assert "unknown planner 'teleport'" in capsys.readouterr().err
+
+
+def test_replay_speed_figure() -> None:
+    assert nav.replay_steps_per_s(repeats=1) > 1000
