@@ -6,7 +6,7 @@ BIN       := $(VENV)/bin
 CPP_BUILD := build/cpp
 OUT       := out
 CXX_SOURCES := $(wildcard cpp/include/emonav/*.hpp cpp/src/*.cpp cpp/src/*.hpp bindings/*.cpp \
-                 bindings/*.hpp tests/cpp/*.cpp examples/*.cpp benchmarks/*.cpp)
+                 bindings/*.hpp tests/cpp/*.cpp tests/cpp/*.hpp examples/*.cpp benchmarks/*.cpp)
 
 .PHONY: setup test demo lint cpp-test py-test bench stubs format clean
 

@@ -16,6 +16,7 @@ import numpy as np
 from emonav import _core, io
 from emonav._validate import FloatArray
 from emonav.datasets import Scene
+from emonav.obstacles import ObstacleMap
 
 
 @dataclass(frozen=True)
@@ -138,18 +139,35 @@ def run_planner(
     robot: RobotConfig | None = None,
     tracks: Any = None,
 ) -> list[tuple[dict[str, Any], FloatArray]]:
-    """Runs every episode with `planner` (a name from planner_names()) in C++; returns, per
-    episode, its metrics and the robot's trajectory (T, 3) [t, x, y]."""
+    """Runs every episode of `scene` with `planner` (a name from planner_names()) in C++;
+    returns, per episode, its metrics and the robot's trajectory (T, 3) [t, x, y]. `tracks`
+    (from tracks_of) may be passed to save rebuilding them."""
+    walls = scene.obstacle_map() if not scene.obstacles.is_empty else None
+    return run_on_tracks(
+        tracks if tracks is not None else tracks_of(scene), episodes, planner, labels,
+        obstacles=walls, robot=robot,
+    )  # fmt: skip
+
+
+def run_on_tracks(
+    tracks: Any,
+    episodes: list[Episode],
+    planner: str,
+    labels: dict[int, str],
+    *,
+    obstacles: ObstacleMap | None = None,
+    robot: RobotConfig | None = None,
+) -> list[tuple[dict[str, Any], FloatArray]]:
+    """run_planner on tracks that need not come from a Scene (e.g. synthetic ones)."""
     if planner not in planner_names():
         raise ValueError(
             f"unknown planner {planner!r}: known planners are {', '.join(planner_names())}"
         )
     cfg = robot or RobotConfig()
     arr = np.array([[*e.start, *e.goal, e.start_time, e.timeout] for e in episodes], dtype=float)
-    walls = scene.obstacle_map()._impl if not scene.obstacles.is_empty else None
     results = _core.run_episodes(
-        tracks if tracks is not None else tracks_of(scene),
-        walls,
+        tracks,
+        obstacles._impl if obstacles is not None else None,
         dict[Any, str](labels),
         arr.reshape(-1, 6),
         planner,

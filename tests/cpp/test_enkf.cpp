@@ -10,18 +10,12 @@
 
 #include "emonav/error.hpp"
 #include "emonav/orca.hpp"
+#include "test_util.hpp"
 
 namespace emonav {
 namespace {
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const invalid_argument& e) {
-    return e.what();
-  }
-  return "<no error>";
-}
+using testing::error_of;
 
 std::vector<Observation> frame_of(const Crowd& crowd) {
   std::vector<Observation> frame;

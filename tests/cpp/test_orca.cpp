@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "emonav/error.hpp"
+#include "test_util.hpp"
 
 namespace emonav {
 namespace {
@@ -49,14 +50,7 @@ double min_pairwise_gap(const Crowd& crowd) {
   return gap;
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const invalid_argument& e) {
-    return e.what();
-  }
-  return "<no error>";
-}
+using testing::error_of;
 
 TEST(Orca, HeadOnAgentsPassEachOtherSymmetrically) {
   // Head-on, 2 cm apart laterally: the scene is symmetric under rotation by π about the origin,

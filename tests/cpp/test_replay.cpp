@@ -8,18 +8,12 @@
 #include <string>
 
 #include "emonav/error.hpp"
+#include "test_util.hpp"
 
 namespace emonav {
 namespace {
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const invalid_argument& e) {
-    return e.what();
-  }
-  return "<no error>";
-}
+using testing::error_of;
 
 // A pedestrian standing at `p` from time 0 to 100 s.
 PedestrianTracks standing(const Vec2& p, long id = 1) {

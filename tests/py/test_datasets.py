@@ -33,15 +33,6 @@ from emonav.datasets import (
 )
 
 
-@pytest.fixture(scope="module")
-def data() -> Path:
-    """The shared data folder; the test skips when there is none."""
-    try:
-        return find_data_root()
-    except FileNotFoundError as exc:
-        pytest.skip(f"shared data folder not found: {exc}")
-
-
 @functools.cache
 def _scene(name: str) -> Scene:
     return load_scene(name)

@@ -10,21 +10,8 @@ import pytest
 
 from emonav import cli, estimate
 from emonav.bench import enkf as enkf_bench
-from emonav.datasets import find_data_root, load_scene
+from emonav.datasets import load_scene
 from emonav.enkf import EnkfEstimator, EnkfParams, one_step_errors
-
-
-def data_available() -> bool:
-    try:
-        find_data_root()
-    except FileNotFoundError:
-        return False
-    return True
-
-
-needs_data = pytest.mark.skipif(
-    not data_available(), reason="the ETH/UCY data folder is absent (set EMONAV_DATA)"
-)
 
 
 def straight_walk(n: int = 30, speed: float = 1.2, seed: int = 0) -> tuple[np.ndarray, ...]:
@@ -78,7 +65,7 @@ def test_bad_frames_raise_naming_the_problem() -> None:
         EnkfParams(measurement_sigma=-1)
 
 
-@needs_data
+@pytest.mark.usefixtures("data")
 @pytest.mark.parametrize("name", ["eth", "hotel"])
 def test_one_step_prediction_beats_constant_velocity_on_eth_and_hotel(name: str) -> None:
     r = estimate.run(load_scene(name))
@@ -88,7 +75,7 @@ def test_one_step_prediction_beats_constant_velocity_on_eth_and_hotel(name: str)
     assert np.isfinite(r.estimates.P).all() and (r.estimates.alpha >= 0).all()
 
 
-@needs_data
+@pytest.mark.usefixtures("data")
 def test_estimate_command_writes_json_and_plots(tmp_path: Path) -> None:
     code = cli.main(
         [

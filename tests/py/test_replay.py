@@ -10,20 +10,7 @@ import pytest
 
 from emonav import _core, cli, replay
 from emonav.bench import nav
-from emonav.datasets import find_data_root, load_scene
-
-
-def data_available() -> bool:
-    try:
-        find_data_root()
-    except FileNotFoundError:
-        return False
-    return True
-
-
-needs_data = pytest.mark.skipif(
-    not data_available(), reason="the ETH/UCY data folder is absent (set EMONAV_DATA)"
-)
+from emonav.datasets import load_scene
 
 
 def metric(success: bool, t: float, comfort: int = 0, reach: int = 0) -> dict[str, float]:
@@ -59,7 +46,7 @@ def test_planner_registry_and_unknown_names() -> None:
         )  # fmt: skip
 
 
-@needs_data
+@pytest.mark.usefixtures("data")
 def test_episodes_are_deterministic_and_round_trip(tmp_path: Path) -> None:
     scene = load_scene("hotel")
     a = replay.generate_episodes(scene, 5, seed=3)
@@ -76,7 +63,7 @@ def test_episodes_are_deterministic_and_round_trip(tmp_path: Path) -> None:
         replay.load_episodes(tmp_path / "bad.json")
 
 
-@needs_data
+@pytest.mark.usefixtures("data")
 def test_bench_nav_report_has_the_stable_keys(tmp_path: Path) -> None:
     code = cli.main(
         ["bench", "nav", "--scene", "hotel", "--planners", "straight,orca", "--episodes", "3",
@@ -100,7 +87,7 @@ def test_bench_nav_report_has_the_stable_keys(tmp_path: Path) -> None:
     assert (tmp_path / "nav_hotel_success_rate.png").exists()
 
 
-@needs_data
+@pytest.mark.usefixtures("data")
 def test_animation_of_an_episode(tmp_path: Path) -> None:
     scene = load_scene("zara01")
     episodes = replay.generate_episodes(scene, 1, seed=0)

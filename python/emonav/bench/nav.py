@@ -24,7 +24,7 @@ from emonav import io, plots
 from emonav.datasets import Scene
 from emonav.estimate import EMOTION_COLOURS
 from emonav.estimate import run as estimate_scene
-from emonav.replay import Episode, RobotConfig, run_planner, tracks_of
+from emonav.replay import Episode, RobotConfig, run_on_tracks, run_planner, tracks_of
 
 PLANNER_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
 SUMMARY_KEYS = (
@@ -293,23 +293,10 @@ def replay_steps_per_s(repeats: int = 5) -> float:
     rows.sort(key=lambda r: (r[0], r[1]))
     arr = np.array(rows)
     tracks = _core.PedestrianTracks(arr[:, 0], arr[:, 1].astype(np.int64), arr[:, 2:4])
-    episode = np.array([[-20.0, 0.0, 500.0, 0.0, 5.0, 100.0]])  # never reached: 1000 steps
-    cfg = RobotConfig()
+    episode = [Episode((-20.0, 0.0), (500.0, 0.0), 5.0, 100.0)]  # never reached: 1000 steps
     rates = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        ((_, traj),) = _core.run_episodes(
-            tracks,
-            None,
-            {},
-            episode,
-            "straight",
-            cfg.dt,
-            cfg.goal_tolerance,
-            cfg.pedestrian_radius,
-            cfg.radius,
-            cfg.max_speed,
-            cfg.max_accel,
-        )
+        ((_, traj),) = run_on_tracks(tracks, episode, "straight", {})
         rates.append((len(traj) - 1) / (time.perf_counter() - t0))
     return float(np.median(rates))
