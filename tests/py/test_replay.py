@@ -103,3 +103,17 @@ def test_bench_nav_rejects_unknown_planners(capsys: pytest.CaptureFixture[str]) 
 
 def test_replay_speed_figure() -> None:
     assert nav.replay_steps_per_s(repeats=1) > 1000
+
+
+@pytest.mark.usefixtures("data")
+@pytest.mark.parametrize("name", ["eth", "hotel", "zara01"])
+def test_replay_reproduces_recorded_positions_at_annotation_times(name: str) -> None:
+    scene = load_scene(name)
+    tracks = replay.tracks_of(scene)
+    times = scene.times()
+    for t in times[:: max(1, len(times) // 40)]:
+        ids, xy = scene.frame(t)
+        got_ids, got_xy = tracks.at(t)
+        order = np.argsort(ids, kind="stable")
+        np.testing.assert_array_equal(got_ids, ids[order])
+        np.testing.assert_array_equal(got_xy, xy[order])
