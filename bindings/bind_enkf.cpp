@@ -72,6 +72,7 @@ void bind_enkf(py::module_& m) {
       .def_readwrite("floor_pref", &EnkfParams::floor_pref)
       .def_readwrite("floor_tau", &EnkfParams::floor_tau)
       .def_readwrite("floor_radius", &EnkfParams::floor_radius)
+      .def_readwrite("inflation", &EnkfParams::inflation)
       .def_readwrite("init_pref_sigma", &EnkfParams::init_pref_sigma)
       .def_readwrite("init_uniform_tau_radius", &EnkfParams::init_uniform_tau_radius)
       .def_readwrite("tau_min", &EnkfParams::tau_min)

@@ -150,6 +150,8 @@ void validate(const EnkfParams& p) {
   EMONAV_CHECK(std::isfinite(p.max_speed) && p.max_speed > 0,
                "max_speed must be finite and > 0, got " << p.max_speed);
   EMONAV_CHECK(p.max_neighbors >= 0, "max_neighbors must be >= 0, got " << p.max_neighbors);
+  EMONAV_CHECK(std::isfinite(p.inflation) && p.inflation >= 1.0 && p.inflation <= 2.0,
+               "inflation must be in [1, 2], got " << p.inflation);
   EMONAV_CHECK(std::isfinite(p.neighbor_radius) && p.neighbor_radius > 0,
                "neighbor_radius must be finite and > 0, got " << p.neighbor_radius);
 }
@@ -302,6 +304,15 @@ void EnkfEstimator::predict_and_update(Track& track, const Vec2& z, double dt) {
   State mean = State::Zero();
   for (const State& x : track.members) mean += x;
   mean /= static_cast<double>(m);
+  if (p.inflation != 1.0) {  // multiplicative inflation of the prior ensemble's spread
+    for (State& x : track.members) {
+      x = mean + p.inflation * (x - mean);
+      clamp(x, b);
+    }
+    mean.setZero();
+    for (const State& x : track.members) mean += x;
+    mean /= static_cast<double>(m);
+  }
   Eigen::Matrix<double, 8, 2> pht = Eigen::Matrix<double, 8, 2>::Zero();
   for (const State& x : track.members) {
     const State d = x - mean;

@@ -27,7 +27,8 @@ class EnkfParams:
     members : ensemble size M (≥ 2); measurement_sigma : tracker noise σ [m];
     em_window : frames in the EM window (≥ 1); converged_frames : updates before P counts as
     converged; floor_* : per-frame standard deviation floors of the process noise (position m,
-    velocity m/s, preferred velocity m/s, τ s, r m); init_pref_sigma : initial spread of v_pref
+    velocity m/s, preferred velocity m/s, τ s, r m); inflation : multiplicative inflation of
+    the predicted ensemble's spread (1 = none); init_pref_sigma : initial spread of v_pref
     [m/s]; init_uniform_tau_radius : prior of τ, r uniform over the bounds (else mid-range);
     tau_min … speed_max : Table I bounds of the IROS paper; bound_margin : widening of each range
     by this fraction of its width per side (speed_min defaults to 0, not Table I's 0.93, so that
@@ -45,6 +46,7 @@ class EnkfParams:
     floor_pref: float = _DEFAULTS.floor_pref
     floor_tau: float = _DEFAULTS.floor_tau
     floor_radius: float = _DEFAULTS.floor_radius
+    inflation: float = _DEFAULTS.inflation
     init_pref_sigma: float = _DEFAULTS.init_pref_sigma
     init_uniform_tau_radius: bool = _DEFAULTS.init_uniform_tau_radius
     tau_min: float = _DEFAULTS.tau_min

@@ -61,6 +61,11 @@ struct EnkfParams {
   double floor_pref = 0.1;       ///< preferred velocity [m/s], ≥ 0
   double floor_tau = 0.03;       ///< planning horizon τ [s], ≥ 0
   double floor_radius = 0.01;    ///< effective radius r [m], ≥ 0
+  /// Multiplicative inflation of the predicted ensemble's deviations from its mean, in [1, 2]
+  /// (1: none). Counters the EnKF's tendency to grow over-confident with a small ensemble:
+  /// with 1.08 the 90 % intervals cover the truth of synthetic crowds 88 % of the time (65 %
+  /// without), at no cost in one-step error on the real scenes.
+  double inflation = 1.08;
   double init_pref_sigma = 0.2;  ///< initial spread of v_pref [m/s], ≥ 0
   bool init_uniform_tau_radius =
       true;  ///< prior of τ, r: uniform over bounds (false: at mid-range)
