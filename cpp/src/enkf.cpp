@@ -297,7 +297,7 @@ void EnkfEstimator::predict_and_update(Track& track, const Vec2& z, double dt) {
     State xi;
     for (int k = 0; k < 8; ++k) xi[k] = track.rng.normal();
     x += L.triangularView<Eigen::Lower>() * xi;
-    clamp(x, b);
+    if (p.inflation == 1.0) clamp(x, b);  // else clamped once, after inflation
   }
 
   // Update with perturbed observations.
