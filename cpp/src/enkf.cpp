@@ -88,6 +88,8 @@ struct EnkfEstimator::Scratch {
   std::vector<long> snapshot_ids;
   std::vector<std::pair<double, std::size_t>> nearest;
   std::vector<Neighbor> candidates;
+  std::vector<Neighbor> selected;
+  std::vector<std::pair<double, std::size_t>> obstacle_edges;
 
   void take_snapshot(const std::map<long, std::unique_ptr<Track>>& tracks, const EnkfParams& p) {
     positions.clear();
@@ -117,6 +119,18 @@ struct EnkfEstimator::Scratch {
     tree.nearest(p, range * range, 2 * static_cast<std::size_t>(params.max_neighbors), exclude,
                  nearest);
     for (const auto& e : nearest) candidates.push_back(snapshot[e.second]);
+  }
+
+  // `selected`: the max_neighbors nearest others (not track `id`) within neighbor_dist of p,
+  // sorted by distance.
+  void select(long id, const Vec2& p, const EnkfParams& params) {
+    gather(id, p, params);
+    selected.clear();
+    const double range_sq = params.neighbor_dist * params.neighbor_dist;
+    for (const Neighbor& n : candidates) {
+      if (selected.size() == static_cast<std::size_t>(params.max_neighbors)) break;
+      if (abs_sq(n.position - p) < range_sq) selected.push_back(n);
+    }
   }
 };
 
@@ -274,26 +288,42 @@ void EnkfEstimator::predict_and_update(Track& track, const Vec2& z, double dt) {
   const std::size_t m = track.members.size();
 
   // Predict: ORCA among the neighbours' means, then the random walk x̂ⁱ = f(xⁱ) + qⁱ.
-  s.gather(track.id, {track.mean[kPx], track.mean[kPy]}, p);
   Eigen::LLT<Matrix8> llt(track.Q);
   const Matrix8 L = llt.info() == Eigen::Success ? Matrix8(llt.matrixL()) : Matrix8::Zero();
+  // The neighbours and obstacle edges are selected once, at the pedestrian's mean (the members
+  // lie within a few σ of it): its max_neighbors nearest within neighbor_dist, and the edges
+  // within the largest obstacle range any member can have (τ_max·max_speed + r_max).
+  const Vec2 at{track.mean[kPx], track.mean[kPy]};
+  s.select(track.id, at, p);
+  const ObstacleMap* obstacles = obstacles_.empty() ? nullptr : &obstacles_;
+  s.obstacle_edges.clear();
+  if (obstacles != nullptr) {
+    const double range = b.tau_hi * p.max_speed + b.r_hi;
+    obstacles->query(at, range * range, s.obstacle_edges);
+  }
   AgentParams ap;
   ap.max_speed = p.max_speed;
   ap.neighbor_dist = p.neighbor_dist;
   ap.max_neighbors = p.max_neighbors;
-  const ObstacleMap* obstacles = obstacles_.empty() ? nullptr : &obstacles_;
+  // The transition of every member (timed as one block: the ORCA queries the filter cannot
+  // avoid), then the random walk x̂ⁱ = f(xⁱ) + qⁱ.
+  const Clock::time_point t0 = Clock::now();
   for (State& x : track.members) {
     ap.radius = x[kRadius];
     ap.time_horizon = ap.obstacle_time_horizon = x[kTau];
     const AgentState st{{x[kPx], x[kPy]}, {x[kVx], x[kVy]}, {x[kPrefX], x[kPrefY]}};
-    const Clock::time_point t0 = Clock::now();
-    const Vec2 v = s.solver.velocity(st, ap, s.candidates, obstacles, dt).velocity;
-    timing_.orca_seconds += seconds_since(t0);
-    ++timing_.orca_queries;
+    const Vec2 v =
+        s.solver
+            .solve(st, ap, s.selected.data(), s.selected.size(), obstacles, s.obstacle_edges, dt)
+            .velocity;
     x[kVx] = v.x;
     x[kVy] = v.y;
     x[kPx] += v.x * dt;
     x[kPy] += v.y * dt;
+  }
+  timing_.orca_seconds += seconds_since(t0);
+  timing_.orca_queries += m;
+  for (State& x : track.members) {
     State xi;
     for (int k = 0; k < 8; ++k) xi[k] = track.rng.normal();
     x += L.triangularView<Eigen::Lower>() * xi;

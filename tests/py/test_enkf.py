@@ -107,4 +107,5 @@ def test_estimate_of_an_unknown_scene_is_a_clear_error(capsys: pytest.CaptureFix
 def test_perf_figures_are_named_and_positive() -> None:
     figures = enkf_bench.perf_figures(repeats=1)
     assert figures["enkf_us_per_ped_frame"] > 0
-    assert figures["enkf_vs_orca_limit_ratio"] >= 1.0  # the ORCA queries are part of the update
+    assert figures["enkf_vs_orca_limit_ratio"] > 0 and figures["orca_query_us"] > 0
+    assert figures["enkf_orca_share"] >= 1.0  # its ORCA transitions are part of the update

@@ -11,7 +11,9 @@
 ///   posterior means (position, velocity; radius: `neighbor_radius`, or their estimated r);
 ///   p' = p + v'·Δt; v_pref, τ, r a random walk.
 ///   ORCA's other parameters are fixed (EnkfParams: max_speed, neighbor_dist, max_neighbors;
-///   obstacle_time_horizon = τ).
+///   obstacle_time_horizon = τ). The neighbours (the max_neighbors nearest within neighbor_dist)
+///   and the obstacle edges (within the largest range any member can have) are selected once
+///   per pedestrian, at its mean position, and shared by its members.
 /// - Predict x̂ⁱ = f(xⁱ) + qⁱ, qⁱ ~ N(0, Q); update with perturbed observations
 ///   xⁱ ← x̂ⁱ + K(z + rⁱ − H x̂ⁱ), K = Σ̂Hᵀ(HΣ̂Hᵀ + R)⁻¹, R = σ²I.
 /// - EM: Q = mean over the last `em_window` frames of e eᵀ, e = x̄_k − f(x̄_{k−1}) (posterior

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from emonav import _core
 from emonav._validate import FloatArray
 from emonav.enkf import EnkfEstimator, EnkfParams
 from emonav.orca import Crowd, preferred_velocities_towards
@@ -133,16 +134,21 @@ def synthetic_validation(
 
 
 def perf_figures(repeats: int = 5) -> dict[str, float]:
-    """enkf_us_per_ped_frame: one update() of a frame of 50 pedestrians with neighbours, M = 64,
-    per pedestrian; enkf_vs_orca_limit_ratio: the time of update() ÷ the time it spent in its
-    ORCA queries (M per pedestrian plus one for the one-step prediction), timed inside the
-    estimator on the very same queries — 1.0 would be an estimator that costs nothing beyond the
-    ORCA evaluations it cannot avoid. orca_query_us: the mean time of one of those queries."""
+    """EnKF speed, measured side by side in one run (medians over repeats):
+
+    - enkf_us_per_ped_frame: one update() of a frame of 50 pedestrians with neighbours, M = 64,
+      per pedestrian;
+    - orca_query_us: one single-agent ORCA query (OrcaSolver::velocity, the pedestrian among its
+      20 nearest others, the estimator's ORCA parameters), timed in C++ on the same crowd;
+    - enkf_vs_orca_limit_ratio: enkf_us_per_ped_frame ÷ (M × orca_query_us), the issue's
+      definition: 1.0 would cost no more than M plain queries;
+    - enkf_orca_share: update time ÷ the time spent in its own ORCA transitions (timed inside
+      the estimator), i.e. the overhead of the filter around the ORCA work it does."""
     world = synthetic_crowd(50, 8.0, side=12.0, seed=7)
     params = EnkfParams(members=64)
     per_ped: list[float] = []
-    ratios: list[float] = []
     per_query: list[float] = []
+    share: list[float] = []
     for _ in range(repeats):
         est = EnkfEstimator(params)
         frames = world["frames"]
@@ -155,13 +161,16 @@ def perf_figures(repeats: int = 5) -> dict[str, float]:
             est.update(t, ids, xy)
             spent += time.perf_counter() - t0
         after = est._impl.timing()
-        inside = after[0] - before[0]
-        orca = after[1] - before[1]
         per_ped.append(spent / (len(frames[3:]) * 50))
-        ratios.append(inside / orca)
-        per_query.append(orca / (after[2] - before[2]))
+        share.append((after[0] - before[0]) / (after[1] - before[1]))
+        live = est.estimates()
+        per_query.append(
+            _core._time_orca_queries(live.position, live.velocity, params.to_core(), 200)
+        )
+    ratios = np.array(per_ped) / (params.members * np.array(per_query))
     return {
         "enkf_us_per_ped_frame": float(np.median(per_ped)) * 1e6,
-        "enkf_orca_query_us": float(np.median(per_query)) * 1e6,
+        "orca_query_us": float(np.median(per_query)) * 1e6,
         "enkf_vs_orca_limit_ratio": float(np.median(ratios)),
+        "enkf_orca_share": float(np.median(share)),
     }
