@@ -67,6 +67,13 @@ def _cmd_bench_perf(args: argparse.Namespace) -> int:
     progress("enkf: done")
     figures["replay_steps_per_s"] = nav.replay_steps_per_s(args.repeats)
     progress("replay: done")
+    try:
+        from emonav.face.bench import face_ms_per_face_b16
+    except ImportError as exc:
+        print(f"note: no face figures, the face channel does not import ({exc})")
+    else:
+        figures["face_ms_per_face_b16"] = face_ms_per_face_b16()
+        progress("face: done")
     _print_figures(figures)
     if args.json:
         io.write_json(args.json, {**figures, "environment": perf.environment()})
@@ -126,6 +133,27 @@ def _cmd_bench_nav(args: argparse.Namespace) -> int:
     return 0
 
 
+def _face_main(rest: Sequence[str]) -> int:
+    """`emonav face …`: the face channel's own parser, imported only when asked for (it loads
+    PyTorch, which every other command can do without)."""
+    try:
+        from emonav.face.cli import register
+    except ImportError as exc:
+        print(
+            f"emonav: error: the face channel needs PyTorch and OpenCV ({exc}): run make setup",
+            file=sys.stderr,
+        )
+        return 2
+    parser = argparse.ArgumentParser(prog="emonav")
+    register(parser.add_subparsers(dest="command", required=True))
+    face_args = parser.parse_args(["face", *rest])
+    return int(face_args.func(face_args))
+
+
+def _cmd_face(args: argparse.Namespace) -> int:
+    return _face_main(args.rest)
+
+
 def _cmd_estimate(args: argparse.Namespace) -> int:
     from emonav import estimate
     from emonav.datasets import load_scene
@@ -169,6 +197,12 @@ def build_parser() -> argparse.ArgumentParser:
     est.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     est.set_defaults(func=_cmd_estimate)
 
+    face = sub.add_parser(
+        "face", help="facial emotion: detect, train, evaluate, weights", add_help=False
+    )
+    face.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+    face.set_defaults(func=_cmd_face)
+
     bench = sub.add_parser("bench", help="benchmarks")
     bench_sub = bench.add_subparsers(dest="bench", required=True)
     perf = bench_sub.add_parser("perf", help="speed figures, side by side with RVO2")
@@ -204,6 +238,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["face"]:  # its own parser, with PyTorch loaded only now
+        return _face_main(argv[1:])
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))

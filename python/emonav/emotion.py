@@ -1,0 +1,99 @@
+"""Emotion vectors and their fusion (paper §IV).
+
+Every emotion vector E is a row (happy, angry, sad) of values in [0, 1]; arrays hold all the
+pedestrians of a frame, (N, 3).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from emonav._validate import as_float_array, per_agent
+
+# TEM, the label and the bounds live in emonav.tem; this module is the one place to import every
+# emotion function from.
+from emonav.tem import EMOTIONS, GAMMA, PAPER_MATRIX, TEM, THETA, bounds, clamp, label
+
+__all__ = [
+    "EMOTIONS",
+    "GAMMA",
+    "PAPER_MATRIX",
+    "TEM",
+    "THETA",
+    "bounds",
+    "clamp",
+    "fuse",
+    "label",
+]
+
+
+def _unit_rows(value: Any, name: str, n: int | None, rows: NDArray[np.bool_] | None = None) -> Any:
+    arr = as_float_array(value, name)
+    if arr.ndim != 2 or arr.shape[1] != 3 or (n is not None and arr.shape[0] != n):
+        raise ValueError(f"{name} must have shape ({'N' if n is None else n}, 3), got {arr.shape}")
+    check = arr if rows is None else arr[rows]
+    bad = ~(np.isfinite(check) & (check >= 0.0) & (check <= 1.0)).all(axis=1)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0] if rows is None else np.flatnonzero(rows)[bad][0])
+        raise ValueError(f"{name}[{i}] must be finite and in [0, 1], got {arr[i].tolist()}")
+    return arr
+
+
+def fuse(
+    trajectory_emotion: Any,
+    face_emotion: Any = None,
+    *,
+    confidence: Any,
+    has_face: Any = None,
+) -> NDArray[np.float64]:
+    """Joint emotion of every pedestrian from gait and face (paper Eq. 3).
+
+    E = (α·E_t + w_f·E_f) / (α + w_f), with w_f = ⌊max(E_f) + ½⌋ ∈ {0, 1}: a face counts only
+    when its most probable emotion has probability ≥ 0.5. A pedestrian without a face, or with
+    α + w_f = 0, keeps E = E_t.
+
+    Parameters
+    ----------
+    trajectory_emotion : (N, 3) float in [0, 1], E_t from TEM, columns (happy, angry, sad)
+    face_emotion : (N, 3) float in [0, 1], E_f from the face channel, same columns; None when no
+        pedestrian has a face. Rows where `has_face` is False are not read (may be NaN).
+    confidence : α ∈ [0, 1], the tracking confidence of each pedestrian: scalar or (N,)
+    has_face : (N,) bool, which pedestrians have an associated face; default: all of them when
+        `face_emotion` is given
+
+    Returns
+    -------
+    (N, 3) float64 in [0, 1], columns (happy, angry, sad).
+
+    Raises ValueError naming the argument for a wrong shape, a value outside [0, 1] or NaN.
+    """
+    e_t = _unit_rows(trajectory_emotion, "trajectory_emotion", None)
+    n = len(e_t)
+    alpha = per_agent(confidence, "confidence", n)
+    bad = (alpha < 0.0) | (alpha > 1.0)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"confidence[{i}] must be in [0, 1], got {alpha[i]}")
+    out: NDArray[np.float64] = e_t.copy()
+    if face_emotion is None:
+        if has_face is not None and np.asarray(has_face).any():
+            raise ValueError("has_face marks faces but face_emotion is None")
+        return out
+    if has_face is None:
+        mask = np.ones(n, dtype=bool)
+    else:
+        raw = np.asarray(has_face)
+        if raw.shape != (n,) or raw.dtype != np.bool_:
+            raise ValueError(f"has_face must be a ({n},) bool array, got {raw.dtype} {raw.shape}")
+        mask = raw
+    e_f = _unit_rows(face_emotion, "face_emotion", n, mask)
+    w_f = np.zeros(n)
+    # Eq. (3): w_f = ⌊max(E_f) + 1/2⌋, so the face counts when its top emotion is ≥ 0.5
+    w_f[mask] = np.floor(e_f[mask].max(axis=1) + 0.5)
+    total = alpha + w_f
+    use = mask & (total > 0.0)
+    out[use] = (alpha[use, None] * e_t[use] + w_f[use, None] * e_f[use]) / total[use, None]
+    return out
