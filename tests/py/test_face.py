@@ -91,6 +91,17 @@ def test_max_pool_has_tensorflow_same_padding(shape: tuple[int, int]) -> None:
     assert torch.equal(out, ref)
 
 
+def test_folding_batch_norm_keeps_the_function(shipped: face.FaceClassifier) -> None:
+    from emonav.face.model import fold_batch_norm
+
+    x = torch.rand(6, 1, 64, 64, generator=torch.Generator().manual_seed(2)) * 2 - 1
+    folded = fold_batch_norm(shipped.model)
+    assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in folded.modules())
+    with torch.inference_mode():
+        torch.testing.assert_close(folded(x), shipped.model(x), rtol=0, atol=1e-4)
+    assert any(isinstance(m, torch.nn.BatchNorm2d) for m in shipped.model.modules())
+
+
 def test_channels_last_training_step_runs() -> None:
     # PyTorch 2.13's oneDNN crashed on a strided 1×1 conv backward here; the model avoids it.
     model = MiniXception(4).to(memory_format=torch.channels_last)
