@@ -54,6 +54,26 @@ void clamp(State& x, const Bounds& b) {
   }
 }
 
+// The normalised innovation squared νᵀS⁻¹ν of observation z against a forecast ensemble, with
+// S its position covariance (after the multiplicative inflation the update will apply) + r2·I.
+double forecast_nis(const std::vector<Eigen::Matrix<double, 8, 1>>& members,
+                    const Eigen::Vector2d& z, double r2, double inflation) {
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& x : members) mean += x.head<2>();
+  mean /= static_cast<double>(members.size());
+  Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
+  for (const auto& x : members) {
+    const Eigen::Vector2d d = x.head<2>() - mean;
+    S += d * d.transpose();
+  }
+  S *= inflation * inflation / static_cast<double>(members.size() - 1);
+  S(0, 0) += r2;
+  S(1, 1) += r2;
+  if (S.determinant() <= 1e-18) return 0.0;
+  const Eigen::Vector2d nu = z - mean;
+  return nu.dot(S.inverse() * nu);
+}
+
 State floor_std(const EnkfParams& p) {
   State f;
   f << p.floor_position, p.floor_position, p.floor_velocity, p.floor_velocity, p.floor_pref,
@@ -78,6 +98,7 @@ struct EnkfEstimator::Track {
   std::deque<double> nis;       // normalised innovation squared of the last updates
   Matrix8 Q = Matrix8::Zero();
   int updates = 0;
+  int maneuvers = 0;  // forecasts redone for a manoeuvre
 };
 
 struct EnkfEstimator::Scratch {
@@ -90,6 +111,7 @@ struct EnkfEstimator::Scratch {
   std::vector<Neighbor> candidates;
   std::vector<Neighbor> selected;
   std::vector<std::pair<double, std::size_t>> obstacle_edges;
+  std::vector<Eigen::Matrix<double, 8, 1>> before;  // a track's members before the forecast
 
   void take_snapshot(const std::map<long, std::unique_ptr<Track>>& tracks, const EnkfParams& p) {
     positions.clear();
@@ -147,6 +169,7 @@ void validate(const EnkfParams& p) {
       {"floor_position", p.floor_position}, {"floor_velocity", p.floor_velocity},
       {"floor_pref", p.floor_pref},         {"floor_tau", p.floor_tau},
       {"floor_radius", p.floor_radius},     {"init_pref_sigma", p.init_pref_sigma},
+      {"maneuver_nis", p.maneuver_nis},     {"maneuver_heading_sigma", p.maneuver_heading_sigma},
       {"bound_margin", p.bound_margin},     {"speed_min", p.speed_min},
       {"neighbor_dist", p.neighbor_dist}};
   for (const auto& [name, value] : nonneg)
@@ -307,27 +330,49 @@ void EnkfEstimator::predict_and_update(Track& track, const Vec2& z, double dt) {
   ap.max_neighbors = p.max_neighbors;
   // The transition of every member (timed as one block: the ORCA queries the filter cannot
   // avoid), then the random walk x̂ⁱ = f(xⁱ) + qⁱ.
-  const Clock::time_point t0 = Clock::now();
-  for (State& x : track.members) {
-    ap.radius = x[kRadius];
-    ap.time_horizon = ap.obstacle_time_horizon = x[kTau];
-    const AgentState st{{x[kPx], x[kPy]}, {x[kVx], x[kVy]}, {x[kPrefX], x[kPrefY]}};
-    const Vec2 v =
-        s.solver
-            .solve(st, ap, s.selected.data(), s.selected.size(), obstacles, s.obstacle_edges, dt)
-            .velocity;
-    x[kVx] = v.x;
-    x[kVy] = v.y;
-    x[kPx] += v.x * dt;
-    x[kPy] += v.y * dt;
-  }
-  timing_.orca_seconds += seconds_since(t0);
-  timing_.orca_queries += m;
-  for (State& x : track.members) {
-    State xi;
-    for (int k = 0; k < 8; ++k) xi[k] = track.rng.normal();
-    x += L.triangularView<Eigen::Lower>() * xi;
-    if (p.inflation == 1.0) clamp(x, b);  // else clamped once, after inflation
+  auto forecast = [&]() {
+    const Clock::time_point t0 = Clock::now();
+    for (State& x : track.members) {
+      ap.radius = x[kRadius];
+      ap.time_horizon = ap.obstacle_time_horizon = x[kTau];
+      const AgentState st{{x[kPx], x[kPy]}, {x[kVx], x[kVy]}, {x[kPrefX], x[kPrefY]}};
+      const Vec2 v =
+          s.solver
+              .solve(st, ap, s.selected.data(), s.selected.size(), obstacles, s.obstacle_edges, dt)
+              .velocity;
+      x[kVx] = v.x;
+      x[kVy] = v.y;
+      x[kPx] += v.x * dt;
+      x[kPy] += v.y * dt;
+    }
+    timing_.orca_seconds += seconds_since(t0);
+    timing_.orca_queries += m;
+    for (State& x : track.members) {
+      State xi;
+      for (int k = 0; k < 8; ++k) xi[k] = track.rng.normal();
+      x += L.triangularView<Eigen::Lower>() * xi;
+      if (p.inflation == 1.0) clamp(x, b);  // else clamped once, after inflation
+    }
+  };
+  const Eigen::Vector2d zv(z.x, z.y);
+  const double r2 = p.measurement_sigma * p.measurement_sigma;
+  if (p.maneuver_nis > 0) s.before = track.members;
+  forecast();
+  if (p.maneuver_nis > 0 && forecast_nis(track.members, zv, r2, p.inflation) > p.maneuver_nis) {
+    // A manoeuvre: every other member takes the heading of the displacement observed since the
+    // last posterior mean (keeping its preferred speed), and the forecast is redone.
+    track.members = s.before;
+    ++track.maneuvers;
+    const Eigen::Vector2d seen = zv - track.mean.head<2>();
+    const double heading = std::atan2(seen.y(), seen.x());
+    for (std::size_t i = 1; i < m; i += 2) {
+      State& x = track.members[i];
+      const double speed = std::hypot(x[kPrefX], x[kPrefY]);
+      const double th = heading + p.maneuver_heading_sigma * track.rng.normal();
+      x[kPrefX] = speed * std::cos(th);
+      x[kPrefY] = speed * std::sin(th);
+    }
+    forecast();
   }
 
   // Update with perturbed observations.
@@ -350,11 +395,9 @@ void EnkfEstimator::predict_and_update(Track& track, const Vec2& z, double dt) {
     pht.col(1) += d * d[kPy];
   }
   pht /= static_cast<double>(m - 1);
-  const double r2 = p.measurement_sigma * p.measurement_sigma;
   Eigen::Matrix2d S = pht.topRows<2>();
   S(0, 0) += r2;
   S(1, 1) += r2;
-  const Eigen::Vector2d zv(z.x, z.y);
   const double det_s = S.determinant();
   if (det_s > 1e-18) {  // a collapsed ensemble with exact measurements carries no information
     const Eigen::Matrix2d S_inv = S.inverse();
@@ -388,6 +431,12 @@ void EnkfEstimator::predict_and_update(Track& track, const Vec2& z, double dt) {
     track.Q.diagonal() += f.cwiseProduct(f);
   } else {
     track.Q = (2.0 * f).cwiseProduct(2.0 * f).asDiagonal();
+  }
+  // τ, r (and v_pref without em_pref): a fixed random walk of their floors.
+  for (int k = p.em_pref ? kTau : kPrefX; k < 8; ++k) {
+    track.Q.row(k).setZero();
+    track.Q.col(k).setZero();
+    track.Q(k, k) = f[k] * f[k];
   }
   track.dt_last = dt;
 }

@@ -36,16 +36,24 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def _sizes(text: str) -> tuple[int, ...]:
+def _int_list(text: str, smallest: int, example: str) -> tuple[int, ...]:
     try:
-        sizes = tuple(int(s) for s in text.split(","))
+        values = tuple(int(s) for s in text.split(","))
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"--sizes must be integers like 100,1000, got {text!r}"
+            f"expected comma-separated integers like {example}, got {text!r}"
         ) from None
-    if not sizes or min(sizes) < 1:
-        raise argparse.ArgumentTypeError(f"--sizes must be positive, got {text!r}")
-    return sizes
+    if min(values) < smallest:
+        raise argparse.ArgumentTypeError(f"expected integers >= {smallest}, got {text!r}")
+    return values
+
+
+def _sizes(text: str) -> tuple[int, ...]:
+    return _int_list(text, 1, "100,1000")
+
+
+def _seeds(text: str) -> tuple[int, ...]:
+    return _int_list(text, 0, "0,1,2")
 
 
 def _print_figures(figures: dict[str, float]) -> None:
@@ -92,6 +100,8 @@ def _cmd_bench_enkf(args: argparse.Namespace) -> int:
     from emonav.bench import enkf
 
     figures = enkf.synthetic_validation(seeds=args.seeds)
+    known = enkf.synthetic_validation(seeds=args.seeds, known_model=True)
+    figures.update({k.replace("enkf_", "enkf_known_model_", 1): v for k, v in known.items()})
     _print_figures(figures)
     if args.json:
         io.write_json(args.json, figures)
@@ -302,7 +312,9 @@ def build_parser() -> argparse.ArgumentParser:
         "enkf", help="EnKF-EM against synthetic truth (ORCA crowds with Table I parameters)"
     )
     validation.add_argument("--json", type=Path, help="also write the figures to this JSON file")
-    validation.add_argument("--seeds", type=_sizes, default=(0, 1, 2), help="crowd seeds")
+    validation.add_argument(
+        "--seeds", type=_seeds, default=tuple(range(10)), help="crowd seeds (default 0–9)"
+    )
     validation.set_defaults(func=_cmd_bench_enkf)
     return parser
 

@@ -28,7 +28,11 @@ class EnkfParams:
     em_window : frames in the EM window (≥ 1); converged_frames : updates before P counts as
     converged; floor_* : per-frame standard deviation floors of the process noise (position m,
     velocity m/s, preferred velocity m/s, τ s, r m); inflation : multiplicative inflation of
-    the predicted ensemble's spread (1 = none); init_pref_sigma : initial spread of v_pref
+    the predicted ensemble's spread (1 = none); em_pref : EM re-estimates v_pref's noise too
+    (else a fixed random walk of floor_pref); maneuver_nis : χ²₂ threshold on the forecast's
+    innovation above which the forecast is redone with half the members re-aimed along the
+    observed displacement (0: off); maneuver_heading_sigma : their heading spread [rad];
+    init_pref_sigma : initial spread of v_pref
     [m/s]; init_uniform_tau_radius : prior of τ, r uniform over the bounds (else mid-range);
     tau_min … speed_max : Table I bounds of the IROS paper; bound_margin : widening of each range
     by this fraction of its width per side (speed_min defaults to 0, not Table I's 0.93, so that
@@ -47,6 +51,9 @@ class EnkfParams:
     floor_tau: float = _DEFAULTS.floor_tau
     floor_radius: float = _DEFAULTS.floor_radius
     inflation: float = _DEFAULTS.inflation
+    em_pref: bool = _DEFAULTS.em_pref
+    maneuver_nis: float = _DEFAULTS.maneuver_nis
+    maneuver_heading_sigma: float = _DEFAULTS.maneuver_heading_sigma
     init_pref_sigma: float = _DEFAULTS.init_pref_sigma
     init_uniform_tau_radius: bool = _DEFAULTS.init_uniform_tau_radius
     tau_min: float = _DEFAULTS.tau_min

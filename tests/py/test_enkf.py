@@ -31,6 +31,32 @@ def test_a_straight_walker_is_estimated_at_its_speed() -> None:
     assert enkf_err.mean() < cv_err.mean(), "filtering beats differencing noisy positions"
 
 
+def speeds_through_a_turn(seed: int, **params: float) -> np.ndarray:
+    """Speed estimates of a walker at 1.5 m/s who turns by 120° after 6 s, frame by frame."""
+    rng = np.random.default_rng(seed)
+    steps = np.array([[1.0, 0.0]] * 15 + [[-0.5, np.sqrt(3) / 2]] * 14) * 1.5 * 0.4
+    xy = np.vstack([[0.0, 0.0], np.cumsum(steps, axis=0)]) + rng.normal(0, 0.05, (30, 2))
+    est = EnkfEstimator(EnkfParams(**params))  # type: ignore[arg-type]
+    out = []
+    for k in range(30):
+        est.update(0.4 * k, [4], xy[k : k + 1])
+        out.append(est.estimates().speed[0] if k else np.nan)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_a_sharp_turn_does_not_read_as_slowing_down(seed: int) -> None:
+    """Without manoeuvre handling the linear update turns v_pref along a chord and |v_pref|
+    collapses for a few frames; with it the speed holds through the turn."""
+    handled = speeds_through_a_turn(seed)
+    plain = speeds_through_a_turn(seed, maneuver_nis=0.0)
+    after = slice(16, 20)  # the four frames after the turn
+    assert handled[after].mean() == pytest.approx(1.5, rel=0.05)
+    assert handled[after].min() > 0.7 * 1.5
+    assert plain[after].mean() < 0.8 * 1.5  # the failure it prevents is real
+    assert handled[-1] == pytest.approx(1.5, rel=0.1)
+
+
 def test_estimates_are_deterministic_and_respect_bounds() -> None:
     world = enkf_bench.synthetic_crowd(12, 4.0, side=8.0, seed=5)
     runs = []

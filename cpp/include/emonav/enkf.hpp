@@ -18,7 +18,19 @@
 ///   xⁱ ← x̂ⁱ + K(z + rⁱ − H x̂ⁱ), K = Σ̂Hᵀ(HΣ̂Hᵀ + R)⁻¹, R = σ²I.
 /// - EM: Q = mean over the last `em_window` frames of e eᵀ, e = x̄_k − f(x̄_{k−1}) (posterior
 ///   means), plus diag(floor²) so that it never collapses. Until the window holds two residuals,
-///   Q = diag((2 · floor)²).
+///   Q = diag((2 · floor)²). EM re-estimates the kinematic block (p, v and, with `em_pref`,
+///   v_pref); τ and r keep a fixed random walk of their floors: re-estimated from filtered
+///   increments (which are a neutral fixed point of this EM: any level sustains itself) their
+///   noise stayed as large as the corrections, and the filter forgot what interactions had
+///   taught it (synthetic crowds: r error 22 % with EM on τ, r, 15 % without).
+/// - Manoeuvres: a person who reaches a goal turns, often sharply; a random walk of v_pref
+///   cannot follow, and the linear update then "explains" the turn by shrinking |v_pref| (a
+///   chord through the origin), a speed error that lasts. When the forecast's innovation has a
+///   normalised square above `maneuver_nis` (χ²₂: 9 is exceeded with probability 1.1 % when the
+///   model holds), the forecast is redone with every other member's v_pref turned to the
+///   heading of the observed displacement since the last posterior mean (± maneuver_heading_sigma),
+///   each keeping its own preferred speed; the update then picks whichever explains the
+///   observation. Synthetic crowds (random goals): s error 8.0 % → 5.7 %, r 22 % → 14 %.
 /// - Bounds: τ, r and |v_pref| are kept inside the paper's Table I ranges widened by
 ///   `bound_margin` of each range's width on both sides (default 10 %), except that the preferred
 ///   speed may go down to 0 (see speed_min): after every predict and every update each member is
@@ -60,7 +72,7 @@ struct EnkfParams {
   // Process-noise floor: standard deviation per frame of each state component.
   double floor_position = 0.02;  ///< [m], ≥ 0
   double floor_velocity = 0.05;  ///< [m/s], ≥ 0
-  double floor_pref = 0.1;       ///< preferred velocity [m/s], ≥ 0
+  double floor_pref = 0.05;      ///< preferred velocity [m/s], ≥ 0
   double floor_tau = 0.03;       ///< planning horizon τ [s], ≥ 0
   double floor_radius = 0.01;    ///< effective radius r [m], ≥ 0
   /// Multiplicative inflation of the predicted ensemble's deviations from its mean, in [1, 2]
@@ -68,7 +80,16 @@ struct EnkfParams {
   /// with 1.08 the 90 % intervals cover the truth of synthetic crowds 88 % of the time (65 %
   /// without), at no cost in one-step error on the real scenes.
   double inflation = 1.08;
-  double init_pref_sigma = 0.2;  ///< initial spread of v_pref [m/s], ≥ 0
+  /// EM re-estimates v_pref's noise as well (true: real people change pace and heading all the
+  /// time, and this follows them; one-step error on eth 0.1133 m with it, 0.1233 m without).
+  /// false: v_pref keeps a random walk of floor_pref, the right model for a crowd whose
+  /// preferences are constant but for turns (such as `emonav bench enkf`'s synthetic truth).
+  bool em_pref = true;
+  /// Manoeuvre threshold on the forecast's normalised innovation squared (χ² with 2 degrees of
+  /// freedom), > 0; 0 turns manoeuvre handling off.
+  double maneuver_nis = 9.0;
+  double maneuver_heading_sigma = 0.3;  ///< heading spread of re-aimed members [rad], ≥ 0
+  double init_pref_sigma = 0.2;         ///< initial spread of v_pref [m/s], ≥ 0
   bool init_uniform_tau_radius =
       true;  ///< prior of τ, r: uniform over bounds (false: at mid-range)
   // Bounds: Table I of the IROS paper.

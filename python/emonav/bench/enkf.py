@@ -9,6 +9,7 @@ observation time, the estimator's P is compared with the truth. Speed: one updat
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -84,16 +85,24 @@ def synthetic_validation(
     sigma: float = 0.05,
     side: float = 25.0,
     seeds: tuple[int, ...] = (0, 1, 2),
+    known_model: bool = False,
 ) -> dict[str, float]:
     """Median absolute relative errors of s, r and τ after `seconds` of observation, and the
     coverage of the ensemble's 90 % interval, over crowds with the given seeds (n pedestrians in
     a side × side square). τ is split into pedestrians that came within 1 m of another's disc
-    (interacted) and those that did not: alone, τ is unobservable."""
+    (interacted) and those that did not: alone, τ is unobservable.
+
+    The estimator runs with its defaults but for what the truth fixes (σ, Table I's speed range,
+    ORCA's combined radius r_i + r_j). With `known_model`, also the truth's preference model:
+    constant but for turns at goals, i.e. no EM on v_pref and a small random walk
+    (em_pref=False, floor_pref=0.03) — the defaults are for real people, who change pace."""
     params = EnkfParams(
         measurement_sigma=sigma,
         speed_min=TABLE_I["speed"][0],
         neighbors_estimated_radius=True,  # the truth is plain ORCA: combined radius r_i + r_j
     )
+    if known_model:
+        params = replace(params, em_pref=False, floor_pref=0.03)
     rel: dict[str, list[float]] = {
         "speed": [],
         "radius": [],
