@@ -12,6 +12,8 @@ namespace emonav {
 
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kObstacleIntrusionWeight = 10.0;  // fallback: a wall counts 10× a disc
+constexpr double kFallbackTie = 1e-3;              // [m·s] fallback scores this close tie
 constexpr double kApproachTolerance =
     0.02;  // [m] a pedestrian already too close may come this much closer per plan
 
@@ -27,10 +29,11 @@ bool finite(const RobotState& s) {
 
 struct Evaluation {
   double worst = kInf;   // smallest margin
-  double urgent = kInf;  // smallest margin + fallback_discount · t (the fallback's criterion)
+  double intrusion = 0;  // ∫ Σ max(0, −margin) dt, obstacles ×10 (the fallback's criterion)
   Binding binding = Binding::kNone;
   std::size_t who = 0;
   double cost = kInf;
+  double velocity_cost = kInf;
   double min_ped = kInf, min_obs = kInf;
   double first_speed = 0;
   double contact = kInf;  // smallest (distance − contact_distance) within contact_horizon
@@ -43,7 +46,7 @@ void validate(const GvoParams& p) {
   EMONAV_CHECK(std::isfinite(p.dt) && p.dt > 0 && p.dt <= p.horizon,
                "gvo dt must be in (0, horizon], got " << p.dt);
   check_positive(p.control_dt, "gvo control_dt");
-  check_non_negative(p.fallback_discount, "gvo fallback_discount");
+  check_non_negative(p.fallback_progress_weight, "gvo fallback_progress_weight");
   check_non_negative(p.contact_distance, "gvo contact_distance");
   check_non_negative(p.contact_horizon, "gvo contact_horizon");
   check_positive(p.hold, "gvo hold");
@@ -152,7 +155,6 @@ PlanResult GvoPlanner::plan(const GvoProblem& pb) {
   samples_.insert(samples_.begin(), model.track(pb.robot, pb.preferred_velocity));
 
   states_.resize(K);
-  const double discount_per_step = params_.fallback_discount * dt;
   const std::size_t contact_steps =
       static_cast<std::size_t>(std::lround(params_.contact_horizon / dt));
   // Disc bodies measure pedestrians inline; a pedestrian more than 1 m beyond its hard, soft and
@@ -179,7 +181,6 @@ PlanResult GvoPlanner::plan(const GvoProblem& pb) {
       if (fill) states_[k] = s;
       if (k == 0) e.first_speed = norm(s.velocity);
       vel_sum += weights_[k] * norm(s.velocity - pb.preferred_velocity);
-      const double disc_k = discount_per_step * static_cast<double>(k + 1);
       for (std::size_t j : active_) {
         const Vec2& q = pb.forecast[j * K + k];
         double d;
@@ -195,7 +196,7 @@ PlanResult GvoPlanner::plan(const GvoProblem& pb) {
         e.min_ped = std::min(e.min_ped, d);
         if (k < contact_steps) e.contact = std::min(e.contact, d - params_.contact_distance);
         const double m = d - required[j];
-        e.urgent = std::min(e.urgent, m + disc_k);
+        if (m < 0) e.intrusion -= m * dt;
         if (m < e.worst) {
           e.worst = m;
           e.binding = Binding::kPedestrian;
@@ -217,7 +218,7 @@ PlanResult GvoPlanner::plan(const GvoProblem& pb) {
         }
         e.min_obs = std::min(e.min_obs, clearance);
         const double m = clearance - params_.obstacle_margin;
-        e.urgent = std::min(e.urgent, m + disc_k);
+        if (m < 0) e.intrusion -= kObstacleIntrusionWeight * m * dt;
         if (m < e.worst) {
           e.worst = m;
           e.binding = Binding::kObstacle;
@@ -232,13 +233,14 @@ PlanResult GvoPlanner::plan(const GvoProblem& pb) {
       }
     }
     e.cost = vel_sum + params_.reach_weight * reach_sum + fixed;
+    e.velocity_cost = vel_sum;
     return e;
   };
 
   PlanResult out;
   double best_cost = kInf;
   std::size_t best = 0, fallback = 0;
-  double fallback_margin = -kInf, fallback_speed = kInf;
+  double fallback_score = kInf, fallback_speed = kInf;
   bool fallback_touch = true;  // the fallback so far touches someone within contact_horizon
   for (std::size_t i = 0; i < samples_.size(); ++i) {
     const Evaluation e = evaluate(samples_[i], best_cost, false);
@@ -252,12 +254,14 @@ PlanResult GvoPlanner::plan(const GvoProblem& pb) {
       }
     } else if (!std::isfinite(best_cost)) {
       const bool touch = e.contact < 0;
-      const bool better = (fallback_touch && !touch) ||
-                          (touch == fallback_touch &&
-                           (e.urgent > fallback_margin + 0.01 ||
-                            (e.urgent > fallback_margin - 0.01 && e.first_speed < fallback_speed)));
+      const double score = e.intrusion + params_.fallback_progress_weight * e.velocity_cost;
+      const bool better =
+          (fallback_touch && !touch) ||
+          (touch == fallback_touch &&
+           (score < fallback_score - kFallbackTie ||
+            (score < fallback_score + kFallbackTie && e.first_speed < fallback_speed)));
       if (better) {
-        fallback_margin = e.urgent;
+        fallback_score = score;
         fallback_speed = e.first_speed;
         fallback_touch = touch;
         fallback = i;

@@ -179,8 +179,9 @@ class GvoParams:
     unit of control change, ≥ 0; obstacle_margin : clearance kept from static obstacles [m], ≥ 0;
     obstacle_check : exact FCL queries below this clearance bound [m], > obstacle_margin;
     hold : each control is held this long, then the robot brakes [s], > 0 (≥ horizon: held
-    throughout); fallback_discount : the fallback ranks controls by min(margin + this · t)
-    [m/s], ≥ 0; contact_distance : pedestrian-centre-to-body distance of contact [m], ≥ 0;
+    throughout); fallback_progress_weight : the fallback ranks controls by their total
+    intrusion [m·s] + this × their velocity cost, ≥ 0;
+    contact_distance : pedestrian-centre-to-body distance of contact [m], ≥ 0;
     contact_horizon : the fallback first avoids contact within this, else stops [s], ≥ 0.
     """
 
@@ -194,7 +195,7 @@ class GvoParams:
     obstacle_margin: float = _GVO_DEFAULTS.obstacle_margin
     obstacle_check: float = _GVO_DEFAULTS.obstacle_check
     hold: float = _GVO_DEFAULTS.hold
-    fallback_discount: float = _GVO_DEFAULTS.fallback_discount
+    fallback_progress_weight: float = _GVO_DEFAULTS.fallback_progress_weight
     contact_distance: float = _GVO_DEFAULTS.contact_distance
     contact_horizon: float = _GVO_DEFAULTS.contact_horizon
 

@@ -203,6 +203,24 @@ def test_plan_keeps_the_comfort_distance_when_feasible() -> None:
     assert plan.binding in ("none", "pedestrian") and plan.binding_id in (-1, 42)
 
 
+def test_fallback_steps_aside_from_a_faster_walker_rather_than_fleeing() -> None:
+    """Someone walks at 1.5 m/s straight at a standing robot whose goal lies the way they walk:
+    no control keeps their comfort disc. Fleeing ahead (towards the goal) would keep the worst
+    margin large for a second and then be caught; the fallback steps aside, intrudes briefly,
+    never touches, and is clear of the disc by the end of the horizon."""
+    planner = GvoPlanner("holonomic")
+    k = np.arange(1, planner.steps + 1)
+    forecast = np.stack([-2.5 + 1.5 * 0.1 * k, np.full(planner.steps, 0.05)], 1)[None]
+    plan = planner.plan(
+        robot_state((0.0, 0.0)), (0.83, 0.0), forecast, hard=[1.1271], soft=[1.4897], ids=[7]
+    )
+    assert plan.braking and not plan.feasible and plan.binding == "pedestrian"
+    gap = np.linalg.norm(plan.trajectory - forecast[0], axis=1) - 0.3  # to the body
+    assert plan.min_pedestrian_distance > 0.3  # no contact (contact_distance)
+    assert gap[-1] >= 1.1271  # out of the disc at the end
+    assert plan.trajectory[-1, 1] < -1.5  # aside, away from the side they walk on
+
+
 def test_plan_rejects_bad_input_naming_it() -> None:
     planner = GvoPlanner("holonomic")
     s = robot_state((0.0, 0.0))

@@ -26,12 +26,15 @@
 ///    robot is not pushed to hold one arc for the whole horizon) + reach_weight ×
 ///    Σ depth inside reachability discs × dt + smooth_weight × |u − u_prev| (control change).
 ///    The feasible control of least cost wins.
-/// 5. Nothing feasible: the control whose worst discounted margin — min over every step,
-///    pedestrian and obstacle of (distance − required distance + fallback_discount · t_k) — is
-///    largest, preferring the slower of near ties, and preferring above all a control that
-///    keeps `contact_distance` from everyone for `contact_horizon` seconds; when none does, the
-///    robot stops (a stationary robot does the least harm to someone who walks into it). The
-///    result says `braking`.
+/// 5. Nothing feasible: above all a control that keeps `contact_distance` from everyone for
+///    `contact_horizon` seconds; among those, the least total intrusion — ∫ Σ max(0, required −
+///    distance) dt over the horizon and every pedestrian, obstacle violations ×10 — plus
+///    fallback_progress_weight × the velocity cost of step 4, preferring the slower of near ties.
+///    A total, not the worst margin: fleeing ahead of someone faster keeps the worst margin
+///    large for a while but stays inside their disc until they catch up (and walk into the
+///    robot); stepping aside intrudes briefly and is then clear. When every control makes contact
+///    that soon, the robot stops (a stationary robot does the least harm to someone who walks
+///    into it). The result says `braking`.
 ///
 /// Static obstacles: a clearance known at one point bounds the clearance of every position near it
 /// by the triangle inequality, so most steps need no query. Where that bound falls below
@@ -70,10 +73,10 @@ struct GvoParams {
   double reach_weight = 1.0;  ///< per m·s of reachability-disc depth × time, ≥ 0
   double smooth_weight = 0.1;     ///< per unit of control change, ≥ 0
   double obstacle_margin = 0.05;  ///< clearance kept from static obstacles [m], ≥ 0
-  /// The fallback ranks controls by min over steps of (margin + fallback_discount · t) [m/s], ≥ 0:
-  /// a violation soon matters more than one at the end of the horizon, where the forecast is
-  /// least sure (0: the plain worst margin).
-  double fallback_discount = 0.3;
+  /// The fallback ranks controls by total intrusion [m·s] + this × the velocity cost [m/s], ≥ 0
+  /// (0: intrusion only; the replay benchmark: 1.0 trades 5–6 points of additional time for
+  /// 10–20 % more comfort intrusions, 0.3 keeps them level and saves 1.5–5 points).
+  double fallback_progress_weight = 0.3;
   /// Pedestrian-centre-to-body distance of physical contact [m], ≥ 0 (body radius 0.25 + 5 cm).
   double contact_distance = 0.3;
   /// The fallback first avoids contact within this [s], ≥ 0; when every control makes contact
