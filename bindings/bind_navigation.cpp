@@ -197,6 +197,7 @@ void bind_navigation(py::module_& m) {
       .def_readwrite("dt", &GvoParams::dt)
       .def_readwrite("control_dt", &GvoParams::control_dt)
       .def_readwrite("hold", &GvoParams::hold)
+      .def_readwrite("resume", &GvoParams::resume)
       .def_readwrite("fallback_progress_weight", &GvoParams::fallback_progress_weight)
       .def_readwrite("contact_distance", &GvoParams::contact_distance)
       .def_readwrite("contact_horizon", &GvoParams::contact_horizon)

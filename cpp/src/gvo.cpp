@@ -167,7 +167,7 @@ PlanResult GvoPlanner::plan(const GvoProblem& pb) {
     const double far = std::max({required[j], pb.soft[j], params_.contact_distance}) + body_r + 1.0;
     far_sq[j] = far * far;
   }
-  const Control stop = model.stop(pb.robot);  // after `hold`, every sample brakes
+  const Control stop = model.stop(pb.robot);
   auto evaluate = [&](const Control& u, double best_cost, bool fill) {
     Evaluation e;
     const double du = std::hypot(u.u1 - pb.previous_control.u1, u.u2 - pb.previous_control.u2);
@@ -177,7 +177,10 @@ PlanResult GvoPlanner::plan(const GvoProblem& pb) {
     Vec2 anchor = p0;
     double d_anchor = d0;
     for (std::size_t k = 0; k < K; ++k) {
-      s = model.step(s, k < hold_steps_ ? u : stop, dt);
+      const Control uk = k < hold_steps_  ? u
+                         : params_.resume ? model.track(s, pb.preferred_velocity)
+                                          : model.stop(s);
+      s = model.step(s, uk, dt);
       if (fill) states_[k] = s;
       if (k == 0) e.first_speed = norm(s.velocity);
       vel_sum += weights_[k] * norm(s.velocity - pb.preferred_velocity);

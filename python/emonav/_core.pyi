@@ -510,6 +510,8 @@ class GvoParams:
     """
     Parameters of the GVO planner (see gvo.hpp).
     """
+
+    resume: bool
     def __init__(self) -> None: ...
     @property
     def contact_distance(self) -> float: ...

@@ -178,9 +178,10 @@ class GvoParams:
     reach_weight : cost per m·s of reachability-disc depth × time, ≥ 0; smooth_weight : cost per
     unit of control change, ≥ 0; obstacle_margin : clearance kept from static obstacles [m], ≥ 0;
     obstacle_check : exact FCL queries below this clearance bound [m], > obstacle_margin;
-    hold : each control is held this long, then the robot brakes [s], > 0 (≥ horizon: held
-    throughout); fallback_progress_weight : the fallback ranks controls by their total
-    intrusion [m·s] + this × their velocity cost, ≥ 0;
+    hold : each control is held this long [s], > 0 (≥ horizon: held throughout); resume : then
+    the robot tracks its preferred velocity again (false: brakes);
+    fallback_progress_weight : the fallback ranks controls by their total intrusion [m·s] +
+    this × their velocity cost, ≥ 0;
     contact_distance : pedestrian-centre-to-body distance of contact [m], ≥ 0;
     contact_horizon : the fallback first avoids contact within this, else stops [s], ≥ 0.
     """
@@ -195,6 +196,7 @@ class GvoParams:
     obstacle_margin: float = _GVO_DEFAULTS.obstacle_margin
     obstacle_check: float = _GVO_DEFAULTS.obstacle_check
     hold: float = _GVO_DEFAULTS.hold
+    resume: bool = _GVO_DEFAULTS.resume
     fallback_progress_weight: float = _GVO_DEFAULTS.fallback_progress_weight
     contact_distance: float = _GVO_DEFAULTS.contact_distance
     contact_horizon: float = _GVO_DEFAULTS.contact_horizon
@@ -207,7 +209,11 @@ class GvoParams:
         """The C++ struct (ranges are checked where it is used)."""
         p = _core.GvoParams()
         for name, value in asdict(self).items():
-            if isinstance(value, bool) or not isinstance(value, int | float | np.number):
+            if name == "resume":
+                if not isinstance(value, bool | np.bool_):
+                    raise ValueError(f"gvo resume must be True or False, got {value!r}")
+                value = bool(value)
+            elif isinstance(value, bool) or not isinstance(value, int | float | np.number):
                 raise ValueError(f"gvo {name} must be a number, got {value!r}")
             if name == "resolution":
                 if not float(value).is_integer():

@@ -218,7 +218,7 @@ def test_fallback_steps_aside_from_a_faster_walker_rather_than_fleeing() -> None
     gap = np.linalg.norm(plan.trajectory - forecast[0], axis=1) - 0.3  # to the body
     assert plan.min_pedestrian_distance > 0.3  # no contact (contact_distance)
     assert gap[-1] >= 1.1271  # out of the disc at the end
-    assert plan.trajectory[-1, 1] < -1.5  # aside, away from the side they walk on
+    assert plan.trajectory[-1, 1] < -1.0  # aside, away from the side they walk on
 
 
 def test_plan_rejects_bad_input_naming_it() -> None:

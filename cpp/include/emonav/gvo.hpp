@@ -10,9 +10,13 @@
 ///    velocity exactly.
 /// 2. Forward-simulate each through the robot's own dynamics (so acceleration and steering limits
 ///    shape every trajectory) for `horizon` seconds at steps of `dt`: the control held for `hold`
-///    seconds, then the stop control (default: held throughout, as in the original GVO; on the
-///    hotel benchmark shorter holds measured worse — a robot that plans to stop in a moving crowd
-///    is walked into — so `hold` < horizon is an option, not the default).
+///    seconds (1.5), then — with `resume` (default) — the control that tracks the preferred
+///    velocity again, so that every sample is a manoeuvre that returns to the route (a sidestep,
+///    a pause); without it the robot brakes after `hold` (hold ≥ horizon: held throughout, as in
+///    the original GVO). Replay benchmark, against holding each control for the whole 3 s: 10 %
+///    fewer comfort intrusions and 1–3 points less additional time (hold 1.0: fewer still on
+///    eth but more moving collisions; 2.0: between); braking after a short hold measured worse —
+///    a robot that plans to stop in a moving crowd is walked into.
 /// 3. At every step k = 1…K: the distance from each pedestrian's predicted centre (step k of the
 ///    forecast) to the robot's body, and the clearance to the static obstacles (FCL, through
 ///    CollisionWorld). A control is infeasible when some step puts the body within a pedestrian's
@@ -64,9 +68,10 @@ struct GvoParams {
   double horizon = 3.0;     ///< forward simulation [s], > 0
   double dt = 0.1;          ///< simulation step = the forecast's step [s], > 0
   double control_dt = 0.1;  ///< the control cycle (the one-cycle sampling window) [s], > 0
-  /// Each control is held this long, then the robot brakes for the rest of the horizon [s], > 0
-  /// (≥ horizon: held throughout).
-  double hold = 3.0;
+  /// Each control is held this long, then the robot resumes its preferred velocity (`resume`)
+  /// or brakes, for the rest of the horizon [s], > 0 (≥ horizon: held throughout).
+  double hold = 1.5;
+  bool resume = true;  ///< after `hold`, track the preferred velocity (false: brake)
   int resolution = 8;  ///< control sampling density, ≥ 2
   double velocity_time_constant =
       1.0;                    ///< weight of step k's velocity error ∝ exp(−t_k / this) [s], > 0
