@@ -24,7 +24,7 @@ from emonav.face.dataset import load_image_folder
 from emonav.face.evaluate import evaluate
 from emonav.face.model import MiniXception, max_pool_same
 from emonav.face.preprocess import as_image, read_gray
-from emonav.face.train import TrainConfig, augment, train
+from emonav.face.train import TrainConfig, augment, train, train_arrays, training_loss
 from emonav.face.weights import load_weights, read_keras_mini_xception, save_weights
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -415,6 +415,41 @@ def test_train_smoke_run_writes_loadable_weights(tmp_path: Path) -> None:
     assert timeless(again.history) == timeless(result.history)  # same seed, same run
     with pytest.raises(ValueError, match=r"TrainConfig\.epochs"):
         TrainConfig(epochs=0)
+
+
+def test_distillation_loss_numerics_and_teacher_checks(tmp_path: Path) -> None:
+    logits = torch.tensor([[2.0, 0.5, -1.0, 0.0], [0.1, 0.2, 0.3, 0.4]], requires_grad=True)
+    labels = torch.tensor([0, 3])
+    teacher = torch.tensor([[0.0, 3.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]])
+    plain = TrainConfig(label_smoothing=0.0)
+    ce = torch.nn.functional.cross_entropy(logits, labels)
+    assert torch.allclose(training_loss(logits, labels, plain), ce)
+    cfg = TrainConfig(label_smoothing=0.0, distill_weight=0.25, distill_temperature=2.0)
+    p_t = torch.softmax(teacher / 2, dim=1)
+    kl = (p_t * (torch.log(p_t) - torch.log_softmax(logits / 2, dim=1))).sum(1).mean()
+    assert torch.allclose(training_loss(logits, labels, cfg, teacher), 0.75 * ce + 0.25 * 4 * kl)
+    only = TrainConfig(distill_weight=1.0)  # the soft term alone vanishes at the teacher
+    assert float(training_loss(teacher, labels, only, teacher)) == pytest.approx(0.0, abs=1e-6)
+    grad = torch.autograd.grad(training_loss(logits, labels, only, teacher), logits)[0]
+    assert grad[0, 1] < 0 < grad[0, 0]  # descending raises the teacher's class, lowers the other
+    with pytest.raises(ValueError, match=r"TrainConfig\.distill_weight"):
+        TrainConfig(teacher="emonav", distill_weight=1.5)
+    with pytest.raises(ValueError, match=r"TrainConfig\.distill_temperature"):
+        TrainConfig(teacher="emonav", distill_temperature=0.0)
+    other = load_image_folder(
+        write_folder(tmp_path / "f", 2, ("fear", "happy"), 4), ("fear", "happy")
+    )
+    with pytest.raises(ValueError, match=r"teacher weights emonav have no output for \['fear'\]"):
+        train_arrays(other, other, config=TrainConfig(classes=("fear", "happy"), teacher="emonav"))
+
+
+def test_train_with_a_teacher_runs_and_records_it(tmp_path: Path) -> None:
+    tr = write_folder(tmp_path / "train", 4, FOUR_CLASSES, seed=2)
+    va = write_folder(tmp_path / "val", 2, FOUR_CLASSES, seed=3)
+    cfg = TrainConfig(epochs=1, batch_size=8, seed=1, teacher="emonav")
+    result = train(tr, va, tmp_path / "w.npz", config=cfg, progress=False, max_steps=2)
+    assert result.epochs_run == 1
+    assert load_weights(tmp_path / "w.npz").meta["config"]["teacher"] == "emonav"
 
 
 def test_eval_cli_writes_json_and_confusion_png(tmp_path: Path) -> None:

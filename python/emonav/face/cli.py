@@ -105,6 +105,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
         threads=args.threads,
         crop_epochs=args.crop_epochs,
         init=args.init,
+        teacher=args.teacher,
+        distill_weight=args.distill_weight,
+        distill_temperature=args.distill_temperature,
     )
     command = ["emonav", "face", "train", "--train", str(args.train), "--val", str(args.val)]
     command += ["--out", str(args.out), "--epochs", str(args.epochs), "--seed", str(args.seed)]
@@ -114,6 +117,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
         command += ["--crop-epochs", str(args.crop_epochs)]
     if args.init:
         command += ["--init", str(args.init)]
+    if args.teacher:
+        command += ["--teacher", str(args.teacher), "--distill-weight", f"{args.distill_weight:g}"]
+        command += ["--distill-temperature", f"{args.distill_temperature:g}"]
     if args.threads:
         command += ["--threads", str(args.threads)]
     if args.limit_per_class:
@@ -239,6 +245,15 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     )
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--init", help="start from these weights ('fer', 'emonav' or a file)")
+    t.add_argument(
+        "--teacher", help="distil from these weights ('fer', 'emonav' or a file) besides the labels"
+    )
+    t.add_argument(
+        "--distill-weight", type=float, default=0.7, help="share of the distillation loss (0.7)"
+    )
+    t.add_argument(
+        "--distill-temperature", type=positive_float, default=3.0, help="softening T (3)"
+    )
     t.add_argument("--threads", type=positive_int, help="PyTorch CPU threads")
     t.add_argument("--limit-per-class", type=positive_int, help="at most N images per class")
     t.add_argument("--no-augment", action="store_true", help="train without augmentation")

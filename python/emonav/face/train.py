@@ -28,10 +28,10 @@ from numpy.typing import NDArray
 
 from emonav.face.classes import FOUR_CLASSES
 from emonav.face.dataset import ImageFolder, load_image_folder
-from emonav.face.model import MiniXception
+from emonav.face.model import MiniXception, fold_batch_norm
 from emonav.face.weights import load_weights, save_weights
 
-__all__ = ["TrainConfig", "TrainResult", "augment", "train", "train_arrays"]
+__all__ = ["TrainConfig", "TrainResult", "augment", "train", "train_arrays", "training_loss"]
 
 CL = torch.channels_last
 
@@ -66,6 +66,12 @@ class TrainConfig:
         file (see `load_weights`); the output layer keeps the rows of `classes` (so "fer"
         starts exactly at fer's 4-class restriction). None: from scratch
     classes : class names, in output order (sub-folders of the data folders)
+    teacher : distil from these weights ("fer", "emonav" or a file; None: labels only): each
+        augmented batch also goes through the teacher, whose logits restricted to `classes`
+        and softened by `distill_temperature` are a second target (Hinton et al. 2015)
+    distill_weight : share of the distillation term in the loss, in [0, 1]: (1 − w) · label
+        cross-entropy + w · T² · KL(teacher_T ‖ student_T)
+    distill_temperature : T, > 0
     """
 
     epochs: int = 12
@@ -84,6 +90,9 @@ class TrainConfig:
     crop_size: int = 48
     init: str | None = None
     classes: tuple[str, ...] = FOUR_CLASSES
+    teacher: str | None = None
+    distill_weight: float = 0.7
+    distill_temperature: float = 3.0
 
     def __post_init__(self) -> None:
         checks = [
@@ -100,6 +109,11 @@ class TrainConfig:
             ("crop_epochs", 0 <= self.crop_epochs < self.epochs),
             ("crop_size", 16 <= self.crop_size <= 64),
             ("classes", len(self.classes) >= 2 and len(set(self.classes)) == len(self.classes)),
+            ("distill_weight", 0 <= self.distill_weight <= 1),
+            (
+                "distill_temperature",
+                math.isfinite(self.distill_temperature) and self.distill_temperature > 0,
+            ),
         ]
         for name, ok in checks:
             if not ok:
@@ -173,6 +187,45 @@ def _accuracy(model: MiniXception, images: NDArray[np.uint8], labels: NDArray[np
     return correct / max(1, len(images))
 
 
+def training_loss(
+    logits: torch.Tensor,
+    labels: torch.Tensor,
+    config: TrainConfig,
+    teacher_logits: torch.Tensor | None = None,
+) -> torch.Tensor:
+    """Label-smoothed cross-entropy; with `teacher_logits`, (1 − w) · that + w · T² ·
+    KL(softmax(teacher / T) ‖ softmax(student / T)), w = distill_weight, T =
+    distill_temperature (the T² keeps the soft term's gradients on the scale of the hard one's)."""
+    loss = F.cross_entropy(logits, labels, label_smoothing=config.label_smoothing)
+    if teacher_logits is None:
+        return loss
+    temp, w = config.distill_temperature, config.distill_weight
+    soft = F.kl_div(
+        F.log_softmax(logits / temp, dim=1),
+        F.log_softmax(teacher_logits / temp, dim=1),
+        reduction="batchmean",
+        log_target=True,
+    )
+    return (1 - w) * loss + w * temp * temp * soft
+
+
+def _teacher(source: str, classes: tuple[str, ...]) -> Callable[[torch.Tensor], torch.Tensor]:
+    """`source`'s logits restricted to `classes` (batch norm folded, inference only)."""
+    loaded = load_weights(source)
+    missing = [c for c in classes if c not in loaded.classes]
+    if missing:
+        raise ValueError(f"teacher weights {source} have no output for {missing}")
+    rows = torch.tensor([loaded.classes.index(c) for c in classes])
+    net = fold_batch_norm(loaded.model).to(memory_format=CL)  # type: ignore[call-overload]
+
+    def logits(x: torch.Tensor) -> torch.Tensor:
+        with torch.inference_mode():
+            out: torch.Tensor = net(x)[:, rows]
+        return out.clone()
+
+    return logits
+
+
 def _initialise(model: MiniXception, source: str, classes: tuple[str, ...]) -> None:
     """Copies `source`'s weights into `model`; the head keeps the rows of `classes`."""
     loaded = load_weights(source)
@@ -210,6 +263,12 @@ def train_arrays(
     if config.init is not None:
         _initialise(model, config.init, config.classes)
         say(f"initialised from {config.init} weights")
+    teacher = None if config.teacher is None else _teacher(config.teacher, config.classes)
+    if teacher is not None:
+        say(
+            f"distilling from {config.teacher} (weight {config.distill_weight}, T = "
+            f"{config.distill_temperature})"
+        )
     model = model.to(memory_format=CL)  # type: ignore[call-overload]
     for m in model.modules():
         if isinstance(m, torch.nn.BatchNorm2d):
@@ -270,7 +329,7 @@ def train_arrays(
             elif is_low:
                 x = x[:, :, c0 : c0 + size, c0 : c0 + size].contiguous(memory_format=CL)
             logits = model(x)
-            loss = F.cross_entropy(logits, y, label_smoothing=config.label_smoothing)
+            loss = training_loss(logits, y, config, None if teacher is None else teacher(x))
             opt.zero_grad(set_to_none=True)
             torch.autograd.backward(loss)
             opt.step()
