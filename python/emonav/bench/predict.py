@@ -136,15 +136,17 @@ class EmonavConfig:
     range (τ → 0.001 s, r → 0.24 m, s → 2.56 m/s, measured on hotel), which switches ORCA's
     reactions off. From the raw M·P the bounds are a ±γ band around P, as §V-A intends;
     clamp_speed : give v_pref the clamped preferred speed (else the EnKF's own; with the default
-    pref_blend = 0 the predictor does not use v_pref at all); prediction : the predictor's
-    parameters (horizon and dt are set from the scene)."""
+    pref_blend = 0 the predictor does not use v_pref at all); enkf : the estimator, M = 32 and
+    floor_pref 0.1 m/s (the estimator's default 0.05 follows v_pref more slowly: ADE ÷ cv 0.79 on
+    eth and 0.81 on hotel, against 0.81 and 0.84 with 0.1, but 1.004 on zara01, against 0.99);
+    prediction : the predictor's parameters (horizon and dt are set from the scene)."""
 
     start: str = "observed"
     velocity_mix: float = 0.5
     clamp: bool = True
     bounds_from_raw: bool = True
     clamp_speed: bool = False
-    enkf: EnkfParams = field(default_factory=lambda: EnkfParams(members=32, seed=0))
+    enkf: EnkfParams = field(default_factory=lambda: EnkfParams(members=32, seed=0, floor_pref=0.1))
     prediction: PredictionParams = field(default_factory=PredictionParams)
 
 
