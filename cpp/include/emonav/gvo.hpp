@@ -79,8 +79,8 @@ struct GvoParams {
   double smooth_weight = 0.1;     ///< per unit of control change, ≥ 0
   double obstacle_margin = 0.05;  ///< clearance kept from static obstacles [m], ≥ 0
   /// The fallback ranks controls by total intrusion [m·s] + this × the velocity cost [m/s], ≥ 0
-  /// (0: intrusion only; the replay benchmark: 1.0 trades 5–6 points of additional time for
-  /// 10–20 % more comfort intrusions, 0.3 keeps them level and saves 1.5–5 points).
+  /// (0: intrusion only). Replay benchmark (hotel, eth, zara01) against 0: 1.0 saves 6–8 points
+  /// of additional time for 3–21 % more comfort intrusions, 0.3 saves 2–5 points for −4 to +12 %.
   double fallback_progress_weight = 0.3;
   /// Pedestrian-centre-to-body distance of physical contact [m], ≥ 0 (body radius 0.25 + 5 cm).
   double contact_distance = 0.3;
