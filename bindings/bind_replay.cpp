@@ -20,6 +20,10 @@ py::typing::Dict<py::str, py::object> metrics_dict(const EpisodeMetrics& m) {
   d["collisions_moving"] = m.collisions_moving;
   d["collisions_standing"] = m.collisions_standing;
   d["comfort_intrusions"] = m.comfort_intrusions;
+  d["comfort_appeared"] = m.comfort_appeared;
+  d["comfort_braking"] = m.comfort_braking;
+  d["collisions_moving_appeared"] = m.collisions_moving_appeared;
+  d["collisions_moving_braking"] = m.collisions_moving_braking;
   d["comfort_time_s"] = m.comfort_time_s;
   d["reachability_intrusions"] = m.reachability_intrusions;
   d["reachability_time_s"] = m.reachability_time_s;

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "emonav/error.hpp"
 
@@ -71,12 +72,20 @@ bool PedestrianTracks::position(long id, double time, Vec2& out) const {
   return true;
 }
 
+double PedestrianTracks::first_time(long id) const {
+  const auto it = std::lower_bound(tracks_.begin(), tracks_.end(), id,
+                                   [](const Track& tr, long v) { return tr.id < v; });
+  EMONAV_CHECK(it != tracks_.end() && it->id == id, "no track with id " << id);
+  return it->t.front();
+}
+
 void validate(const ReplayParams& p) {
   check_positive(p.dt, "dt");
   check_positive(p.goal_tolerance, "goal_tolerance");
   check_positive(p.pedestrian_radius, "pedestrian_radius");
   check_non_negative(p.moving_speed, "moving_speed");
   check_non_negative(p.warmup, "warmup");
+  check_non_negative(p.attribution_window, "attribution_window");
   validate(p.robot);
 }
 
@@ -131,6 +140,7 @@ EpisodeResult run_episode(const PedestrianTracks& tracks, const ObstacleMap& obs
   double accel_sum = 0, jerk_sum = 0;
   int accel_n = 0, jerk_n = 0;
   const int max_steps = static_cast<int>(std::ceil(ep.timeout / dt));
+  double last_braking = -std::numeric_limits<double>::infinity();  // scene time of the last brake
   double t = ep.start_time;
   out.times.push_back(0.0);
   out.positions.push_back(robot.position);
@@ -159,6 +169,7 @@ EpisodeResult run_episode(const PedestrianTracks& tracks, const ObstacleMap& obs
     }
     const PlannerOutput cmd = planner.plan(in);
     m.braked = m.braked || cmd.braking;
+    if (cmd.braking) last_braking = t;
     const RobotState next =
         model->step(robot, cmd.has_control ? cmd.control : model->track(robot, cmd.velocity), dt);
     m.path_m += norm(next.position - robot.position);
@@ -181,6 +192,8 @@ EpisodeResult run_episode(const PedestrianTracks& tracks, const ObstacleMap& obs
     // Metrics on the new state.
     tracks.at(t, ids, pos);
     const bool moving = norm(robot.velocity) > params.moving_speed;
+    constexpr double kSlack = 1e-9;
+    const bool braked_recently = t - last_braking <= params.attribution_window + kSlack;
     for (std::size_t i = 0; i < ids.size(); ++i) {
       const double d = model->distance_to_body(robot, pos[i]);  // centre to the robot's body
       m.min_distance_m = std::min(m.min_distance_m, d);
@@ -189,9 +202,20 @@ EpisodeResult run_episode(const PedestrianTracks& tracks, const ObstacleMap& obs
           proxemic_distances(lab == labels.end() ? Emotion::kNeutral : lab->second);
       Contact& c = inside[ids[i]];
       const bool collision = d < params.pedestrian_radius;
-      if (collision && !c.collision) ++(moving ? m.collisions_moving : m.collisions_standing);
       const bool comfort = d < px.comfort;
-      if (comfort && !c.comfort) ++m.comfort_intrusions;
+      const bool appeared = (collision && !c.collision) || (comfort && !c.comfort)
+                                ? t - tracks.first_time(ids[i]) < params.attribution_window - kSlack
+                                : false;
+      if (collision && !c.collision) {
+        ++(moving ? m.collisions_moving : m.collisions_standing);
+        if (moving && appeared) ++m.collisions_moving_appeared;
+        if (moving && !appeared && braked_recently) ++m.collisions_moving_braking;
+      }
+      if (comfort && !c.comfort) {
+        ++m.comfort_intrusions;
+        if (appeared) ++m.comfort_appeared;
+        if (!appeared && braked_recently) ++m.comfort_braking;
+      }
       if (comfort) m.comfort_time_s += dt;
       const bool reach = d < px.reachability;
       if (reach && !c.reach) ++m.reachability_intrusions;

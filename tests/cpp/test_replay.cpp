@@ -20,15 +20,17 @@ PedestrianTracks standing(const Vec2& p, long id = 1) {
   return PedestrianTracks({0.0, 100.0}, {id, id}, {p, p});
 }
 
-// A planner that always commands the same velocity (no safety at all).
+// A planner that always commands the same velocity (no safety at all), optionally saying that it
+// is braking (no feasible control).
 class Constant final : public Planner {
  public:
-  explicit Constant(Vec2 v) : v_(v) {}
-  PlannerOutput plan(const PlannerInput&) override { return {v_, false}; }
+  explicit Constant(Vec2 v, bool braking = false) : v_(v), braking_(braking) {}
+  PlannerOutput plan(const PlannerInput&) override { return {v_, braking_}; }
   std::string name() const override { return "constant"; }
 
  private:
   Vec2 v_;
+  bool braking_;
 };
 
 TEST(Replay, TracksReproduceTheRecordedPositionsAndInterpolateLinearly) {
@@ -90,6 +92,37 @@ TEST(Replay, CollisionsAreSplitIntoMovingAndStanding) {
   EXPECT_EQ(r.metrics.collisions_standing, 1);
   EXPECT_FALSE(r.metrics.success);
   EXPECT_NEAR(r.metrics.time_s, 9.0, 1e-9);
+}
+
+TEST(Replay, EventsAreAttributedToNewTracksBrakingOrPlans) {
+  // Into a pedestrian standing there all along: planned (the robot saw them for over 1 s).
+  const PedestrianTracks in_the_way = standing({2.0, 0.0});
+  Constant forward({0.8, 0.0});
+  EpisodeResult r =
+      run_episode(in_the_way, ObstacleMap{}, {}, {{0, 0}, {9, 0}, 0.0, 8.0}, forward, {});
+  EXPECT_EQ(r.metrics.comfort_intrusions, 1);
+  EXPECT_EQ(r.metrics.comfort_appeared + r.metrics.comfort_braking, 0);
+  EXPECT_EQ(r.metrics.collisions_moving, 1);
+  EXPECT_EQ(r.metrics.collisions_moving_appeared + r.metrics.collisions_moving_braking, 0);
+  // The same while the planner says it braked (nothing was feasible): braking.
+  Constant stuck({0.8, 0.0}, true);
+  r = run_episode(in_the_way, ObstacleMap{}, {}, {{0, 0}, {9, 0}, 0.0, 8.0}, stuck, {});
+  EXPECT_EQ(r.metrics.comfort_braking, 1);
+  EXPECT_EQ(r.metrics.collisions_moving_braking, 1);
+  EXPECT_EQ(r.metrics.comfort_appeared + r.metrics.collisions_moving_appeared, 0);
+  // Someone whose track begins 0.4 m ahead of the moving robot: appeared, braking or not.
+  const PedestrianTracks sudden({3.0, 100.0}, {7, 7}, {{2.3, 0.0}, {2.3, 0.0}});
+  ReplayParams params;
+  params.warmup = 0;
+  r = run_episode(sudden, ObstacleMap{}, {}, {{0, 0}, {9, 0}, 0.0, 8.0}, stuck, params);
+  EXPECT_EQ(r.metrics.comfort_appeared, 1);
+  EXPECT_EQ(r.metrics.collisions_moving_appeared, 1);
+  EXPECT_EQ(r.metrics.comfort_braking + r.metrics.collisions_moving_braking, 0);
+  params.attribution_window = -1;
+  EXPECT_NE(error_of([&] {
+              run_episode(sudden, ObstacleMap{}, {}, {{0, 0}, {9, 0}, 0.0, 8.0}, stuck, params);
+            }).find("attribution_window"),
+            std::string::npos);
 }
 
 TEST(Replay, StraightBrakesForAnOncomingPedestrianAndOrcaGoesAround) {

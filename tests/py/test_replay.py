@@ -19,7 +19,8 @@ def metric(success: bool, t: float, comfort: int = 0, reach: int = 0) -> dict[st
         "collisions_standing": 0, "comfort_intrusions": comfort, "comfort_time_s": 0.1 * comfort,
         "reachability_intrusions": reach, "reachability_time_s": 0.1 * reach,
         "min_distance_m": 1.0, "mean_accel": 0.1, "max_accel": 1.0, "mean_jerk": 1.0,
-        "max_jerk": 10.0, "braked": False,
+        "max_jerk": 10.0, "braked": False, "comfort_appeared": 0, "comfort_braking": 0,
+        "collisions_moving_appeared": 0, "collisions_moving_braking": 0,
     }  # fmt: skip
 
 

@@ -30,6 +30,8 @@ class PedestrianTracks {
   void at(double time, std::vector<long>& ids, std::vector<Vec2>& positions) const;
   /// Position of pedestrian `id` at `time`; false when it is not present then.
   bool position(long id, double time, Vec2& out) const;
+  /// Time of pedestrian `id`'s first annotation; throws invalid_argument for an unknown id.
+  double first_time(long id) const;
 
   double start_time() const { return start_; }
   double end_time() const { return end_; }
@@ -62,6 +64,10 @@ struct ReplayParams {
   /// The planner observes the scene (Planner::observe, every dt) for this long before the robot
   /// sets off: the tracker runs before the robot moves, so estimators start warm [s], ≥ 0.
   double warmup = 4.0;
+  /// Attribution of intrusion and collision events [s], ≥ 0: an event counts as "appeared" when
+  /// the pedestrian's track is younger than this (the robot had less time to see them), else
+  /// as "braking" when the planner found no feasible control (braked) within this before it.
+  double attribution_window = 1.0;
   HolonomicLimits robot;  ///< the robot's radius, top speed and acceleration
   /// "holonomic" (a disc of `robot`), "unicycle" (a disc of robot.radius, with robot's speed and
   /// acceleration and the default turn limits) or "bicycle" (the default car body, with robot's
@@ -79,15 +85,22 @@ std::shared_ptr<const RobotModel> replay_robot(const ReplayParams& params);
 /// each pedestrian's evaluation label.
 struct EpisodeMetrics {
   bool success = false;
-  double time_s = 0;                ///< time to goal, or the time spent when it failed [s]
-  double path_m = 0;                ///< path length [m]
-  int collisions_moving = 0;        ///< contact events while the robot moved
-  int collisions_standing = 0;      ///< contact events with the robot standing (walked into it)
-  int comfort_intrusions = 0;       ///< events of entering a comfort disc
-  double comfort_time_s = 0;        ///< time inside comfort discs (summed over pedestrians) [s]
-  int reachability_intrusions = 0;  ///< events of entering a reachability disc
-  double reachability_time_s = 0;   ///< [s]
-  double min_distance_m = 1e9;      ///< smallest pedestrian-centre-to-robot-body distance [m]
+  double time_s = 0;            ///< time to goal, or the time spent when it failed [s]
+  double path_m = 0;            ///< path length [m]
+  int collisions_moving = 0;    ///< contact events while the robot moved
+  int collisions_standing = 0;  ///< contact events with the robot standing (walked into it)
+  int comfort_intrusions = 0;   ///< events of entering a comfort disc
+  /// Of comfort_intrusions / collisions_moving: by pedestrians whose track is younger than
+  /// ReplayParams::attribution_window ("appeared"), and of the others those within that window
+  /// after the planner braked (no feasible control: "braking"); the rest came with feasible plans.
+  int comfort_appeared = 0;
+  int comfort_braking = 0;             ///< see comfort_appeared
+  int collisions_moving_appeared = 0;  ///< see comfort_appeared
+  int collisions_moving_braking = 0;   ///< see comfort_appeared
+  double comfort_time_s = 0;           ///< time inside comfort discs (summed over pedestrians) [s]
+  int reachability_intrusions = 0;     ///< events of entering a reachability disc
+  double reachability_time_s = 0;      ///< [s]
+  double min_distance_m = 1e9;         ///< smallest pedestrian-centre-to-robot-body distance [m]
   double mean_accel = 0, max_accel = 0;  ///< [m/s²]
   double mean_jerk = 0, max_jerk = 0;    ///< [m/s³]
   bool braked = false;                   ///< the planner braked at least once

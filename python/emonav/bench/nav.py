@@ -56,6 +56,13 @@ def aggregate(metrics: list[dict[str, Any]]) -> dict[str, float | int]:
         "collisions": int(sum(m["collisions_moving"] for m in metrics)),
         "collisions_standing": int(sum(m["collisions_standing"] for m in metrics)),
         "comfort_intrusions": int(sum(m["comfort_intrusions"] for m in metrics)),
+        # where they came from (replay.hpp, EpisodeMetrics): people seen for under a second,
+        # within a second of the planner braking (no feasible control), the rest planned
+        **{
+            f"{key}_{kind}": int(sum(m[f"{key}_{kind}"] for m in metrics))
+            for key in ("comfort", "collisions_moving")
+            for kind in ("appeared", "braking")
+        },
         "comfort_time_s": float(sum(m["comfort_time_s"] for m in metrics)),
         "reachability_intrusions": int(sum(m["reachability_intrusions"] for m in metrics)),
         "reachability_time_s": float(sum(m["reachability_time_s"] for m in metrics)),
@@ -161,6 +168,16 @@ def format_table(report: dict[str, Any]) -> str:
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
     lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
     lines.insert(1, "  ".join("-" * w for w in widths))
+    for name, agg in report["planners"].items():
+        comfort, collisions = agg["comfort_intrusions"], agg["collisions"]
+        c_new, c_brake = agg["comfort_appeared"], agg["comfort_braking"]
+        m_new, m_brake = agg["collisions_moving_appeared"], agg["collisions_moving_braking"]
+        lines.append(
+            f"{name}: comfort intrusions {comfort} = {c_new} by people seen < 1 s + {c_brake} "
+            f"within 1 s of braking (no feasible control) + {comfort - c_new - c_brake} planned; "
+            f"moving collisions {collisions} = {m_new} + {m_brake} + "
+            f"{collisions - m_new - m_brake}"
+        )
     for name, p in report["paired"].items():
         lines.append(
             f"{name} vs {p['baseline']}: additional time {p['additional_time_pct']:+.1f}% "
