@@ -76,8 +76,15 @@ def test_bench_nav_report_has_the_stable_keys(tmp_path: Path) -> None:
     for name in ("straight", "orca"):
         assert set(report["planners"][name]) >= {
             "success_rate", "collisions", "comfort_intrusions", "reachability_intrusions",
-            "mean_time_s", "mean_path_m", "min_distance_m",
+            "mean_time_s", "mean_path_m", "min_distance_m", "comfort_appeared",
+            "comfort_braking", "collisions_moving_appeared", "collisions_moving_braking",
         }  # fmt: skip
+        agg = report["planners"][name]
+        assert agg["comfort_appeared"] + agg["comfort_braking"] <= agg["comfort_intrusions"]
+        assert (
+            agg["collisions_moving_appeared"] + agg["collisions_moving_braking"]
+            <= agg["collisions"]
+        )
     assert set(report["paired"]["orca"]) >= {
         "baseline",
         "additional_time_pct",
