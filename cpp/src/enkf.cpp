@@ -98,7 +98,6 @@ struct EnkfEstimator::Track {
   std::deque<double> nis;       // normalised innovation squared of the last updates
   Matrix8 Q = Matrix8::Zero();
   int updates = 0;
-  int maneuvers = 0;  // forecasts redone for a manoeuvre
 };
 
 struct EnkfEstimator::Scratch {
@@ -362,7 +361,6 @@ void EnkfEstimator::predict_and_update(Track& track, const Vec2& z, double dt) {
     // A manoeuvre: every other member takes the heading of the displacement observed since the
     // last posterior mean (keeping its preferred speed), and the forecast is redone.
     track.members = s.before;
-    ++track.maneuvers;
     const Eigen::Vector2d seen = zv - track.mean.head<2>();
     const double heading = std::atan2(seen.y(), seen.x());
     for (std::size_t i = 1; i < m; i += 2) {
