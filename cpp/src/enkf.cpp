@@ -56,8 +56,8 @@ void clamp(State& x, const Bounds& b) {
 
 // The normalised innovation squared νᵀS⁻¹ν of observation z against a forecast ensemble, with
 // S its position covariance (after the multiplicative inflation the update will apply) + r2·I.
-double forecast_nis(const std::vector<Eigen::Matrix<double, 8, 1>>& members,
-                    const Eigen::Vector2d& z, double r2, double inflation) {
+double forecast_nis(const std::vector<State>& members, const Eigen::Vector2d& z, double r2,
+                    double inflation) {
   Eigen::Vector2d mean = Eigen::Vector2d::Zero();
   for (const auto& x : members) mean += x.head<2>();
   mean /= static_cast<double>(members.size());
@@ -110,7 +110,7 @@ struct EnkfEstimator::Scratch {
   std::vector<Neighbor> candidates;
   std::vector<Neighbor> selected;
   std::vector<std::pair<double, std::size_t>> obstacle_edges;
-  std::vector<Eigen::Matrix<double, 8, 1>> before;  // a track's members before the forecast
+  std::vector<State> before;  // a track's members before the forecast
 
   void take_snapshot(const std::map<long, std::unique_ptr<Track>>& tracks, const EnkfParams& p) {
     positions.clear();

@@ -167,7 +167,7 @@ PlanResult GvoPlanner::plan(const GvoProblem& pb) {
     const double far = std::max({required[j], pb.soft[j], params_.contact_distance}) + body_r + 1.0;
     far_sq[j] = far * far;
   }
-  const Control stop = model.stop(pb.robot);
+  const Control stop = model.stop(pb.robot);  // braking after `hold` (without resume)
   auto evaluate = [&](const Control& u, double best_cost, bool fill) {
     Evaluation e;
     const double du = std::hypot(u.u1 - pb.previous_control.u1, u.u2 - pb.previous_control.u2);
@@ -179,7 +179,7 @@ PlanResult GvoPlanner::plan(const GvoProblem& pb) {
     for (std::size_t k = 0; k < K; ++k) {
       const Control uk = k < hold_steps_  ? u
                          : params_.resume ? model.track(s, pb.preferred_velocity)
-                                          : model.stop(s);
+                                          : stop;
       s = model.step(s, uk, dt);
       if (fill) states_[k] = s;
       if (k == 0) e.first_speed = norm(s.velocity);

@@ -203,9 +203,9 @@ EpisodeResult run_episode(const PedestrianTracks& tracks, const ObstacleMap& obs
       Contact& c = inside[ids[i]];
       const bool collision = d < params.pedestrian_radius;
       const bool comfort = d < px.comfort;
-      const bool appeared = (collision && !c.collision) || (comfort && !c.comfort)
-                                ? t - tracks.first_time(ids[i]) < params.attribution_window - kSlack
-                                : false;
+      const bool entered = (collision && !c.collision) || (comfort && !c.comfort);
+      const bool appeared =
+          entered && t - tracks.first_time(ids[i]) < params.attribution_window - kSlack;
       if (collision && !c.collision) {
         ++(moving ? m.collisions_moving : m.collisions_standing);
         if (moving && appeared) ++m.collisions_moving_appeared;

@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from emonav.face.classes import FOUR_CLASSES
 from emonav.face.dataset import ImageFolder, load_image_folder
 from emonav.face.model import MiniXception, fold_batch_norm
-from emonav.face.weights import load_weights, save_weights
+from emonav.face.weights import LoadedWeights, load_weights, save_weights
 
 __all__ = ["TrainConfig", "TrainResult", "augment", "train", "train_arrays", "training_loss"]
 
@@ -209,18 +209,25 @@ def training_loss(
     return (1 - w) * loss + w * temp * temp * soft
 
 
-def _teacher(source: str, classes: tuple[str, ...]) -> Callable[[torch.Tensor], torch.Tensor]:
-    """`source`'s logits restricted to `classes` (batch norm folded, inference only)."""
+def _load_rows(source: str, classes: tuple[str, ...], role: str) -> tuple[LoadedWeights, list[int]]:
+    """`source`'s weights and the output row of each of `classes` (ValueError naming the missing
+    ones; `role` says what the weights are for)."""
     loaded = load_weights(source)
     missing = [c for c in classes if c not in loaded.classes]
     if missing:
-        raise ValueError(f"teacher weights {source} have no output for {missing}")
-    rows = torch.tensor([loaded.classes.index(c) for c in classes])
+        raise ValueError(f"{role} weights {source} have no output for {missing}")
+    return loaded, [loaded.classes.index(c) for c in classes]
+
+
+def _teacher(source: str, classes: tuple[str, ...]) -> Callable[[torch.Tensor], torch.Tensor]:
+    """`source`'s logits restricted to `classes` (batch norm folded, inference only)."""
+    loaded, rows = _load_rows(source, classes, "teacher")
+    index = torch.tensor(rows)
     net = fold_batch_norm(loaded.model).to(memory_format=CL)  # type: ignore[call-overload]
 
     def logits(x: torch.Tensor) -> torch.Tensor:
         with torch.inference_mode():
-            out: torch.Tensor = net(x)[:, rows]
+            out: torch.Tensor = net(x)[:, index]
         return out.clone()
 
     return logits
@@ -228,11 +235,7 @@ def _teacher(source: str, classes: tuple[str, ...]) -> Callable[[torch.Tensor], 
 
 def _initialise(model: MiniXception, source: str, classes: tuple[str, ...]) -> None:
     """Copies `source`'s weights into `model`; the head keeps the rows of `classes`."""
-    loaded = load_weights(source)
-    missing = [c for c in classes if c not in loaded.classes]
-    if missing:
-        raise ValueError(f"init weights {source} have no output for {missing}")
-    rows = [loaded.classes.index(c) for c in classes]
+    loaded, rows = _load_rows(source, classes, "init")
     sd = loaded.model.state_dict()
     sd["classifier.weight"] = sd["classifier.weight"][rows].clone()
     sd["classifier.bias"] = sd["classifier.bias"][rows].clone()
