@@ -206,7 +206,9 @@ void bind_navigation(py::module_& m) {
       .def_readwrite("reach_weight", &GvoParams::reach_weight)
       .def_readwrite("smooth_weight", &GvoParams::smooth_weight)
       .def_readwrite("obstacle_margin", &GvoParams::obstacle_margin)
-      .def_readwrite("obstacle_check", &GvoParams::obstacle_check);
+      .def_readwrite("obstacle_check", &GvoParams::obstacle_check)
+      .def_readwrite("extrapolation", &GvoParams::extrapolation)
+      .def_readwrite("extrapolation_weight", &GvoParams::extrapolation_weight);
 
   py::class_<GvoPlanner>(m, "GvoPlanner", "The proxemic GVO planner (see gvo.hpp).")
       .def(py::init([](std::shared_ptr<RobotModel> robot, const GvoParams& p,

@@ -55,6 +55,8 @@ void validate(const GvoParams& p) {
   check_non_negative(p.reach_weight, "gvo reach_weight");
   check_non_negative(p.smooth_weight, "gvo smooth_weight");
   check_non_negative(p.obstacle_margin, "gvo obstacle_margin");
+  check_non_negative(p.extrapolation, "gvo extrapolation");
+  check_non_negative(p.extrapolation_weight, "gvo extrapolation_weight");
   EMONAV_CHECK(std::isfinite(p.obstacle_check) && p.obstacle_check > p.obstacle_margin,
                "gvo obstacle_check must be > obstacle_margin, got " << p.obstacle_check);
 }
@@ -168,6 +170,27 @@ PlanResult GvoPlanner::plan(const GvoProblem& pb) {
     far_sq[j] = far * far;
   }
   const Control stop = model.stop(pb.robot);  // braking after `hold` (without resume)
+  // After the horizon, every pedestrian walks on at its last forecast velocity and the robot at
+  // its final velocity for `extrapolation` seconds: Σ max(0, required − distance) dt there.
+  const std::size_t later_steps =
+      K > 1 ? static_cast<std::size_t>(std::lround(params_.extrapolation / dt)) : 0;
+  auto beyond = [&](const RobotState& end) {
+    double total = 0;
+    if (later_steps == 0) return total;
+    RobotState s = end;
+    for (std::size_t j : active_) {
+      const Vec2& q = pb.forecast[j * K + K - 1];
+      const Vec2 vq = (q - pb.forecast[j * K + K - 2]) / dt;
+      for (std::size_t i = 1; i <= later_steps; ++i) {
+        const double t = dt * static_cast<double>(i);
+        s.position = end.position + end.velocity * t;
+        const Vec2 at = q + vq * t;
+        const double d = disc_body ? norm(at - s.position) - body_r : model.distance_to_body(s, at);
+        if (d < required[j]) total += (required[j] - d) * dt;
+      }
+    }
+    return total;
+  };
   auto evaluate = [&](const Control& u, double best_cost, bool fill) {
     Evaluation e;
     const double du = std::hypot(u.u1 - pb.previous_control.u1, u.u2 - pb.previous_control.u2);
@@ -235,7 +258,11 @@ PlanResult GvoPlanner::plan(const GvoProblem& pb) {
         return e;
       }
     }
-    e.cost = vel_sum + params_.reach_weight * reach_sum + fixed;
+    // Beyond the horizon: an intrusion deferred is not an intrusion avoided.
+    const double later = beyond(s);
+    e.intrusion += later;
+    e.cost =
+        vel_sum + params_.reach_weight * reach_sum + fixed + params_.extrapolation_weight * later;
     e.velocity_cost = vel_sum;
     return e;
   };

@@ -183,7 +183,10 @@ class GvoParams:
     fallback_progress_weight : the fallback ranks controls by their total intrusion [m·s] +
     this × their velocity cost, ≥ 0;
     contact_distance : pedestrian-centre-to-body distance of contact [m], ≥ 0;
-    contact_horizon : the fallback first avoids contact within this, else stops [s], ≥ 0.
+    contact_horizon : the fallback first avoids contact within this, else stops [s], ≥ 0;
+    extrapolation : beyond the horizon, pedestrians walk on at their last forecast velocity and
+    the robot at its final one for this long [s], ≥ 0 (0: off), and the intrusion there counts
+    in the fallback's total and, × extrapolation_weight (≥ 0), in every plan's cost.
     """
 
     horizon: float = _GVO_DEFAULTS.horizon
@@ -200,6 +203,8 @@ class GvoParams:
     fallback_progress_weight: float = _GVO_DEFAULTS.fallback_progress_weight
     contact_distance: float = _GVO_DEFAULTS.contact_distance
     contact_horizon: float = _GVO_DEFAULTS.contact_horizon
+    extrapolation: float = _GVO_DEFAULTS.extrapolation
+    extrapolation_weight: float = _GVO_DEFAULTS.extrapolation_weight
 
     def __post_init__(self) -> None:
         # The C++ checks every range when a planner is built: build a throwaway one.

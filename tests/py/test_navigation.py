@@ -105,8 +105,10 @@ def test_robot_passes_a_standing_pedestrian_with_comfort_distance(name: str) -> 
 def test_proxemics_off_keeps_only_the_physical_radius() -> None:
     nav = Navigator("holonomic", params=NavigatorParams(proxemics="off"))
     margin, reached = _drive_past(nav, (4.0, 0.05), (8.0, 0.0))
-    # Only the physical 0.25 m is kept: the robot passes closer than any comfort distance.
-    assert reached and 0.0 <= margin < COMFORT_DISTANCE["happy"] - 0.25
+    # Only the physical 0.25 m is kept: the robot passes closer than any comfort distance. The
+    # plan keeps 0.25 m from the forecast, which for someone standing drifts by millimetres (the
+    # estimator's velocity is not exactly 0), and the margin here is to where they really stand.
+    assert reached and -0.01 <= margin < COMFORT_DISTANCE["happy"] - 0.25
 
 
 def test_navigator_step_reports_pedestrians_as_arrays() -> None:
@@ -219,6 +221,44 @@ def test_fallback_steps_aside_from_a_faster_walker_rather_than_fleeing() -> None
     assert plan.min_pedestrian_distance > 0.3  # no contact (contact_distance)
     assert gap[-1] >= 1.1271  # out of the disc at the end
     assert plan.trajectory[-1, 1] < -1.0  # aside, away from the side they walk on
+
+
+def _walk_with_a_group(params: GvoParams) -> tuple[np.ndarray, float]:
+    """Closed loop, 10 s: four people abreast (0.8 m apart, comfort 0.92 m) walk at 1.0 m/s
+    straight at the robot, whose goal lies behind them; forecasts are exact (constant velocity).
+    Returns the robot's positions (after each 0.1 s cycle) and the smallest distance from a
+    group member's centre to the robot's body over the walk."""
+    planner = GvoPlanner("holonomic", params=params)
+    robot = make_robot("holonomic")
+    steps = planner.steps
+    lateral = np.array([-1.2, -0.4, 0.4, 1.2])
+    state = robot_state((0.0, 0.0))
+    path = []
+    for c in range(100):
+        t = 0.1 * c
+        k = t + 0.1 * np.arange(1, steps + 1)
+        ahead = np.stack(np.broadcast_arrays(lateral[:, None], 5.0 - k[None]), 2)
+        plan = planner.plan(state, (0.0, 0.83), ahead, hard=0.9203, soft=1.3609)
+        state = robot.step(state, plan.control, 0.1)
+        path.append(state.position)
+    p = np.array(path)
+    now = np.stack(np.broadcast_arrays(lateral[None], 4.9 - 0.1 * np.arange(100)[:, None]), 2)
+    return p, float((np.linalg.norm(now - p[:, None], axis=2) - 0.3).min())
+
+
+def test_a_group_walking_at_the_robot_is_let_past_not_fled_from() -> None:
+    """A group wider and faster than the robot can outrun: within the horizon fleeing ahead
+    keeps every disc for a while, so a planner blind past its horizon flees (metres backwards,
+    every cycle deferring the intrusion). With the extrapolation beyond the horizon (default) the
+    robot steps aside, lets them pass and goes on: little retreat, never in a comfort disc, and
+    past them by the end."""
+    fled, _ = _walk_with_a_group(GvoParams(extrapolation=0.0))
+    aside, closest = _walk_with_a_group(GvoParams())
+    assert fled[:, 1].min() < -3.0  # ran before them for metres
+    assert closest >= 0.9203
+    assert aside[:, 1].min() > -1.5
+    assert abs(aside[:, 0]).max() > 1.6  # out to the side of the group (edge discs at ±2.1)
+    assert aside[-1, 1] > 2.0  # and on towards the goal once they passed
 
 
 def test_plan_rejects_bad_input_naming_it() -> None:

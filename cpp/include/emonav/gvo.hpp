@@ -28,15 +28,21 @@
 /// 4. Cost = weighted mean over the steps of |v_k − v_pref| (world-frame velocities; weights
 ///    ∝ exp(−t_k / velocity_time_constant): what the robot does soon matters most, and a steered
 ///    robot is not pushed to hold one arc for the whole horizon) + reach_weight ×
-///    Σ depth inside reachability discs × dt + smooth_weight × |u − u_prev| (control change).
+///    Σ depth inside reachability discs × dt + smooth_weight × |u − u_prev| (control change)
+///    + extrapolation_weight × the intrusion beyond the horizon: each pedestrian walks on at its
+///    last forecast velocity, the robot at its final one, for `extrapolation` seconds, and
+///    ∫ Σ max(0, required − distance) dt there counts (an intrusion deferred is not avoided).
 ///    The feasible control of least cost wins.
 /// 5. Nothing feasible: above all a control that keeps `contact_distance` from everyone for
 ///    `contact_horizon` seconds; among those, the least total intrusion — ∫ Σ max(0, required −
 ///    distance) dt over the horizon and every pedestrian, obstacle violations ×10 — plus
 ///    fallback_progress_weight × the velocity cost of step 4, preferring the slower of near ties.
-///    A total, not the worst margin: fleeing ahead of someone faster keeps the worst margin
-///    large for a while but stays inside their disc until they catch up (and walk into the
-///    robot); stepping aside intrudes briefly and is then clear. When every control makes contact
+///    A total, not the worst margin, and one that includes the intrusion beyond the horizon
+///    (step 4): fleeing ahead of someone faster, or of a group too wide to go round in time,
+///    keeps the worst margin large for a while and pushes the intrusion past the horizon, cycle
+///    after cycle, until they catch up (and walk into the robot); stepping aside intrudes
+///    briefly, or not at all, and is then clear (replay benchmark: see README, "GVO").
+///    When every control makes contact
 ///    that soon, the robot stops (a stationary robot does the least harm to someone who walks
 ///    into it). The result says `braking`.
 ///
@@ -88,6 +94,13 @@ struct GvoParams {
   /// that soon, the robot stops instead.
   double contact_horizon = 1.0;
   double obstacle_check = 0.1;  ///< exact FCL queries below this bound [m], > obstacle_margin
+  /// Beyond the horizon [s], ≥ 0 (0: off): each pedestrian walks on at its last forecast
+  /// velocity and the robot at its final one for this long, and the intrusion there (∫ Σ
+  /// max(0, required − distance) dt) counts in the fallback's total and, × extrapolation_weight,
+  /// in every plan's cost. Without it a robot ahead of a wider, faster group flees before them
+  /// (the intrusion stays just beyond the horizon) instead of stepping aside.
+  double extrapolation = 2.0;
+  double extrapolation_weight = 0.5;  ///< per m·s of intrusion beyond the horizon, ≥ 0
 };
 
 void validate(const GvoParams& params);
