@@ -75,7 +75,7 @@ void bind_replay(py::module_& m) {
          const std::map<long, std::string>& labels, const DoubleArray& episodes,
          const std::string& planner_name, double dt, double goal_tolerance,
          double pedestrian_radius, double robot_radius, double max_speed, double max_accel,
-         const std::string& robot_model) {
+         const std::string& robot_model, bool reactive) {
         EMONAV_CHECK(episodes.ndim() == 2 && episodes.shape(1) == 6,
                      "episodes must have shape (E, 6) [start x, start y, goal x, goal y, "
                      "start_time, timeout], got "
@@ -90,6 +90,7 @@ void bind_replay(py::module_& m) {
         params.robot.max_speed = max_speed;
         params.robot.max_accel = max_accel;
         params.robot_model = robot_model;
+        params.reactive = reactive;
         validate(params);
         replay_robot(params);  // an unknown model fails here, before any episode
         BaselineParams baseline;
@@ -122,8 +123,9 @@ void bind_replay(py::module_& m) {
       py::arg("tracks"), py::arg("obstacles"), py::arg("labels"), py::arg("episodes"),
       py::arg("planner"), py::arg("dt"), py::arg("goal_tolerance"), py::arg("pedestrian_radius"),
       py::arg("robot_radius"), py::arg("max_speed"), py::arg("max_accel"),
-      py::arg("robot_model") = "holonomic",
-      "Runs the episodes with one planner in C++; returns [(metrics dict, (T, 3) [t, x, y])].");
+      py::arg("robot_model") = "holonomic", py::arg("reactive") = false,
+      "Runs the episodes with one planner in C++; returns [(metrics dict, (T, 3) [t, x, y])].\n"
+      "reactive: the pedestrians give way to the robot (replay.hpp, ReactiveCrowd).");
 }
 
 }  // namespace emonav::bindings

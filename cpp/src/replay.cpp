@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "emonav/error.hpp"
+#include "emonav/orca.hpp"
 
 namespace emonav {
 
@@ -79,6 +80,13 @@ double PedestrianTracks::first_time(long id) const {
   return it->t.front();
 }
 
+double PedestrianTracks::last_time(long id) const {
+  const auto it = std::lower_bound(tracks_.begin(), tracks_.end(), id,
+                                   [](const Track& tr, long v) { return tr.id < v; });
+  EMONAV_CHECK(it != tracks_.end() && it->id == id, "no track with id " << id);
+  return it->t.back();
+}
+
 void validate(const ReplayParams& p) {
   check_positive(p.dt, "dt");
   check_positive(p.goal_tolerance, "goal_tolerance");
@@ -87,6 +95,10 @@ void validate(const ReplayParams& p) {
   check_non_negative(p.warmup, "warmup");
   check_non_negative(p.attribution_window, "attribution_window");
   validate(p.robot);
+  check_positive(p.crowd.radius, "crowd radius");
+  check_positive(p.crowd.time_horizon, "crowd time_horizon");
+  check_positive(p.crowd.follow_time, "crowd follow_time");
+  check_positive(p.crowd.max_speed, "crowd max_speed");
 }
 
 std::shared_ptr<const RobotModel> replay_robot(const ReplayParams& p) {
@@ -154,19 +166,57 @@ EpisodeResult run_episode(const PedestrianTracks& tracks, const ObstacleMap& obs
     planner.observe(tw, ids, pos);
   }
 
+  // Responding pedestrians (params.reactive): where each is and its velocity over the last step.
+  struct Walker {
+    Vec2 position, velocity;
+  };
+  std::map<long, Walker> walkers;
+  OrcaSolver solver;
+  AgentParams walker;
+  walker.radius = params.crowd.radius;
+  walker.time_horizon = walker.obstacle_time_horizon = params.crowd.time_horizon;
+  walker.max_speed = params.crowd.max_speed;
+  // The pedestrians present at `time` (the recording says who), where they are, their velocities.
+  std::vector<Vec2> vel;
+  auto people = [&](double time) {
+    tracks.at(time, ids, pos);
+    vel.assign(ids.size(), Vec2{});
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      Vec2 before;
+      if (tracks.position(ids[i], time - dt, before)) vel[i] = (pos[i] - before) / dt;
+      if (!params.reactive) continue;
+      const auto [w, added] = walkers.emplace(ids[i], Walker{pos[i], vel[i]});
+      pos[i] = w->second.position;
+      vel[i] = w->second.velocity;
+    }
+    if (params.reactive)  // recordings that ended take their walkers with them
+      for (auto it = walkers.begin(); it != walkers.end();)
+        it = std::binary_search(ids.begin(), ids.end(), it->first) ? std::next(it)
+                                                                   : walkers.erase(it);
+  };
+  // Moves the responding pedestrians present at `time` on by dt, giving way to `robot_now`.
+  auto respond = [&](double time, const RobotState& robot_now) {
+    const Neighbor them{robot_now.position, robot_now.velocity, model->bounding_radius()};
+    for (auto& [id, w] : walkers) {
+      Vec2 target;
+      tracks.position(id, std::min(time + params.crowd.follow_time, tracks.last_time(id)), target);
+      Vec2 pref = (target - w.position) / params.crowd.follow_time;
+      const double s = norm(pref);
+      if (s > params.crowd.max_speed) pref = pref * (params.crowd.max_speed / s);
+      const AgentState a{w.position, w.velocity, pref};
+      w.velocity = solver.velocity(a, walker, &them, 1, in.obstacles, dt).velocity;
+    }
+    for (auto& [id, w] : walkers) w.position = w.position + w.velocity * dt;
+  };
+
   for (int k = 0; k < max_steps; ++k) {
     // What the planner sees: pedestrians now, velocities over the last period (the past only).
-    tracks.at(t, ids, pos);
+    people(t);
     in.time = t;
     in.robot = robot;
     in.pedestrian_ids = ids;
     in.pedestrian_positions = pos;
-    in.pedestrian_velocities.assign(ids.size(), Vec2{});
-    for (std::size_t i = 0; i < ids.size(); ++i) {
-      Vec2 before;
-      if (tracks.position(ids[i], t - dt, before))
-        in.pedestrian_velocities[i] = (pos[i] - before) / dt;
-    }
+    in.pedestrian_velocities = vel;
     const PlannerOutput cmd = planner.plan(in);
     m.braked = m.braked || cmd.braking;
     if (cmd.braking) last_braking = t;
@@ -184,13 +234,14 @@ EpisodeResult run_episode(const PedestrianTracks& tracks, const ObstacleMap& obs
       ++jerk_n;
     }
     prev_accel = accel;
+    if (params.reactive) respond(t, robot);  // they react to the robot as it is now
     robot = next;
     t += dt;
     out.times.push_back(t - ep.start_time);
     out.positions.push_back(robot.position);
 
     // Metrics on the new state.
-    tracks.at(t, ids, pos);
+    people(t);
     const bool moving = norm(robot.velocity) > params.moving_speed;
     constexpr double kSlack = 1e-9;
     const bool braked_recently = t - last_braking <= params.attribution_window + kSlack;

@@ -824,9 +824,11 @@ def run_episodes(
     max_speed: typing.SupportsFloat | typing.SupportsIndex,
     max_accel: typing.SupportsFloat | typing.SupportsIndex,
     robot_model: str = "holonomic",
+    reactive: bool = False,
 ) -> list[tuple[dict[str, typing.Any], numpy.ndarray]]:
     """
     Runs the episodes with one planner in C++; returns [(metrics dict, (T, 3) [t, x, y])].
+    reactive: the pedestrians give way to the robot (replay.hpp, ReactiveCrowd).
     """
 
 def tem_emotion(

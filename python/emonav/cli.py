@@ -161,18 +161,21 @@ def _cmd_bench_nav(args: argparse.Namespace) -> int:
             replay.save_episodes(args.episodes_file, scene, args.seed, episodes)
             print(f"wrote {len(episodes)} episodes to {args.episodes_file}")
     labels = nav.evaluation_labels(scene)
-    robot = replay.RobotConfig(model=args.robot)
+    robot = replay.RobotConfig(model=args.robot, pedestrians=args.pedestrians)
     report, results = nav.run(
         scene, episodes, args.planners, baseline=args.baseline, labels=labels, robot=robot
     )
     report["robot"] = args.robot
+    report["pedestrians"] = args.pedestrians
     print(nav.format_table(report))
     if args.json:
         print(f"wrote {io.write_json(args.json, report)}")
     if args.plots:
-        written = nav.write_plots(
-            scene, episodes, results, report, args.plots, labels, gif=not args.no_gif
-        )
+        gif = not args.no_gif
+        if gif and args.pedestrians == "reactive":
+            print("no GIF with --pedestrians reactive: it would draw the recordings, not them")
+            gif = False
+        written = nav.write_plots(scene, episodes, results, report, args.plots, labels, gif=gif)
         print(f"wrote {len(written)} plots to {args.plots}")
     return 0
 
@@ -290,6 +293,13 @@ def build_parser() -> argparse.ArgumentParser:
         choices=("holonomic", "unicycle", "bicycle"),
         default="holonomic",
         help="robot model (default holonomic: Pepper's base)",
+    )
+    bnav.add_argument(
+        "--pedestrians",
+        choices=("replay", "reactive"),
+        default="replay",
+        help="replay: people walk their recordings, blind to the robot (the IROS paper's "
+        "protocol, default); reactive: each walks its recording but gives way to the robot (ORCA)",
     )
     bnav.set_defaults(func=_cmd_bench_nav)
     bpred = bench_sub.add_parser(

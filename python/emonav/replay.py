@@ -33,6 +33,9 @@ class Episode:
         return float(np.hypot(self.goal[0] - self.start[0], self.goal[1] - self.start[1]))
 
 
+PEDESTRIAN_MODELS = ("replay", "reactive")
+
+
 @dataclass(frozen=True)
 class RobotConfig:
     """The robot and the replay: Pepper-like holonomic disc, 0.1 s control period. `model`
@@ -48,6 +51,17 @@ class RobotConfig:
     goal_tolerance: float = 0.5  #: success within this of the goal [m]
     pedestrian_radius: float = 0.25  #: body radius of pedestrians, for collisions [m]
     model: str = "holonomic"  #: "holonomic", "unicycle" or "bicycle"
+    #: "replay": pedestrians walk their recordings and never react to the robot (the IROS paper's
+    #: protocol); "reactive": each walks its recording as an ORCA agent that gives way to the
+    #: robot and returns to its track (replay.hpp, ReactiveCrowd)
+    pedestrians: str = "replay"
+
+    def __post_init__(self) -> None:
+        if self.pedestrians not in PEDESTRIAN_MODELS:
+            raise ValueError(
+                f"pedestrians must be one of {', '.join(PEDESTRIAN_MODELS)}, "
+                f"got {self.pedestrians!r}"
+            )
 
 
 def generate_episodes(
@@ -183,6 +197,7 @@ def run_on_tracks(
         cfg.max_speed,
         cfg.max_accel,
         cfg.model,
+        cfg.pedestrians == "reactive",
     )
     return [(dict(m), np.asarray(traj)) for m, traj in results]
 

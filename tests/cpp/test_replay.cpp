@@ -6,6 +6,8 @@
 #include <cmath>
 #include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "emonav/error.hpp"
 #include "test_util.hpp"
@@ -123,6 +125,47 @@ TEST(Replay, EventsAreAttributedToNewTracksBrakingOrPlans) {
               run_episode(sudden, ObstacleMap{}, {}, {{0, 0}, {9, 0}, 0.0, 8.0}, stuck, params);
             }).find("attribution_window"),
             std::string::npos);
+}
+
+// Stands still and remembers where it saw pedestrian 4, cycle by cycle.
+class Watcher final : public Planner {
+ public:
+  PlannerOutput plan(const PlannerInput& in) override {
+    for (std::size_t i = 0; i < in.pedestrian_ids.size(); ++i)
+      if (in.pedestrian_ids[i] == 4) seen.push_back({in.time, in.pedestrian_positions[i]});
+    return {Vec2{}, false};
+  }
+  std::string name() const override { return "watcher"; }
+  std::vector<std::pair<double, Vec2>> seen;
+};
+
+TEST(Replay, ReactivePedestriansGiveWayToTheRobotAndReturnToTheirTrack) {
+  // Recorded: 1 m/s along y = 0.1, through the standing robot at the origin.
+  const PedestrianTracks walker({0.0, 10.0}, {4, 4}, {{-5, 0.1}, {5, 0.1}});
+  const Episode ep{{0, 0}, {9, 9}, 0.0, 9.5};
+  Watcher blind;
+  EpisodeResult r = run_episode(walker, ObstacleMap{}, {}, ep, blind, {});
+  EXPECT_EQ(r.metrics.collisions_standing, 1) << "replayed, they walk into it";
+  ReplayParams params;
+  params.reactive = true;
+  Watcher watching;
+  r = run_episode(walker, ObstacleMap{}, {}, ep, watching, params);
+  EXPECT_EQ(r.metrics.collisions_standing + r.metrics.collisions_moving, 0);
+  // ORCA keeps centres ≥ 0.3 + 0.3 m apart: ≥ 0.3 m from the robot's body (up to ORCA's step).
+  EXPECT_GT(r.metrics.min_distance_m, 0.28);
+  double aside = 0;
+  for (const auto& [t, p] : watching.seen) aside = std::max(aside, std::abs(p.y));
+  EXPECT_GT(aside, 0.5) << "they stepped aside";
+  ASSERT_FALSE(watching.seen.empty());
+  const auto& [t_end, p_end] = watching.seen.back();
+  EXPECT_GT(t_end, 9.0);
+  EXPECT_NEAR(p_end.y, 0.1, 0.05) << "and went back to their track";
+  EXPECT_NEAR(p_end.x, -5.0 + t_end, 0.3);
+  params.crowd.follow_time = 0;
+  EXPECT_EQ(error_of([&] { run_episode(walker, ObstacleMap{}, {}, ep, watching, params); }),
+            "crowd follow_time must be > 0, got 0");
+  EXPECT_EQ(error_of([&] { walker.last_time(5); }), "no track with id 5");
+  EXPECT_EQ(walker.last_time(4), 10.0);
 }
 
 TEST(Replay, StraightBrakesForAnOncomingPedestrianAndOrcaGoesAround) {

@@ -119,6 +119,36 @@ def test_bench_nav_runs_every_robot_model(tmp_path: Path) -> None:
 
 
 @pytest.mark.usefixtures("data")
+def test_reactive_pedestrians_give_way_where_replayed_ones_walk_into_the_robot(
+    tmp_path: Path,
+) -> None:
+    """The same episodes, the robot driving straight at its goal and braking only for imminent
+    contact: replayed pedestrians walk into it; responding ones give way, so fewer touch it. An
+    unknown pedestrian model is refused, naming the known ones."""
+    scene = load_scene("hotel")
+    episodes = replay.generate_episodes(scene, 10, seed=0)
+    labels = nav.evaluation_labels(scene)
+
+    def contacts(pedestrians: str) -> int:
+        cfg = replay.RobotConfig(pedestrians=pedestrians)
+        runs = replay.run_planner(scene, episodes, "straight", labels, robot=cfg)
+        return sum(m["collisions_moving"] + m["collisions_standing"] for m, _ in runs)
+
+    blind, responding = contacts("replay"), contacts("reactive")
+    assert blind >= 3 and responding < blind
+    with pytest.raises(
+        ValueError, match="pedestrians must be one of replay, reactive, got 'ghost'"
+    ):
+        replay.RobotConfig(pedestrians="ghost")
+    code = cli.main(
+        ["bench", "nav", "--scene", "hotel", "--planners", "straight", "--episodes", "1",
+         "--pedestrians", "reactive", "--json", str(tmp_path / "nav.json")]
+    )  # fmt: skip
+    assert code == 0
+    assert json.loads((tmp_path / "nav.json").read_text())["pedestrians"] == "reactive"
+
+
+@pytest.mark.usefixtures("data")
 def test_animation_of_an_episode(tmp_path: Path) -> None:
     scene = load_scene("zara01")
     episodes = replay.generate_episodes(scene, 1, seed=0)

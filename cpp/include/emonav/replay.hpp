@@ -32,6 +32,8 @@ class PedestrianTracks {
   bool position(long id, double time, Vec2& out) const;
   /// Time of pedestrian `id`'s first annotation; throws invalid_argument for an unknown id.
   double first_time(long id) const;
+  /// Time of pedestrian `id`'s last annotation; throws invalid_argument for an unknown id.
+  double last_time(long id) const;
 
   double start_time() const { return start_; }
   double end_time() const { return end_; }
@@ -56,6 +58,20 @@ struct Episode {
   double timeout;     ///< the episode fails if the goal is not reached within this [s], > 0
 };
 
+/// Pedestrians who respond to the robot (ReplayParams::reactive): each walks its recorded track
+/// as an ORCA agent — its preferred velocity heads for where its recording is `follow_time`
+/// ahead, so it returns to its track after giving way — and avoids the robot (a disc of the
+/// robot's bounding radius at its current velocity) and the static obstacles, taking half the
+/// avoidance as ORCA's reciprocity assumes. They do not avoid one another (their recordings
+/// already do). A pedestrian enters at its first recorded position and leaves at the end of its
+/// recording, wherever it has got to.
+struct ReactiveCrowd {
+  double radius = 0.3;        ///< pedestrian radius against the robot [m], > 0
+  double time_horizon = 2.0;  ///< ORCA horizon against the robot [s], > 0
+  double follow_time = 1.0;   ///< the preferred velocity aims this far ahead on the track [s], > 0
+  double max_speed = 2.5;     ///< [m/s], > 0
+};
+
 struct ReplayParams {
   double dt = 0.1;                  ///< control period [s], > 0
   double goal_tolerance = 0.5;      ///< success within this distance of the goal [m], > 0
@@ -73,6 +89,10 @@ struct ReplayParams {
   /// acceleration and the default turn limits) or "bicycle" (the default car body, with robot's
   /// speed and acceleration).
   std::string robot_model = "holonomic";
+  /// false: pedestrians replay their recordings and never react to the robot (the IROS paper's
+  /// protocol); true: they give way to it (`crowd`).
+  bool reactive = false;
+  ReactiveCrowd crowd;  ///< the responding pedestrians' model, with `reactive`
 };
 
 void validate(const ReplayParams& params);
@@ -113,6 +133,8 @@ struct EpisodeResult {
 };
 
 /// Runs one episode. `labels` maps pedestrian ids to their evaluation emotion (others: neutral).
+/// With params.reactive the planner sees, and the metrics measure, the responding pedestrians;
+/// the warm-up still observes the recordings (the robot is not there yet).
 EpisodeResult run_episode(const PedestrianTracks& tracks, const ObstacleMap& obstacles,
                           const std::map<long, Emotion>& labels, const Episode& episode,
                           Planner& planner, const ReplayParams& params = {});
