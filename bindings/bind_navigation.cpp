@@ -298,14 +298,30 @@ void bind_navigation(py::module_& m) {
       .def(
           "step",
           [](Navigator& n, double time, const LongArray& ids, const DoubleArray& positions,
-             const RobotState& robot, const std::map<long, std::array<double, 3>>& faces) {
+             const RobotState& robot, const std::map<long, std::array<double, 3>>& faces,
+             const std::optional<DoubleArray>& forecast) {
             std::vector<FaceEmotion> fs;
             for (const auto& [id, e] : faces) fs.push_back({id, e});
             NavigatorCommand c;
             const auto frame = observations(ids, positions);
+            Prediction given;  // (N, K, 2) in the order of ids
+            if (forecast) {
+              const DoubleArray& f = *forecast;
+              EMONAV_CHECK(
+                  f.ndim() == 3 && f.shape(0) == static_cast<py::ssize_t>(frame.size()) &&
+                      f.shape(2) == 2,
+                  "forecast must have shape (" << frame.size() << ", K, 2), got " << shape_of(f));
+              given.dt = n.params().gvo.dt;
+              given.steps = static_cast<std::size_t>(f.shape(1));
+              for (const Observation& o : frame) given.ids.push_back(o.id);
+              auto r = f.unchecked<3>();
+              for (py::ssize_t i = 0; i < f.shape(0); ++i)
+                for (py::ssize_t k = 0; k < f.shape(1); ++k)
+                  given.positions.push_back({r(i, k, 0), r(i, k, 1)});
+            }
             {
               py::gil_scoped_release release;
-              c = n.step(time, frame, fs, robot);
+              c = n.step(time, frame, fs, robot, forecast ? &given : nullptr);
             }
             py::typing::Dict<py::str, py::object> d;
             d["control"] = py::make_tuple(c.control.u1, c.control.u2);
@@ -346,7 +362,8 @@ void bind_navigation(py::module_& m) {
             return d;
           },
           py::arg("time"), py::arg("ids"), py::arg("positions"), py::arg("robot"),
-          py::arg("faces") = std::map<long, std::array<double, 3>>{})
+          py::arg("faces") = std::map<long, std::array<double, 3>>{},
+          py::arg("forecast") = py::none())
       .def("reset", &Navigator::reset);
 
   m.def(

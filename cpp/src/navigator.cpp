@@ -87,7 +87,8 @@ void Navigator::observe(double time, const std::vector<Observation>& tracks) {
 }
 
 NavigatorCommand Navigator::step(double time, const std::vector<Observation>& tracks,
-                                 const std::vector<FaceEmotion>& faces, const RobotState& robot) {
+                                 const std::vector<FaceEmotion>& faces, const RobotState& robot,
+                                 const Prediction* forecast) {
   // Check everything before changing anything.
   EMONAV_CHECK(
       std::isfinite(time) && (!has_time_ || time > last_time_),
@@ -109,6 +110,27 @@ NavigatorCommand Navigator::step(double time, const std::vector<Observation>& tr
       EMONAV_CHECK(std::isfinite(v) && v >= 0 && v <= 1,
                    "face of track " << f.id << " has E_f component " << v << " outside [0, 1]");
     face_of[f.id] = &f.e;
+  }
+  std::map<long, std::size_t> row_of;  // a given forecast's row of each track
+  if (forecast != nullptr) {
+    const std::size_t K = planner_.steps();
+    EMONAV_CHECK(std::fabs(forecast->dt - params_.gvo.dt) < 1e-9 && forecast->steps == K,
+                 "navigator forecast must have dt " << params_.gvo.dt << " and " << K
+                                                    << " steps (the planner's), got dt "
+                                                    << forecast->dt << " and " << forecast->steps);
+    EMONAV_CHECK(forecast->positions.size() == forecast->ids.size() * K,
+                 "navigator forecast holds " << forecast->positions.size() << " positions for "
+                                             << forecast->ids.size() << " ids x " << K << " steps");
+    for (std::size_t i = 0; i < forecast->ids.size(); ++i)
+      EMONAV_CHECK(row_of.emplace(forecast->ids[i], i).second,
+                   "navigator forecast has id " << forecast->ids[i] << " twice");
+    for (const Observation& o : tracks) {
+      const auto row = row_of.find(o.id);
+      EMONAV_CHECK(row != row_of.end(), "navigator forecast has no row for track " << o.id);
+      for (std::size_t k = 0; k < K; ++k)
+        EMONAV_CHECK(is_finite(forecast->positions[row->second * K + k]),
+                     "navigator forecast of track " << o.id << " is not finite at step " << k + 1);
+    }
   }
 
   feed(time, tracks);
@@ -209,7 +231,24 @@ NavigatorCommand Navigator::step(double time, const std::vector<Observation>& tr
   out.at_goal = has_goal_ && dist <= tolerance_;
   if (!has_goal_ || out.at_goal) out.preferred_velocity = {};
 
-  out.prediction = predictor_->predict(agents, params_.gvo.horizon, params_.gvo.dt);
+  if (forecast == nullptr) {
+    out.prediction = predictor_->predict(agents, params_.gvo.horizon, params_.gvo.dt);
+  } else {  // the caller's, in the order of the tracks
+    const std::size_t K = planner_.steps();
+    Prediction& pr = out.prediction;
+    pr.dt = forecast->dt;
+    pr.steps = K;
+    for (const Observation& o : tracks) {
+      const std::size_t row = row_of.at(o.id);
+      pr.ids.push_back(o.id);
+      for (std::size_t k = 0; k < K; ++k) {
+        pr.positions.push_back(forecast->positions[row * K + k]);
+        pr.sigma.push_back(forecast->sigma.size() == forecast->positions.size()
+                               ? forecast->sigma[row * K + k]
+                               : 0.0);
+      }
+    }
+  }
   pb.robot = robot;
   pb.preferred_velocity = out.preferred_velocity;
   pb.previous_control = previous_;

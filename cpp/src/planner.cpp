@@ -10,6 +10,7 @@
 #include "emonav/error.hpp"
 #include "emonav/navigator.hpp"
 #include "emonav/orca.hpp"
+#include "emonav/replay.hpp"
 
 namespace emonav {
 
@@ -86,7 +87,8 @@ class OrcaPlanner final : public Planner {
 // robot's limits and the map, which come with the input).
 class NavigatorPlanner final : public Planner {
  public:
-  NavigatorPlanner(std::string name, Proxemics mode) : name_(std::move(name)), mode_(mode) {}
+  NavigatorPlanner(std::string name, Proxemics mode, bool oracle = false)
+      : name_(std::move(name)), mode_(mode), oracle_(oracle) {}
   std::string name() const override { return name_; }
   void reset() override {
     nav_.reset();
@@ -108,8 +110,14 @@ class NavigatorPlanner final : public Planner {
         if (t < in.time) nav_->observe(t, f);
       pending_.clear();
     }
-    const NavigatorCommand c =
-        nav_->step(in.time, frame(in.pedestrian_ids, in.pedestrian_positions), {}, in.robot);
+    const std::vector<Observation> now = frame(in.pedestrian_ids, in.pedestrian_positions);
+    if (oracle_) {
+      EMONAV_CHECK(in.recording != nullptr,
+                   name_ << " plans with the recorded future: it runs on replayed pedestrians "
+                            "only, not on responding ones");
+      recorded_future(in, *in.recording);
+    }
+    const NavigatorCommand c = nav_->step(in.time, now, {}, in.robot, oracle_ ? &future_ : nullptr);
     return {c.control, c.velocity, c.braking};
   }
 
@@ -119,8 +127,32 @@ class NavigatorPlanner final : public Planner {
     for (std::size_t i = 0; i < ids.size(); ++i) f.push_back({ids[i], p[i]});
     return f;
   }
+  // The recording at the planner's steps; past a track's end, its last velocity carries on.
+  void recorded_future(const PlannerInput& in, const PedestrianTracks& rec) {
+    const GvoParams& g = nav_->params().gvo;
+    const std::size_t K = static_cast<std::size_t>(std::max(1L, std::lround(g.horizon / g.dt)));
+    future_.dt = g.dt;
+    future_.steps = K;
+    future_.ids = in.pedestrian_ids;
+    future_.positions.clear();
+    future_.sigma.clear();
+    for (long id : in.pedestrian_ids) {
+      const double end = rec.last_time(id);
+      Vec2 last, before;
+      rec.position(id, end, last);
+      const Vec2 v = rec.position(id, end - in.dt, before) ? (last - before) / in.dt : Vec2{};
+      for (std::size_t k = 1; k <= K; ++k) {
+        const double t = in.time + g.dt * static_cast<double>(k);
+        Vec2 q;
+        if (!rec.position(id, t, q)) q = last + v * (t - end);
+        future_.positions.push_back(q);
+      }
+    }
+  }
   std::string name_;
   Proxemics mode_;
+  bool oracle_;
+  Prediction future_;
   std::unique_ptr<Navigator> nav_;
   std::vector<std::pair<double, std::vector<Observation>>> pending_;
 };
@@ -142,6 +174,10 @@ std::map<std::string, Factory>& registry() {
       {"proxemic-neutral",
        [](const BaselineParams&) {
          return std::make_unique<NavigatorPlanner>("proxemic-neutral", Proxemics::kNeutral);
+       }},
+      {"proxemic-oracle",
+       [](const BaselineParams&) {
+         return std::make_unique<NavigatorPlanner>("proxemic-oracle", Proxemics::kEmotion, true);
        }},
   };
   return r;

@@ -146,6 +146,7 @@ EpisodeResult run_episode(const PedestrianTracks& tracks, const ObstacleMap& obs
   in.goal = ep.goal;
   in.obstacles = obstacles.empty() ? nullptr : &obstacles;
   in.model = model;
+  in.recording = params.reactive ? nullptr : &tracks;
   std::vector<long> ids;
   std::vector<Vec2> pos;
   Vec2 prev_accel;

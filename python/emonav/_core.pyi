@@ -755,6 +755,7 @@ class Navigator:
                 "FixedSize(3)",
             ],
         ] = {},
+        forecast: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None,
     ) -> dict[str, typing.Any]: ...
 
 def _time_gvo_plans(

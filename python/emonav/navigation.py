@@ -606,12 +606,17 @@ class Navigator:
         positions: Any,
         robot: RobotState,
         faces: Mapping[int, Any] | None = None,
+        forecast: Any = None,
     ) -> NavigatorStep:
         """One control cycle at `time` [s] (after the previous call's).
 
         ids : (N,) int, the tracks' ids (no duplicates); positions : (N, 2) [m], world frame;
         robot : the robot's state now; faces : optional {id: E_f = (happy, angry, sad)}, each in
-        [0, 1], for tracks whose face the robot's camera sees (emonav.face.associate).
+        [0, 1], for tracks whose face the robot's camera sees (emonav.face.associate);
+        forecast : optional (N, K, 2) predicted positions [m] in the order of `ids`, at the
+        planner's steps (K = GvoPlanner steps, every params.gvo.dt seconds from `time`): the plan
+        uses them instead of emonav's predictor (a predictor of your own); estimation, emotion
+        and distances are unchanged.
         Raises ValueError, changing nothing, on bad input.
         """
         t = _scalar(time, "time")
@@ -630,7 +635,13 @@ class Navigator:
                     f"faces[{key}] must be (happy, angry, sad) in [0, 1], got {e.tolist()}"
                 )
             face_map[int(key)] = (float(e[0]), float(e[1]), float(e[2]))
-        d = self._impl.step(t, i, p, state, face_map)
+        f = None
+        if forecast is not None:
+            f = as_float_array(forecast, "forecast")
+            if f.ndim != 3 or f.shape[0] != len(i) or f.shape[2] != 2:
+                raise ValueError(f"forecast must have shape ({len(i)}, K, 2), got {f.shape}")
+            f = np.ascontiguousarray(f)
+        d = self._impl.step(t, i, p, state, face_map, f)
         return NavigatorStep(
             control=(float(d["control"][0]), float(d["control"][1])),
             velocity=np.array(d["velocity"], dtype=np.float64),

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 #include "emonav/emotion.hpp"
 #include "emonav/navigator.hpp"
@@ -106,6 +107,45 @@ TEST(Navigator, BadInputIsRejectedChangingNothing) {
             "navigator time 0 must be finite and after the last call's 0");
   EXPECT_EQ(error_of([&] { nav.set_goal({INFINITY, 0}); }),
             "navigator goal must be finite, got (inf, 0)");
+}
+
+TEST(Navigator, PlansWithAGivenForecastAndRejectsABadOneNamingIt) {
+  // Someone stands 5 m to the side; the caller's predictor says they will walk across the
+  // robot's way. Planned with that forecast, the robot keeps the comfort distance from it
+  // (the sad default of an unconverged track), which it has no reason to do otherwise.
+  std::shared_ptr<const RobotModel> robot(make_holonomic());
+  Navigator own(robot), told(robot);
+  own.set_goal({6, 0});
+  told.set_goal({6, 0});
+  const std::size_t K = 30;  // 3 s at 0.1 s
+  Prediction f;
+  f.dt = 0.1;
+  f.steps = K;
+  f.ids = {9, 5};  // any order, extra rows ignored
+  for (std::size_t k = 1; k <= K; ++k)
+    f.positions.push_back({2.0, 3.0 - 0.2 * static_cast<double>(k)});
+  for (std::size_t k = 1; k <= K; ++k) f.positions.push_back({0.0, 0.0});
+  const std::vector<Observation> frame{{9, {2.0, 5.0}}};
+  const NavigatorCommand a = own.step(0.0, frame, {}, {});
+  const NavigatorCommand b = told.step(0.0, frame, {}, {}, &f);
+  EXPECT_GT(a.plan.min_pedestrian_distance, 4.0);
+  ASSERT_EQ(b.prediction.ids, std::vector<long>{9});
+  EXPECT_EQ(b.prediction.positions[K - 1], (Vec2{2.0, 3.0 - 0.2 * static_cast<double>(K)}));
+  EXPECT_GE(b.plan.min_pedestrian_distance, proxemic_distances(Emotion::kSad).comfort - 1e-9);
+  EXPECT_LT(b.plan.min_pedestrian_distance, 2.0);
+  Prediction bad = f;
+  bad.dt = 0.4;
+  EXPECT_EQ(error_of([&] { told.step(0.1, frame, {}, {}, &bad); }),
+            "navigator forecast must have dt 0.1 and 30 steps (the planner's), got dt 0.4 and 30");
+  bad = f;
+  bad.ids = {5, 7};
+  EXPECT_EQ(error_of([&] { told.step(0.1, frame, {}, {}, &bad); }),
+            "navigator forecast has no row for track 9");
+  bad = f;
+  bad.positions[3].x = NAN;
+  EXPECT_EQ(error_of([&] { told.step(0.1, frame, {}, {}, &bad); }),
+            "navigator forecast of track 9 is not finite at step 4");
+  told.step(0.1, frame, {}, {}, &f);  // the errors changed nothing
 }
 
 TEST(Navigator, WithoutAGoalTheRobotStops) {

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <functional>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -168,6 +169,34 @@ TEST(Replay, ReactivePedestriansGiveWayToTheRobotAndReturnToTheirTrack) {
   EXPECT_EQ(walker.last_time(4), 10.0);
 }
 
+TEST(Replay, TheOracleSeesWhatNoForecastCan) {
+  // Someone stands beside the robot's way for 3 s, then walks across it at 1.5 m/s: a forecast
+  // from the past says they stay, and the robot is caught in their comfort disc; planning with
+  // the recording (proxemic-oracle) it keeps out of it. With responding pedestrians there is no
+  // recorded future, and the oracle says so.
+  const PedestrianTracks stand_then_cross({0.0, 3.0, 7.0}, {1, 1, 1},
+                                          {{3.0, 2.5}, {3.0, 2.5}, {3.0, -3.5}});
+  const Episode ep{{-1, 0}, {7, 0}, 0.0, 30.0};
+  const std::map<long, Emotion> labels{{1, Emotion::kNeutral}};
+  auto proxemic = make_planner("proxemic");
+  auto oracle = make_planner("proxemic-oracle");
+  const EpisodeResult p = run_episode(stand_then_cross, ObstacleMap{}, labels, ep, *proxemic, {});
+  const EpisodeResult o = run_episode(stand_then_cross, ObstacleMap{}, labels, ep, *oracle, {});
+  EXPECT_TRUE(p.metrics.success && o.metrics.success);
+  const double comfort = proxemic_distances(Emotion::kNeutral).comfort;
+  EXPECT_EQ(p.metrics.comfort_intrusions, 1);
+  EXPECT_LT(p.metrics.min_distance_m, comfort);
+  EXPECT_EQ(o.metrics.comfort_intrusions, 0);
+  EXPECT_GT(o.metrics.min_distance_m, comfort);
+  ReplayParams reactive;
+  reactive.reactive = true;
+  EXPECT_EQ(error_of([&] {
+              run_episode(stand_then_cross, ObstacleMap{}, labels, ep, *oracle, reactive);
+            }),
+            "proxemic-oracle plans with the recorded future: it runs on replayed pedestrians "
+            "only, not on responding ones");
+}
+
 TEST(Replay, StraightBrakesForAnOncomingPedestrianAndOrcaGoesAround) {
   const PedestrianTracks oncoming({0.0, 20.0}, {1, 1}, {{6, 0}, {-14, 0}});  // 1 m/s towards it
   auto straight = make_planner("straight");
@@ -198,7 +227,7 @@ TEST(Replay, RobotDynamicsRespectLimitsAndNeverActOnNaN) {
 TEST(Replay, BadInputIsRejectedNamingIt) {
   EXPECT_EQ(error_of([] { make_planner("teleport"); }),
             "unknown planner 'teleport': known planners are gvo, orca, proxemic, proxemic-neutral, "
-            "straight");
+            "proxemic-oracle, straight");
   EXPECT_EQ(error_of([] { PedestrianTracks({0.4, 0.0}, {1, 1}, {{0, 0}, {1, 1}}); }),
             "track rows must be sorted by time: row 1 has 0 after 0.4");
   EXPECT_EQ(error_of([] { PedestrianTracks({0.0, 0.0}, {1, 1}, {{0, 0}, {1, 1}}); }),

@@ -285,6 +285,23 @@ def test_plan_rejects_bad_input_naming_it() -> None:
     assert plan.feasible and plan.control == pytest.approx((0.5, 0.0))
 
 
+def test_navigator_plans_with_a_forecast_of_your_own() -> None:
+    """A forecast given to step() replaces the predictor's: someone standing 5 m away whom the
+    caller's predictor sends across the robot's way is kept at their comfort distance; a
+    forecast of the wrong shape is refused, naming it."""
+    nav = Navigator("holonomic")
+    nav.set_goal((6.0, 0.0))
+    k = np.arange(1, 31)
+    crossing = np.stack([np.full(30, 2.0), 3.0 - 0.2 * k], 1)[None]
+    step = nav.step(0.0, [9], [(2.0, 5.0)], robot_state((0.0, 0.0)), forecast=crossing)
+    assert np.allclose(step.forecast, crossing)
+    assert 1.1271 - 1e-9 <= step.plan.min_pedestrian_distance < 2.0
+    with pytest.raises(ValueError, match=r"forecast must have shape \(1, K, 2\), got \(2, 30, 2\)"):
+        nav.step(0.1, [9], [(2.0, 5.0)], robot_state((0.0, 0.0)), forecast=np.zeros((2, 30, 2)))
+    with pytest.raises(ValueError, match=r"must have dt 0\.1 and 30 steps"):
+        nav.step(0.1, [9], [(2.0, 5.0)], robot_state((0.0, 0.0)), forecast=np.zeros((1, 5, 2)))
+
+
 def test_package_exports_the_navigation_api() -> None:
     for name in ("Navigator", "NavigatorParams", "GvoPlanner", "GvoParams", "make_robot"):
         assert name in emonav.__all__ and getattr(emonav, name) is not None

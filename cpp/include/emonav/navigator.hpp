@@ -114,9 +114,16 @@ class Navigator {
   void observe(double time, const std::vector<Observation>& tracks);
   /// One control cycle. Throws invalid_argument, changing nothing, on a time not after the last
   /// call's, a non-finite or duplicate track, a face for an id not in `tracks` or with E_f outside
-  /// [0, 1], or a non-finite robot state.
+  /// [0, 1], a non-finite robot state, or a bad `forecast`.
+  ///
+  /// `forecast` (optional): plan with these predicted positions instead of the predictor's — a
+  /// predictor of your own, or (in the replay benchmark's `proxemic-oracle`) the recorded
+  /// future. Its dt must be the planner's (params().gvo.dt), its steps round(horizon / dt), its
+  /// ids every track's (any order; others are ignored) and its positions finite; sigma may be
+  /// empty. The estimator, the emotions and the distances work as always.
   NavigatorCommand step(double time, const std::vector<Observation>& tracks,
-                        const std::vector<FaceEmotion>& faces, const RobotState& robot);
+                        const std::vector<FaceEmotion>& faces, const RobotState& robot,
+                        const Prediction* forecast = nullptr);
   /// Forgets every pedestrian, the patterns and the goal.
   void reset();
 

@@ -2,10 +2,11 @@
 #pragma once
 /// @file
 /// The planner interface of the replay benchmark, a registry by name, the two baselines
-/// `straight` and `orca`, and the three GVO planners, each a Navigator (navigator.hpp) with a
-/// holonomic robot of the input's limits: `gvo` (physical radii only: the paper's baseline),
-/// `proxemic` (distances from each pedestrian's emotion) and `proxemic-neutral` (neutral distances
-/// for everyone: the ablation that shows what emotion adds).
+/// `straight` and `orca`, and the GVO planners, each a Navigator (navigator.hpp) for the episode's
+/// robot model: `gvo` (physical radii only: the paper's baseline), `proxemic` (distances from each
+/// pedestrian's emotion), `proxemic-neutral` (neutral distances for everyone: the ablation that
+/// shows what emotion adds) and `proxemic-oracle` (proxemic planning with the recorded future as
+/// its forecast: a diagnostic, the bound of what better prediction could give; replay only).
 
 #include <functional>
 #include <memory>
@@ -18,7 +19,9 @@
 
 namespace emonav {
 
-/// What a planner sees in one control cycle: only the past and the present.
+class PedestrianTracks;  // replay.hpp
+
+/// What a planner sees in one control cycle: only the past and the present (but `recording`).
 struct PlannerInput {
   double time = 0;                          ///< [s]
   double dt = 0.1;                          ///< control period [s]
@@ -32,6 +35,9 @@ struct PlannerInput {
   /// The robot model the episode runs (null: a holonomic disc of `limits`). The baselines plan
   /// for a disc of limits.radius and answer a velocity; the GVO planners plan for this model.
   std::shared_ptr<const RobotModel> model;
+  /// The whole recording, the future included, when the pedestrians replay it (null with
+  /// responding pedestrians): for the `proxemic-oracle` diagnostic only — no real planner has it.
+  const PedestrianTracks* recording = nullptr;
 };
 
 /// A planner's answer.
@@ -75,7 +81,8 @@ void validate(const BaselineParams& params);
 
 /// Names known to make_planner().
 std::vector<std::string> planner_names();
-/// A new planner by name ("gvo", "orca", "proxemic", "proxemic-neutral", "straight"); throws
+/// A new planner by name ("gvo", "orca", "proxemic", "proxemic-neutral", "proxemic-oracle",
+/// "straight"); throws
 /// invalid_argument listing the known names.
 std::unique_ptr<Planner> make_planner(const std::string& name, const BaselineParams& params = {});
 /// Adds a planner to the registry (the GVO planners register here).
