@@ -364,7 +364,9 @@ void bind_navigation(py::module_& m) {
           py::arg("time"), py::arg("ids"), py::arg("positions"), py::arg("robot"),
           py::arg("faces") = std::map<long, std::array<double, 3>>{},
           py::arg("forecast") = py::none())
-      .def("reset", &Navigator::reset);
+      .def("reset", &Navigator::reset)
+      .def_property_readonly("forecast_steps", &Navigator::forecast_steps,
+                             "Steps K of a forecast given to step(), one every gvo.dt.");
 
   m.def(
       "tem_emotion",

@@ -113,7 +113,7 @@ NavigatorCommand Navigator::step(double time, const std::vector<Observation>& tr
   }
   std::map<long, std::size_t> row_of;  // a given forecast's row of each track
   if (forecast != nullptr) {
-    const std::size_t K = planner_.steps();
+    const std::size_t K = forecast_steps();
     EMONAV_CHECK(std::fabs(forecast->dt - params_.gvo.dt) < 1e-9 && forecast->steps == K,
                  "navigator forecast must have dt " << params_.gvo.dt << " and " << K
                                                     << " steps (the planner's), got dt "
@@ -234,7 +234,7 @@ NavigatorCommand Navigator::step(double time, const std::vector<Observation>& tr
   if (forecast == nullptr) {
     out.prediction = predictor_->predict(agents, params_.gvo.horizon, params_.gvo.dt);
   } else {  // the caller's, in the order of the tracks
-    const std::size_t K = planner_.steps();
+    const std::size_t K = forecast_steps();
     Prediction& pr = out.prediction;
     pr.dt = forecast->dt;
     pr.steps = K;

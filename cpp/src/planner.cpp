@@ -130,7 +130,7 @@ class NavigatorPlanner final : public Planner {
   // The recording at the planner's steps; past a track's end, its last velocity carries on.
   void recorded_future(const PlannerInput& in, const PedestrianTracks& rec) {
     const GvoParams& g = nav_->params().gvo;
-    const std::size_t K = static_cast<std::size_t>(std::max(1L, std::lround(g.horizon / g.dt)));
+    const std::size_t K = nav_->forecast_steps();
     future_.dt = g.dt;
     future_.steps = K;
     future_.ids = in.pedestrian_ids;

@@ -73,19 +73,16 @@ bool PedestrianTracks::position(long id, double time, Vec2& out) const {
   return true;
 }
 
-double PedestrianTracks::first_time(long id) const {
+const PedestrianTracks::Track& PedestrianTracks::track(long id) const {
   const auto it = std::lower_bound(tracks_.begin(), tracks_.end(), id,
                                    [](const Track& tr, long v) { return tr.id < v; });
   EMONAV_CHECK(it != tracks_.end() && it->id == id, "no track with id " << id);
-  return it->t.front();
+  return *it;
 }
 
-double PedestrianTracks::last_time(long id) const {
-  const auto it = std::lower_bound(tracks_.begin(), tracks_.end(), id,
-                                   [](const Track& tr, long v) { return tr.id < v; });
-  EMONAV_CHECK(it != tracks_.end() && it->id == id, "no track with id " << id);
-  return it->t.back();
-}
+double PedestrianTracks::first_time(long id) const { return track(id).t.front(); }
+
+double PedestrianTracks::last_time(long id) const { return track(id).t.back(); }
 
 void validate(const ReplayParams& p) {
   check_positive(p.dt, "dt");

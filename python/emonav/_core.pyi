@@ -757,6 +757,11 @@ class Navigator:
         ] = {},
         forecast: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None,
     ) -> dict[str, typing.Any]: ...
+    @property
+    def forecast_steps(self) -> int:
+        """
+        Steps K of a forecast given to step(), one every gvo.dt.
+        """
 
 def _time_gvo_plans(
     pedestrians: typing.SupportsInt | typing.SupportsIndex,

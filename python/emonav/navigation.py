@@ -584,6 +584,11 @@ class Navigator:
         """The goal [m], or None."""
         return self._goal
 
+    @property
+    def forecast_steps(self) -> int:
+        """K of a forecast given to :meth:`step`: one position every params.gvo.dt seconds."""
+        return int(self._impl.forecast_steps)
+
     def set_goal(self, goal: Any, *, tolerance: float = 0.3) -> None:
         """Sets the goal (2,) [m] and the distance within which it counts as reached [m, > 0]."""
         g = _pair(goal, "goal")
@@ -614,9 +619,9 @@ class Navigator:
         robot : the robot's state now; faces : optional {id: E_f = (happy, angry, sad)}, each in
         [0, 1], for tracks whose face the robot's camera sees (emonav.face.associate);
         forecast : optional (N, K, 2) predicted positions [m] in the order of `ids`, at the
-        planner's steps (K = GvoPlanner steps, every params.gvo.dt seconds from `time`): the plan
-        uses them instead of emonav's predictor (a predictor of your own); estimation, emotion
-        and distances are unchanged.
+        planner's steps (K = :attr:`forecast_steps`, every params.gvo.dt seconds from `time`):
+        the plan uses them instead of emonav's predictor (a predictor of your own); estimation,
+        emotion and distances are unchanged.
         Raises ValueError, changing nothing, on bad input.
         """
         t = _scalar(time, "time")

@@ -291,6 +291,7 @@ def test_navigator_plans_with_a_forecast_of_your_own() -> None:
     forecast of the wrong shape is refused, naming it."""
     nav = Navigator("holonomic")
     nav.set_goal((6.0, 0.0))
+    assert nav.forecast_steps == 30  # 3 s at 0.1 s
     k = np.arange(1, 31)
     crossing = np.stack([np.full(30, 2.0), 3.0 - 0.2 * k], 1)[None]
     step = nav.step(0.0, [9], [(2.0, 5.0)], robot_state((0.0, 0.0)), forecast=crossing)

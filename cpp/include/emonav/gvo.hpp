@@ -41,10 +41,9 @@
 ///    (step 4): fleeing ahead of someone faster, or of a group too wide to go round in time,
 ///    keeps the worst margin large for a while and pushes the intrusion past the horizon, cycle
 ///    after cycle, until they catch up (and walk into the robot); stepping aside intrudes
-///    briefly, or not at all, and is then clear (replay benchmark: see README, "GVO").
-///    When every control makes contact
-///    that soon, the robot stops (a stationary robot does the least harm to someone who walks
-///    into it). The result says `braking`.
+///    briefly, or not at all, and is then clear (replay benchmark: see README, "GVO"). When
+///    every control makes contact that soon, the robot stops (a stationary robot does the least
+///    harm to someone who walks into it). The result says `braking`.
 ///
 /// Static obstacles: a clearance known at one point bounds the clearance of every position near it
 /// by the triangle inequality, so most steps need no query. Where that bound falls below

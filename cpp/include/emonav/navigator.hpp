@@ -107,6 +107,8 @@ class Navigator {
 
   const NavigatorParams& params() const { return params_; }
   const RobotModel& robot() const { return *robot_; }
+  /// Steps of a forecast given to step(): round(gvo.horizon / gvo.dt), one every gvo.dt.
+  std::size_t forecast_steps() const { return planner_.steps(); }
 
   /// Sets the goal and the distance within which it counts as reached [m, > 0].
   void set_goal(const Vec2& goal, double tolerance = 0.3);

@@ -82,8 +82,7 @@ void validate(const BaselineParams& params);
 /// Names known to make_planner().
 std::vector<std::string> planner_names();
 /// A new planner by name ("gvo", "orca", "proxemic", "proxemic-neutral", "proxemic-oracle",
-/// "straight"); throws
-/// invalid_argument listing the known names.
+/// "straight"); throws invalid_argument listing the known names.
 std::unique_ptr<Planner> make_planner(const std::string& name, const BaselineParams& params = {});
 /// Adds a planner to the registry (the GVO planners register here).
 void register_planner(const std::string& name,

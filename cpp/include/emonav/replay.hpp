@@ -46,7 +46,8 @@ class PedestrianTracks {
     std::vector<Vec2> xy;
   };
   static Vec2 interpolate(const Track& tr, double time);
-  std::vector<Track> tracks_;  // sorted by id
+  const Track& track(long id) const;  // throws invalid_argument for an unknown id
+  std::vector<Track> tracks_;         // sorted by id
   double start_ = 0, end_ = 0;
 };
 
