@@ -393,10 +393,11 @@ void bind_navigation(py::module_& m) {
   // Benchmark hooks (private), timed in C++ so that Python's call overhead does not count.
   m.def(
       "_time_gvo_plans",
-      [](std::size_t pedestrians, const std::optional<ObstacleMap>& obstacles, int repeats) {
+      [](std::size_t pedestrians, const std::optional<ObstacleMap>& obstacles, int repeats,
+         const GvoParams& params) {
         EMONAV_CHECK(repeats >= 1, "repeats must be >= 1, got " << repeats);
         std::shared_ptr<const RobotModel> robot(make_holonomic());
-        GvoPlanner planner(robot, {}, obstacles ? *obstacles : ObstacleMap{});
+        GvoPlanner planner(robot, params, obstacles ? *obstacles : ObstacleMap{});
         std::mt19937 rng(5);
         std::vector<GvoProblem> problems;
         for (int r = 0; r < 20; ++r)
@@ -411,7 +412,8 @@ void bind_navigation(py::module_& m) {
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         return s / (repeats * 20.0) + 0.0 * sink;
       },
-      py::arg("pedestrians"), py::arg("obstacles") = py::none(), py::arg("repeats") = 5);
+      py::arg("pedestrians"), py::arg("obstacles") = py::none(), py::arg("repeats") = 5,
+      py::arg("params") = GvoParams{});
   m.def(
       "_time_navigator_steps",
       [](std::size_t pedestrians, const std::optional<ObstacleMap>& obstacles, int steps) {

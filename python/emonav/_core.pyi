@@ -767,6 +767,7 @@ def _time_gvo_plans(
     pedestrians: typing.SupportsInt | typing.SupportsIndex,
     obstacles: ObstacleMap | None = None,
     repeats: typing.SupportsInt | typing.SupportsIndex = 5,
+    params: GvoParams = ...,
 ) -> float: ...
 def _time_navigator_steps(
     pedestrians: typing.SupportsInt | typing.SupportsIndex,

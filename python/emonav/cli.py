@@ -160,6 +160,11 @@ def _cmd_bench_nav(args: argparse.Namespace) -> int:
         if args.episodes_file:
             replay.save_episodes(args.episodes_file, scene, args.seed, episodes)
             print(f"wrote {len(episodes)} episodes to {args.episodes_file}")
+    if args.pedestrians == "reactive" and "proxemic-oracle" in args.planners:
+        raise ValueError(
+            "proxemic-oracle plans with the recorded future: it runs on replayed pedestrians "
+            "only, not with --pedestrians reactive"
+        )
     labels = nav.evaluation_labels(scene)
     robot = replay.RobotConfig(model=args.robot, pedestrians=args.pedestrians)
     report, results = nav.run(

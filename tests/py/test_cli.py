@@ -123,6 +123,7 @@ def test_bench_perf_writes_named_figures(tmp_path: Path) -> None:
     assert figures["rvo2_us_per_agent_step_20"] > 0
     assert figures["orca_vs_rvo2_ratio_20"] > 0
     assert figures["predict_us_50peds_48steps"] > 0
+    assert figures["gvo_extrapolation_ratio_50peds"] > 0
     assert figures["environment"]["single_threaded"] is True
 
 

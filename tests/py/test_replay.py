@@ -120,7 +120,7 @@ def test_bench_nav_runs_every_robot_model(tmp_path: Path) -> None:
 
 @pytest.mark.usefixtures("data")
 def test_reactive_pedestrians_give_way_where_replayed_ones_walk_into_the_robot(
-    tmp_path: Path,
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     """The same episodes, the robot driving straight at its goal and braking only for imminent
     contact: replayed pedestrians walk into it; responding ones give way, so fewer touch it. An
@@ -146,6 +146,11 @@ def test_reactive_pedestrians_give_way_where_replayed_ones_walk_into_the_robot(
     )  # fmt: skip
     assert code == 0
     assert json.loads((tmp_path / "nav.json").read_text())["pedestrians"] == "reactive"
+    # the oracle needs the recorded future, which responding pedestrians do not follow
+    args = ["bench", "nav", "--scene", "hotel", "--planners", "proxemic-oracle"]
+    assert cli.main([*args, "--pedestrians", "reactive"]) == 2
+    assert "proxemic-oracle plans with the recorded future" in capsys.readouterr().err
+    assert cli.main([*args, "--episodes", "1"]) == 0
 
 
 @pytest.mark.usefixtures("data")

@@ -1,14 +1,20 @@
 """Planning speed figures for `emonav bench perf`: one GVO plan among 20 and 50 pedestrians
 (holonomic robot, default sampling, the hotel scene's static obstacles when the data is there),
-and one Navigator step among 20 pedestrians (estimation, TEM, prediction, planning; no faces).
-Timed inside C++ (`_time_gvo_plans`, `_time_navigator_steps`) so Python's call overhead does not
+and one Navigator step among 20 pedestrians (estimation, TEM, prediction, planning; no faces);
+and gvo_extrapolation_ratio_50peds, the plan time with the look beyond the horizon
+(GvoParams.extrapolation, 2 s) ÷ without it, the two timed alternately in the same run. Timed
+inside C++ (`_time_gvo_plans`, `_time_navigator_steps`) so Python's call overhead does not
 count."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
+import numpy as np
+
 from emonav import _core
+from emonav.navigation import GvoParams
 
 
 def hotel_obstacles() -> tuple[Any, str]:
@@ -32,4 +38,11 @@ def planning_figures(repeats: int = 5) -> tuple[dict[str, float], str]:
         "gvo_plan_us_50peds": _core._time_gvo_plans(50, walls, repeats) * 1e6,
         "navigator_step_us_20peds": _core._time_navigator_steps(20, walls, 40 * repeats) * 1e6,
     }
+    # What the look beyond the horizon costs: plans with and without it, interleaved in this run.
+    without = replace(GvoParams(), extrapolation=0.0).to_core()
+    on, off = [], []
+    for _ in range(repeats):
+        on.append(_core._time_gvo_plans(50, walls, 1))
+        off.append(_core._time_gvo_plans(50, walls, 1, without))
+    figures["gvo_extrapolation_ratio_50peds"] = float(np.median(on) / np.median(off))
     return figures, note
