@@ -74,6 +74,17 @@ def test_estimates_are_deterministic_and_respect_bounds() -> None:
     assert runs[0].covariance.shape == (12, 3, 3)
 
 
+def test_synthetic_truth_marks_who_was_held_up() -> None:
+    """The validation splits s by whether others held the walker up: alone, never; packed
+    eight to a 4 m square, most of the time."""
+    alone = enkf_bench.synthetic_crowd(1, 6.0, side=8.0, seed=1)
+    assert alone["slowed"].tolist() == [0.0]
+    packed = enkf_bench.synthetic_crowd(8, 6.0, side=4.0, seed=1)
+    assert packed["slowed"].shape == (8,)
+    assert ((packed["slowed"] >= 0) & (packed["slowed"] <= 1)).all()
+    assert packed["slowed"].mean() > 0.5
+
+
 def test_bad_frames_raise_naming_the_problem() -> None:
     est = EnkfEstimator()
     est.update(0.0, [1, 2], [[0, 0], [1, 1]])

@@ -47,8 +47,10 @@ def synthetic_crowd(
 ) -> dict[str, Any]:
     """An ORCA crowd with Table I parameters walking between random goals, observed with noise.
 
-    Returns truth (tau, radius, speed: (n,)), frames (list of (time, ids, noisy positions)), and
-    min_gap (n,): each pedestrian's smallest centre distance to another minus both radii."""
+    Returns truth (tau, radius, speed: (n,)), frames (list of (time, ids, noisy positions)),
+    min_gap (n,): each pedestrian's smallest centre distance to another minus both radii, and
+    slowed (n,): the share of the last 5 s in which each walked below 90 % of its preferred speed
+    (held up by others)."""
     rng = np.random.default_rng(seed)
     truth = {k: rng.uniform(lo, hi, n) for k, (lo, hi) in TABLE_I.items()}
     pos = _spawn(rng, truth["radius"], side)
@@ -66,7 +68,9 @@ def synthetic_crowd(
     ids = np.arange(n) * 3 + 100
     frames = []
     min_gap = np.full(n, np.inf)
-    for k in range(round(seconds / dt) + 1):
+    slow: list[np.ndarray] = []
+    steps = round(seconds / dt)
+    for k in range(steps + 1):
         p = crowd.positions
         frames.append((k * dt, ids, p + rng.normal(0.0, sigma, p.shape)))
         d = np.linalg.norm(p[:, None] - p[None], axis=2) + np.eye(n) * 1e9
@@ -75,7 +79,11 @@ def synthetic_crowd(
         goals[arrived] = rng.uniform(-side / 2, side / 2, (int(arrived.sum()), 2))
         crowd.preferred_velocities = preferred_velocities_towards(p, goals, truth["speed"], dt)
         crowd.step()
-    return {"truth": truth, "frames": frames, "ids": ids, "min_gap": min_gap}
+        if k < steps and (steps - k) * dt <= 5.0 + 1e-9:  # steps ending within the last 5 s
+            speed = np.linalg.norm(crowd.positions - p, axis=1) / dt
+            slow.append(speed < 0.9 * truth["speed"])
+    slowed = np.mean(slow, axis=0) if slow else np.zeros(n)
+    return {"truth": truth, "frames": frames, "ids": ids, "min_gap": min_gap, "slowed": slowed}
 
 
 def synthetic_validation(
@@ -90,7 +98,10 @@ def synthetic_validation(
     """Median absolute relative errors of s, r and τ after `seconds` of observation, and the
     coverage of the ensemble's 90 % interval, over crowds with the given seeds (n pedestrians in
     a side × side square). τ is split into pedestrians that came within 1 m of another's disc
-    (interacted) and those that did not: alone, τ is unobservable.
+    (interacted) and those that did not: alone, τ is unobservable. s is also split into walkers
+    never held up by others over the last 5 s ("free") and those held up (below 90 % of their
+    preferred speed) for more than half of it ("held_up"): while an ORCA constraint binds, the
+    component of v_pref across it does not show in the walk.
 
     The estimator runs with its defaults but for what the truth fixes (σ, Table I's speed range,
     ORCA's combined radius r_i + r_j). With `known_model`, also the truth's preference model:
@@ -108,6 +119,8 @@ def synthetic_validation(
         "radius": [],
         "tau_interacting": [],
         "tau_alone": [],
+        "speed_free": [],
+        "speed_held_up": [],
     }
     covered: dict[str, list[bool]] = {"speed": [], "radius": [], "tau": []}
     for seed in seeds:
@@ -129,6 +142,12 @@ def synthetic_validation(
             means = {"tau": final.tau[row], "radius": final.radius[row], "speed": final.speed[row]}
             for name in ("speed", "radius"):
                 rel[name].append(abs(means[name] - truth[name][k]) / truth[name][k])
+            # Held up by others for most of the last 5 s, or never: s is observable only while
+            # nobody constrains the walker (a binding ORCA constraint hides v_pref's component
+            # across it).
+            if world["slowed"][k] == 0.0 or world["slowed"][k] > 0.5:
+                key = "speed_free" if world["slowed"][k] == 0.0 else "speed_held_up"
+                rel[key].append(rel["speed"][-1])
             key = "tau_interacting" if world["min_gap"][k] < 1.0 else "tau_alone"
             rel[key].append(abs(means["tau"] - truth["tau"][k]) / truth["tau"][k])
             for name, v in values.items():
@@ -139,6 +158,8 @@ def synthetic_validation(
     out["enkf_coverage90_all"] = float(np.mean([c for v in covered.values() for c in v]))
     out["enkf_validation_pedestrians"] = float(len(rel["speed"]))
     out["enkf_validation_interacting"] = float(len(rel["tau_interacting"]))
+    out["enkf_validation_free"] = float(len(rel["speed_free"]))
+    out["enkf_validation_held_up"] = float(len(rel["speed_held_up"]))
     return out
 
 
