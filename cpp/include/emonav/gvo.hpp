@@ -97,7 +97,11 @@ struct GvoParams {
   /// velocity and the robot at its final one for this long, and the intrusion there (∫ Σ
   /// max(0, required − distance) dt) counts in the fallback's total and, × extrapolation_weight,
   /// in every plan's cost. Without it a robot ahead of a wider, faster group flees before them
-  /// (the intrusion stays just beyond the horizon) instead of stepping aside.
+  /// (the intrusion stays just beyond the horizon) instead of stepping aside. Only pedestrians
+  /// that can come within reach during the horizon take part (the ones whose intrusion a plan
+  /// can defer); also checking those that could reach the robot only afterwards cost 12 % more
+  /// per plan and changed the replay benchmark by nothing beyond noise (150 episodes per scene:
+  /// 473 comfort intrusions in all against 474).
   double extrapolation = 2.0;
   double extrapolation_weight = 0.5;  ///< per m·s of intrusion beyond the horizon, ≥ 0
 };
