@@ -56,7 +56,8 @@ struct Steering {
         out.push_back({std::clamp(v + i * max_accel * dt, -max_reverse, max_speed),
                        clamp_abs(turn + j * turn_rate * dt, turn_max)});
     std::vector<double> speeds, turns;
-    linspace(-max_reverse, max_speed, std::max(2, resolution / 2 + 1), speeds);
+    linspace(0.0, max_speed, std::max(2, resolution / 2 + 1), speeds);  // stopping among them
+    if (max_reverse > 0) speeds.push_back(-max_reverse);                // and backing up
     linspace(-turn_max, turn_max, 2 * (resolution / 2) + 1, turns);
     for (double sp : speeds)
       for (double t : turns) out.push_back({sp, t});

@@ -44,6 +44,25 @@ def test_robot_limits_are_overridden_and_checked() -> None:
         make_robot("holonomic", wheels=3.0)
 
 
+def test_a_car_nose_to_a_wall_backs_out() -> None:
+    """The car's nose 0.15 m from a wall, its goal behind it: it cannot turn without touching the
+    wall, so with the default reverse (0.3 m/s) it backs towards the goal; without reverse it
+    stays put, braking."""
+    from emonav.obstacles import ObstacleMap
+
+    wall = ObstacleMap(segments=[[[0.55, -2.0], [0.55, 2.0]]])  # half length 0.4 + 0.15
+    for reverse, moved in ((None, True), (0.0, False)):
+        car = make_robot("bicycle") if reverse is None else make_robot("bicycle", max_reverse=0.0)
+        planner = GvoPlanner(car, obstacles=wall)
+        state = robot_state((0.0, 0.0), heading=0.0)
+        for _ in range(40):
+            plan = planner.plan(state, (-0.83, 0.0), np.zeros((0, planner.steps, 2)), [])
+            state = car.step(state, plan.control, 0.1)
+        assert plan.feasible is moved
+        assert (state.position[0] < -1.0) is moved
+        assert state.position[0] < 0.01  # never into the wall
+
+
 def test_robot_state_checks_shapes_and_finiteness() -> None:
     s = robot_state(np.array([1.0, 2.0]), velocity=[0.1, 0.0], heading=0.5)
     assert s.position == (1.0, 2.0) and s.velocity == (0.1, 0.0) and s.heading == 0.5

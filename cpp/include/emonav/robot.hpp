@@ -31,9 +31,13 @@ struct HolonomicLimits {
 
 /// Limits of a differential-drive (unicycle) robot with a disc body.
 struct UnicycleLimits {
-  double radius = 0.3;         ///< body radius [m], > 0
-  double max_speed = 0.83;     ///< forward [m/s], > 0
-  double max_reverse = 0.0;    ///< backward speed allowed [m/s], ≥ 0
+  double radius = 0.3;      ///< body radius [m], > 0
+  double max_speed = 0.83;  ///< forward [m/s], > 0
+  /// Backward speed allowed [m/s], ≥ 0 (0: never backs up). Backing out is how a robot that
+  /// cannot turn on the spot without sweeping its body gets out of a closing gap: replay
+  /// benchmark (hotel / eth / zara01, 50 episodes), proxemic success 0.94 / 0.98 / 1.00 with 0,
+  /// 0.98 / 0.98 / 1.00 with 0.3 (the car: 0.86 / 0.92 / 0.88 → 0.98 / 0.96 / 0.94).
+  double max_reverse = 0.3;
   double max_accel = 1.0;      ///< linear [m/s²], > 0
   double max_yaw_rate = 1.5;   ///< [rad/s], > 0
   double max_yaw_accel = 3.0;  ///< [rad/s²], > 0
@@ -47,7 +51,7 @@ struct BicycleLimits {
   double width = 0.5;           ///< body width [m], > 0
   double wheelbase = 0.5;       ///< [m], > 0
   double max_speed = 0.83;      ///< forward [m/s], > 0
-  double max_reverse = 0.0;     ///< backward speed allowed [m/s], ≥ 0
+  double max_reverse = 0.3;     ///< backward speed allowed [m/s], ≥ 0 (see UnicycleLimits)
   double max_accel = 1.0;       ///< [m/s²], > 0
   double max_steer = 0.6;       ///< steering angle |δ| [rad], in (0, π/2)
   double max_steer_rate = 1.5;  ///< [rad/s], > 0
