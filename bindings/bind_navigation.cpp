@@ -329,6 +329,7 @@ void bind_navigation(py::module_& m) {
             d["feasible"] = c.feasible;
             d["braking"] = c.braking;
             d["at_goal"] = c.at_goal;
+            d["goal_blocked"] = c.goal_blocked;
             d["preferred_velocity"] =
                 py::make_tuple(c.preferred_velocity.x, c.preferred_velocity.y);
             d["plan"] = plan_dict(c.plan);

@@ -10,7 +10,10 @@
 namespace emonav {
 
 namespace {
-constexpr double kTimeSlack = 1e-6;  // [s] frames this close to a period boundary count as on it
+constexpr double kTimeSlack = 1e-6;     // [s] frames this close to a period boundary count as on it
+constexpr double kGoalClearance = 0.3;  // [m] a blocked goal's stand-in lies this far outside
+constexpr double kBlockedApproach = 3.0;  // [m] within this of the stand-in, head straight for it
+constexpr double kStandingSpeed = 0.3;    // [m/s] slower pedestrians can block the goal
 
 NavGridParams grid_params(NavGridParams p, const RobotModel& robot) {
   p.clearance = std::max(p.clearance, robot.bounding_radius() + 0.05);
@@ -224,9 +227,33 @@ NavigatorCommand Navigator::step(double time, const std::vector<Observation>& tr
       grid_ready_ = true;
     }
     dist = norm(goal_ - robot.position);
-    out.preferred_velocity =
-        grid_.direction(robot.position) *
-        (robot_->max_speed() * std::min(1.0, dist / params_.slowdown_distance));
+    // A goal inside the comfort distance of someone standing cannot be reached without
+    // intruding: slow down to the nearest point 0.3 m outside it and wait there (until they
+    // move), rather than circle them. People walking (> 0.3 m/s) will clear it.
+    Vec2 reachable = goal_;
+    const double body = robot_->bounding_radius() + kGoalClearance;
+    const int passes = params_.proxemics == Proxemics::kOff ? 0 : 3;  // plain GVO: never
+    for (int pass = 0; pass < passes; ++pass)
+      for (std::size_t j = 0; j < tracks.size(); ++j) {
+        if (norm(out.pedestrians[j].velocity) > kStandingSpeed) continue;  // will walk on
+        const Vec2 away = reachable - tracks[j].position;
+        const double need = pb.hard[j] + body, d = norm(away);
+        if (d >= need) continue;
+        const Vec2 dir = d > 1e-9 ? away / d : Vec2{1.0, 0.0};
+        reachable = tracks[j].position + dir * need;
+        out.goal_blocked = true;
+      }
+    const double approach = out.goal_blocked ? norm(reachable - robot.position) : dist;
+    // Near a blocked goal, straight for its stand-in (the grid's path leads into the disc).
+    const Vec2 heading = out.goal_blocked && approach < kBlockedApproach && approach > 1e-9
+                             ? (reachable - robot.position) / approach
+                             : grid_.direction(robot.position);
+    double speed = robot_->max_speed() * std::min(1.0, approach / params_.slowdown_distance);
+    // Towards a stand-in, no faster than reaches it within the planner's horizon: the plans hold
+    // the preferred velocity, and one that would carry the robot past it into the disc is
+    // infeasible (the robot weaves instead of slowing down).
+    if (out.goal_blocked) speed = std::min(speed, approach / params_.gvo.horizon);
+    out.preferred_velocity = heading * speed;
   }
   out.at_goal = has_goal_ && dist <= tolerance_;
   if (!has_goal_ || out.at_goal) out.preferred_velocity = {};

@@ -521,6 +521,9 @@ class NavigatorStep:
     control : the command for the robot model (``robot.step(state, control, dt)``); velocity :
     (2,) the world velocity the robot will have after this cycle [m/s]; feasible, braking : as
     in :class:`PlanResult`; at_goal : within the goal tolerance (the command is stop);
+    goal_blocked : the goal lies within the comfort distance (plus the robot's radius) of someone
+    standing: the robot heads for the nearest point 0.3 m outside it and waits there (never
+    with proxemics "off");
     preferred_velocity : (2,) [m/s]; plan : the :class:`PlanResult`; pedestrians :
     :class:`Pedestrians`; forecast : (N, K, 2) the predicted centres the plan used [m].
     """
@@ -530,6 +533,7 @@ class NavigatorStep:
     feasible: bool
     braking: bool
     at_goal: bool
+    goal_blocked: bool
     preferred_velocity: FloatArray
     plan: PlanResult
     pedestrians: Pedestrians
@@ -653,6 +657,7 @@ class Navigator:
             feasible=bool(d["feasible"]),
             braking=bool(d["braking"]),
             at_goal=bool(d["at_goal"]),
+            goal_blocked=bool(d["goal_blocked"]),
             preferred_velocity=np.array(d["preferred_velocity"], dtype=np.float64),
             plan=PlanResult._from_core(d["plan"]),
             pedestrians=Pedestrians._from_core(d["pedestrians"]),

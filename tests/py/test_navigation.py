@@ -121,6 +121,34 @@ def test_robot_passes_a_standing_pedestrian_with_comfort_distance(name: str) -> 
     assert margin >= -1e-6
 
 
+def test_a_goal_beside_someone_standing_is_waited_for_not_circled() -> None:
+    """Someone stands 0.3 m from the goal for 12 s, then walks away: the robot heads for the
+    nearest point outside their comfort disc, waits there (little path, never in the disc),
+    and once they have gone reaches the goal."""
+    nav = Navigator("holonomic")
+    robot = nav.robot
+    goal = np.array([6.0, 0.0])
+    nav.set_goal(goal, tolerance=0.3)
+    s = robot_state((0.0, 0.0))
+    path, blocked, reached = 0.0, [], None
+    for k in range(300):
+        t = 0.1 * k
+        person = goal + (0.3, 0.0) if t < 12.0 else goal + (0.3 + 1.2 * (t - 12.0), 3.0)
+        step = nav.step(t, [5], [person], s)
+        if step.at_goal:
+            reached = t
+            break
+        blocked.append(step.goal_blocked)
+        before = np.array(s.position)
+        s = robot.step(s, step.control, 0.1)
+        path += float(np.linalg.norm(np.array(s.position) - before))
+        if t < 12.0:
+            assert robot.distance_to_body(s, person) >= step.pedestrians.hard[0] - 1e-6
+    assert all(blocked[:100]) and not blocked[-1]
+    assert reached is not None and reached > 12.0
+    assert path < 6.5  # straight there, no weaving or circling
+
+
 def test_proxemics_off_keeps_only_the_physical_radius() -> None:
     nav = Navigator("holonomic", params=NavigatorParams(proxemics="off"))
     margin, reached = _drive_past(nav, (4.0, 0.05), (8.0, 0.0))

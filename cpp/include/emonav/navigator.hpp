@@ -91,6 +91,11 @@ struct NavigatorCommand {
   bool feasible = false;
   bool braking = false;
   bool at_goal = false;  ///< within goal_tolerance (the command is stop)
+  /// The goal lies within the comfort distance (plus the robot's bounding radius) of someone
+  /// standing (< 0.3 m/s): the robot heads for the nearest point 0.3 m outside it and waits
+  /// there, instead of circling them (replay: hotel episode 0, 20.5 m of path → 12.1). Never
+  /// with proxemics off.
+  bool goal_blocked = false;
   PlanResult plan;
   Vec2 preferred_velocity;
   std::vector<PedestrianState> pedestrians;  ///< in the order of the input tracks
