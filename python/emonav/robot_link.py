@@ -618,8 +618,10 @@ class NavigationSummary:
     """How a :func:`run_navigation` ended.
 
     time : from start to stop [s]; reached : the goal was reached; reason : ``"goal"``,
-    ``"timeout"`` (max_time passed) or ``"interrupted"`` (KeyboardInterrupt); steps : control
-    cycles run; min_pedestrian_distance : smallest pedestrian-centre-to-body distance seen at a
+    ``"timeout"`` (max_time passed), ``"blocked"`` (max_time passed while someone stood at the
+    goal: the robot was waiting outside their comfort distance) or ``"interrupted"``
+    (KeyboardInterrupt); steps : control cycles run; blocked_steps : of which the goal was
+    blocked; min_pedestrian_distance : smallest pedestrian-centre-to-body distance seen at a
     cycle [m] (inf: nobody was tracked); dropped : tracker rows dropped for non-finite positions;
     final_state : the robot's last state read.
     """
@@ -628,6 +630,7 @@ class NavigationSummary:
     reached: bool
     reason: str
     steps: int
+    blocked_steps: int
     min_pedestrian_distance: float
     dropped: int
     final_state: RobotState | None
@@ -716,6 +719,8 @@ def run_navigation(
         link.start_watchdog()
     start = clock()
     steps = 0
+    blocked_steps = 0
+    blocked = False
     dropped = 0
     nearest = math.inf
     state: RobotState | None = None
@@ -724,6 +729,7 @@ def run_navigation(
         while True:
             t = clock()
             if t - start > limit:
+                reason = "blocked" if blocked else "timeout"
                 break
             if link.check():
                 raise RobotLinkError(f"the link stopped: {link.stop_reason}")
@@ -733,6 +739,8 @@ def run_navigation(
             state = link.read_state()
             step = navigator.step(t, ids, positions, state, faces)
             steps += 1
+            blocked = step.goal_blocked
+            blocked_steps += int(blocked)
             for p in np.asarray(positions, dtype=np.float64).reshape(-1, 2):
                 d = navigator.robot.distance_to_body(state, (float(p[0]), float(p[1])))
                 nearest = min(nearest, d)
@@ -762,6 +770,7 @@ def run_navigation(
         reached=reason == "goal",
         reason=reason,
         steps=steps,
+        blocked_steps=blocked_steps,
         min_pedestrian_distance=nearest,
         dropped=dropped,
         final_state=state,

@@ -461,7 +461,22 @@ def test_run_navigation_stops_on_keyboard_interrupt_and_on_timeout() -> None:
         max_time=1,
     )
     assert s2.reason == "timeout" and not s2.reached and s2.time >= 1.0
+    assert s2.blocked_steps == 0
     assert link2.last_command == (0.0, 0.0, 0.0)
+
+    # Someone stands 0.3 m from the goal the whole time: the robot waits outside their comfort
+    # disc and the run ends "blocked", stopped.
+    def at_the_goal(t: float) -> tuple[list[int], list[list[float]]]:
+        return [3], [[6.3, 0.0]]
+
+    link3 = SimulatedLink(clock=clock)
+    nav = Navigator()
+    s3 = run_navigation(
+        link3, nav, at_the_goal, (6.0, 0.0), clock=clock, sleep=clock.sleep, max_time=20
+    )
+    assert s3.reason == "blocked" and not s3.reached and s3.blocked_steps == s3.steps
+    assert s3.final_state is not None and s3.min_pedestrian_distance >= COMFORT_DISTANCE["sad"]
+    assert link3.last_command == (0.0, 0.0, 0.0)
 
 
 def test_run_navigation_raises_when_the_link_drops() -> None:
