@@ -236,7 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     demo.add_argument("--out", default="out", help="output folder (default: out)")
     demo.add_argument("--scene", default="hotel", help="recorded scene (default: hotel)")
-    demo.add_argument("--episodes", type=positive_int, default=5, help="episodes (default 5)")
+    demo.add_argument("--episodes", type=positive_int, default=20, help="episodes (default 20)")
     demo.add_argument(
         "--planners",
         type=_names,

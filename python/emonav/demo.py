@@ -38,7 +38,7 @@ from emonav.orca import AgentParams, Crowd
 
 DEFAULT_SCENE = "hotel"
 DEFAULT_PLANNERS = ("gvo", "proxemic", "proxemic-neutral")
-DEFAULT_EPISODES = 5
+DEFAULT_EPISODES = 20  # enough for the table to say what 50 say (5 hinged on one blocked goal)
 TABLE_KEYS = (
     "success_rate",
     "collisions",
