@@ -269,6 +269,7 @@ void bind_navigation(py::module_& m) {
       .def_readwrite("comfort_margin", &NavigatorParams::comfort_margin)
       .def_readwrite("unconverged", &NavigatorParams::unconverged)
       .def_readwrite("running_mean", &NavigatorParams::running_mean)
+      .def_readwrite("constant_velocity_hypothesis", &NavigatorParams::constant_velocity_hypothesis)
       .def_readwrite("prediction", &NavigatorParams::prediction)
       .def_readwrite("gvo", &NavigatorParams::gvo)
       .def_readwrite("slowdown_distance", &NavigatorParams::slowdown_distance)

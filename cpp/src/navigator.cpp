@@ -56,6 +56,8 @@ void Navigator::reset() {
   predictor_ = std::make_unique<Predictor>(params_.prediction, obstacles_);
   has_goal_ = grid_ready_ = has_time_ = has_fed_ = false;
   last_positions_.clear();
+  fed_now_.clear();
+  fed_before_.clear();
   emotion_sums_.clear();
   previous_ = {};
 }
@@ -72,6 +74,11 @@ void Navigator::set_goal(const Vec2& goal, double tolerance) {
 
 void Navigator::feed(double time, const std::vector<Observation>& tracks) {
   if (has_fed_ && time - last_fed_ < params_.estimation_period - kTimeSlack) return;
+  fed_before_.swap(fed_now_);
+  fed_before_time_ = fed_now_time_;
+  fed_now_.clear();
+  for (const Observation& o : tracks) fed_now_[o.id] = o.position;
+  fed_now_time_ = time;
   estimator_->update(time, tracks);
   predictor_->observe(time, tracks);
   last_fed_ = time;
@@ -280,6 +287,21 @@ NavigatorCommand Navigator::step(double time, const std::vector<Observation>& tr
   pb.preferred_velocity = out.preferred_velocity;
   pb.previous_control = previous_;
   pb.forecast = out.prediction.positions;
+  if (params_.constant_velocity_hypothesis) {
+    // A second forecast per pedestrian, planned against like the first.
+    const std::size_t K = forecast_steps();
+    const double span = fed_now_time_ - fed_before_time_;
+    for (std::size_t j = 0; j < tracks.size() && span > 0; ++j) {
+      const auto now = fed_now_.find(tracks[j].id), before = fed_before_.find(tracks[j].id);
+      if (now == fed_now_.end() || before == fed_before_.end()) continue;
+      const Vec2 v = (now->second - before->second) / span;
+      for (std::size_t k = 1; k <= K; ++k)
+        pb.forecast.push_back(tracks[j].position + v * (params_.gvo.dt * static_cast<double>(k)));
+      pb.hard.push_back(pb.hard[j]);
+      pb.soft.push_back(pb.soft[j]);
+      pb.ids.push_back(tracks[j].id);
+    }
+  }
   out.plan = planner_.plan(pb);
   out.control = out.plan.control;
   if (!has_goal_ || out.at_goal) {

@@ -87,8 +87,8 @@ class OrcaPlanner final : public Planner {
 // robot's limits and the map, which come with the input).
 class NavigatorPlanner final : public Planner {
  public:
-  NavigatorPlanner(std::string name, Proxemics mode, bool oracle = false)
-      : name_(std::move(name)), mode_(mode), oracle_(oracle) {}
+  NavigatorPlanner(std::string name, Proxemics mode, bool oracle = false, bool cautious = false)
+      : name_(std::move(name)), mode_(mode), oracle_(oracle), cautious_(cautious) {}
   std::string name() const override { return name_; }
   void reset() override {
     nav_.reset();
@@ -101,6 +101,7 @@ class NavigatorPlanner final : public Planner {
     if (!nav_) {
       NavigatorParams p;
       p.proxemics = mode_;
+      p.constant_velocity_hypothesis = cautious_;
       p.gvo.control_dt = in.dt;
       nav_ = std::make_unique<Navigator>(
           in.model ? in.model : std::shared_ptr<const RobotModel>(make_holonomic(in.limits)), p,
@@ -152,6 +153,7 @@ class NavigatorPlanner final : public Planner {
   std::string name_;
   Proxemics mode_;
   bool oracle_;
+  bool cautious_;
   Prediction future_;
   std::unique_ptr<Navigator> nav_;
   std::vector<std::pair<double, std::vector<Observation>>> pending_;
@@ -174,6 +176,11 @@ std::map<std::string, Factory>& registry() {
       {"proxemic-neutral",
        [](const BaselineParams&) {
          return std::make_unique<NavigatorPlanner>("proxemic-neutral", Proxemics::kNeutral);
+       }},
+      {"proxemic-cautious",
+       [](const BaselineParams&) {
+         return std::make_unique<NavigatorPlanner>("proxemic-cautious", Proxemics::kEmotion, false,
+                                                   true);
        }},
       {"proxemic-oracle",
        [](const BaselineParams&) {

@@ -680,6 +680,7 @@ class NavigatorParams:
     Parameters of the Navigator.
     """
 
+    constant_velocity_hypothesis: bool
     enkf: EnkfParams
     gvo: GvoParams
     prediction: PredictionParams

@@ -250,7 +250,10 @@ class NavigatorParams:
     falls in proportion to the distance within this of the goal [m], > 0; comfort_margin : added
     to every comfort distance the planner keeps [m], ≥ 0; unconverged : the label of a
     pedestrian whose estimate has not converged and who shows no face ("sad" by default: the
-    most cautious); running_mean : label from the running mean of E_t since convergence.
+    most cautious); running_mean : label from the running mean of E_t since convergence;
+    constant_velocity_hypothesis : cautious planning — also keep every distance from where
+    constant velocity puts each pedestrian, besides the forecast (fewer intrusions and
+    collisions for more time; off by default).
     """
 
     enkf: EnkfParams = field(default_factory=EnkfParams)
@@ -266,6 +269,7 @@ class NavigatorParams:
     comfort_margin: float = _NAV_DEFAULTS.comfort_margin
     unconverged: str = _NAV_DEFAULTS.unconverged.name.lower()
     running_mean: bool = _NAV_DEFAULTS.running_mean
+    constant_velocity_hypothesis: bool = _NAV_DEFAULTS.constant_velocity_hypothesis
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "proxemics", Proxemics.parse(self.proxemics))
@@ -297,6 +301,7 @@ class NavigatorParams:
         p.comfort_margin = _scalar(self.comfort_margin, "comfort_margin")
         p.unconverged = getattr(_core.Emotion, self.unconverged.upper())
         p.running_mean = bool(self.running_mean)
+        p.constant_velocity_hypothesis = bool(self.constant_velocity_hypothesis)
         prediction = p.prediction
         for key, value in self.prediction.items():
             if key.startswith("_") or not hasattr(prediction, key):

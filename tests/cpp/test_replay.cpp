@@ -226,8 +226,8 @@ TEST(Replay, RobotDynamicsRespectLimitsAndNeverActOnNaN) {
 
 TEST(Replay, BadInputIsRejectedNamingIt) {
   EXPECT_EQ(error_of([] { make_planner("teleport"); }),
-            "unknown planner 'teleport': known planners are gvo, orca, proxemic, proxemic-neutral, "
-            "proxemic-oracle, straight");
+            "unknown planner 'teleport': known planners are gvo, orca, proxemic, "
+            "proxemic-cautious, proxemic-neutral, proxemic-oracle, straight");
   EXPECT_EQ(error_of([] { PedestrianTracks({0.4, 0.0}, {1, 1}, {{0, 0}, {1, 1}}); }),
             "track rows must be sorted by time: row 1 has 0 after 0.4");
   EXPECT_EQ(error_of([] { PedestrianTracks({0.0, 0.0}, {1, 1}, {{0, 0}, {1, 1}}); }),

@@ -350,6 +350,27 @@ def test_navigator_plans_with_a_forecast_of_your_own() -> None:
         nav.step(0.1, [9], [(2.0, 5.0)], robot_state((0.0, 0.0)), forecast=np.zeros((1, 5, 2)))
 
 
+def test_cautious_planning_also_avoids_where_constant_velocity_leads() -> None:
+    """Someone walks south at 1 m/s towards the robot's way while the forecast says they stand
+    still: planned on the forecast alone the robot's plan runs into their path; with
+    constant_velocity_hypothesis it keeps their comfort distance from that path too."""
+    margins = {}
+    for cautious in (False, True):
+        nav = Navigator("holonomic", params=NavigatorParams(constant_velocity_hypothesis=cautious))
+        nav.set_goal((6.0, 0.0))
+        k = nav.forecast_steps
+        for t in (0.0, 0.4):  # two estimator frames: 0.4 m south in 0.4 s
+            now = np.array([[2.0, 2.4 - t]])
+            step = nav.step(
+                t, [4], now, robot_state((0.0, 0.0)), forecast=np.repeat(now[:, None], k, 1)
+            )
+        walking = now[0] + np.outer(0.1 * np.arange(1, k + 1), (0.0, -1.0))
+        margins[cautious] = (
+            np.linalg.norm(step.plan.trajectory - walking, axis=1).min() - 0.3
+        ) - step.pedestrians.hard[0]
+    assert margins[False] < -0.5 and margins[True] >= -1e-6
+
+
 def test_package_exports_the_navigation_api() -> None:
     for name in ("Navigator", "NavigatorParams", "GvoPlanner", "GvoParams", "make_robot"):
         assert name in emonav.__all__ and getattr(emonav, name) is not None

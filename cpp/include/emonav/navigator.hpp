@@ -62,6 +62,13 @@ struct NavigatorParams {
   /// trajectory's emotion so far, fused with the face now) rather than from this cycle's E_t
   /// alone: P converges but wanders, and a label that flips from cycle to cycle helps no one.
   bool running_mean = true;
+  /// Cautious planning: also keep every distance from where constant velocity puts each
+  /// pedestrian (their displacement between the last two estimator frames, carried on), besides
+  /// the forecast. Off by default (the replay benchmark's `proxemic-cautious` has it on): 150
+  /// episodes per scene, hotel / eth / zara01, it gave 132 / 157 / 76 comfort intrusions against
+  /// 166 / 194 / 115 and 16 / 15 / 3 moving collisions against 18 / 15 / 1, for +32 / +30 / +37 %
+  /// time against +31 / +21 / +29 %.
+  bool constant_velocity_hypothesis = false;
 };
 
 void validate(const NavigatorParams& params);
@@ -150,6 +157,9 @@ class Navigator {
   double last_time_ = 0, last_fed_ = 0;
   bool has_time_ = false, has_fed_ = false;
   std::map<long, Vec2> last_positions_;
+  // The estimator's last two frames (constant_velocity_hypothesis): positions and times.
+  std::map<long, Vec2> fed_now_, fed_before_;
+  double fed_now_time_ = 0, fed_before_time_ = 0;
   struct EmotionSum {
     EmotionVector sum{};
     int count = 0;

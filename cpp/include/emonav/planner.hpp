@@ -5,8 +5,10 @@
 /// `straight` and `orca`, and the GVO planners, each a Navigator (navigator.hpp) for the episode's
 /// robot model: `gvo` (physical radii only: the paper's baseline), `proxemic` (distances from each
 /// pedestrian's emotion), `proxemic-neutral` (neutral distances for everyone: the ablation that
-/// shows what emotion adds) and `proxemic-oracle` (proxemic planning with the recorded future as
-/// its forecast: a diagnostic, the bound of what better prediction could give; replay only).
+/// shows what emotion adds), `proxemic-cautious` (proxemic with
+/// NavigatorParams::constant_velocity_hypothesis) and `proxemic-oracle` (proxemic planning with
+/// the recorded future as its forecast: a diagnostic, the bound of what better prediction could
+/// give; replay only).
 
 #include <functional>
 #include <memory>
@@ -81,8 +83,8 @@ void validate(const BaselineParams& params);
 
 /// Names known to make_planner().
 std::vector<std::string> planner_names();
-/// A new planner by name ("gvo", "orca", "proxemic", "proxemic-neutral", "proxemic-oracle",
-/// "straight"); throws invalid_argument listing the known names.
+/// A new planner by name ("gvo", "orca", "proxemic", "proxemic-cautious", "proxemic-neutral",
+/// "proxemic-oracle", "straight"); throws invalid_argument listing the known names.
 std::unique_ptr<Planner> make_planner(const std::string& name, const BaselineParams& params = {});
 /// Adds a planner to the registry (the GVO planners register here).
 void register_planner(const std::string& name,
