@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <set>
 
 #include "emonav/error.hpp"
@@ -94,6 +95,46 @@ void Navigator::observe(double time, const std::vector<Observation>& tracks) {
   for (const Observation& o : tracks) last_positions_[o.id] = o.position;
   last_time_ = time;
   has_time_ = true;
+}
+
+std::optional<Vec2> Navigator::blocked_goal_stand_in(
+    const std::vector<PedestrianState>& pedestrians) const {
+  // A goal inside the comfort distance of someone standing cannot be reached without intruding:
+  // the robot makes for the nearest point 0.3 m outside it and waits there (until they move),
+  // rather than circle them. People walking (> 0.3 m/s) will clear it. Plain GVO: never.
+  if (params_.proxemics == Proxemics::kOff) return std::nullopt;
+  Vec2 reachable = goal_;
+  bool blocked = false;
+  const double body = robot_->bounding_radius() + kGoalClearance;
+  for (int pass = 0; pass < 3; ++pass)  // pushed out of one disc, the point may enter another
+    for (const PedestrianState& ps : pedestrians) {
+      if (norm(ps.velocity) > kStandingSpeed) continue;  // will walk on
+      const Vec2 away = reachable - ps.position;
+      const double need = ps.hard + body, d = norm(away);
+      if (d >= need) continue;
+      reachable = ps.position + (d > 1e-9 ? away / d : Vec2{1.0, 0.0}) * need;
+      blocked = true;
+    }
+  return blocked ? std::optional<Vec2>(reachable) : std::nullopt;
+}
+
+void Navigator::add_constant_velocity_rows(const std::vector<Observation>& tracks,
+                                           GvoProblem& pb) const {
+  // A second forecast per pedestrian (their displacement between the estimator's last two
+  // frames, carried on), planned against like the first.
+  const std::size_t K = forecast_steps();
+  const double span = fed_now_time_ - fed_before_time_;
+  if (span <= 0) return;
+  for (std::size_t j = 0; j < tracks.size(); ++j) {
+    const auto now = fed_now_.find(tracks[j].id), before = fed_before_.find(tracks[j].id);
+    if (now == fed_now_.end() || before == fed_before_.end()) continue;
+    const Vec2 v = (now->second - before->second) / span;
+    for (std::size_t k = 1; k <= K; ++k)
+      pb.forecast.push_back(tracks[j].position + v * (params_.gvo.dt * static_cast<double>(k)));
+    pb.hard.push_back(pb.hard[j]);
+    pb.soft.push_back(pb.soft[j]);
+    pb.ids.push_back(tracks[j].id);
+  }
 }
 
 NavigatorCommand Navigator::step(double time, const std::vector<Observation>& tracks,
@@ -234,23 +275,10 @@ NavigatorCommand Navigator::step(double time, const std::vector<Observation>& tr
       grid_ready_ = true;
     }
     dist = norm(goal_ - robot.position);
-    // A goal inside the comfort distance of someone standing cannot be reached without
-    // intruding: slow down to the nearest point 0.3 m outside it and wait there (until they
-    // move), rather than circle them. People walking (> 0.3 m/s) will clear it.
-    Vec2 reachable = goal_;
-    const double body = robot_->bounding_radius() + kGoalClearance;
-    const int passes = params_.proxemics == Proxemics::kOff ? 0 : 3;  // plain GVO: never
-    for (int pass = 0; pass < passes; ++pass)
-      for (std::size_t j = 0; j < tracks.size(); ++j) {
-        if (norm(out.pedestrians[j].velocity) > kStandingSpeed) continue;  // will walk on
-        const Vec2 away = reachable - tracks[j].position;
-        const double need = pb.hard[j] + body, d = norm(away);
-        if (d >= need) continue;
-        const Vec2 dir = d > 1e-9 ? away / d : Vec2{1.0, 0.0};
-        reachable = tracks[j].position + dir * need;
-        out.goal_blocked = true;
-      }
-    const double approach = out.goal_blocked ? norm(reachable - robot.position) : dist;
+    const std::optional<Vec2> stand_in = blocked_goal_stand_in(out.pedestrians);
+    out.goal_blocked = stand_in.has_value();
+    const Vec2 reachable = stand_in.value_or(goal_);
+    const double approach = norm(reachable - robot.position);
     // Near a blocked goal, straight for its stand-in (the grid's path leads into the disc).
     const Vec2 heading = out.goal_blocked && approach < kBlockedApproach && approach > 1e-9
                              ? (reachable - robot.position) / approach
@@ -287,21 +315,7 @@ NavigatorCommand Navigator::step(double time, const std::vector<Observation>& tr
   pb.preferred_velocity = out.preferred_velocity;
   pb.previous_control = previous_;
   pb.forecast = out.prediction.positions;
-  if (params_.constant_velocity_hypothesis) {
-    // A second forecast per pedestrian, planned against like the first.
-    const std::size_t K = forecast_steps();
-    const double span = fed_now_time_ - fed_before_time_;
-    for (std::size_t j = 0; j < tracks.size() && span > 0; ++j) {
-      const auto now = fed_now_.find(tracks[j].id), before = fed_before_.find(tracks[j].id);
-      if (now == fed_now_.end() || before == fed_before_.end()) continue;
-      const Vec2 v = (now->second - before->second) / span;
-      for (std::size_t k = 1; k <= K; ++k)
-        pb.forecast.push_back(tracks[j].position + v * (params_.gvo.dt * static_cast<double>(k)));
-      pb.hard.push_back(pb.hard[j]);
-      pb.soft.push_back(pb.soft[j]);
-      pb.ids.push_back(tracks[j].id);
-    }
-  }
+  if (params_.constant_velocity_hypothesis) add_constant_velocity_rows(tracks, pb);
   out.plan = planner_.plan(pb);
   out.control = out.plan.control;
   if (!has_goal_ || out.at_goal) {

@@ -83,12 +83,26 @@ class OrcaPlanner final : public Planner {
   std::vector<Neighbor> neighbors_;
 };
 
+// Where a NavigatorPlanner's forecast comes from.
+enum class Forecast { kPredicted, kRecorded };
+
+NavigatorParams with_proxemics(Proxemics mode, bool cautious = false) {
+  NavigatorParams p;
+  p.proxemics = mode;
+  p.constant_velocity_hypothesis = cautious;
+  return p;
+}
+
 // A Navigator behind the Planner interface; built at the first cycle of an episode (it needs the
-// robot's limits and the map, which come with the input).
+// robot's limits and the map, which come with the input) from `params` (its control_dt set to
+// the episode's period). With Forecast::kRecorded it plans with the recorded future.
 class NavigatorPlanner final : public Planner {
  public:
-  NavigatorPlanner(std::string name, Proxemics mode, bool oracle = false, bool cautious = false)
-      : name_(std::move(name)), mode_(mode), oracle_(oracle), cautious_(cautious) {}
+  NavigatorPlanner(std::string name, NavigatorParams params,
+                   Forecast forecast = Forecast::kPredicted)
+      : name_(std::move(name)),
+        params_(std::move(params)),
+        oracle_(forecast == Forecast::kRecorded) {}
   std::string name() const override { return name_; }
   void reset() override {
     nav_.reset();
@@ -99,9 +113,7 @@ class NavigatorPlanner final : public Planner {
   }
   PlannerOutput plan(const PlannerInput& in) override {
     if (!nav_) {
-      NavigatorParams p;
-      p.proxemics = mode_;
-      p.constant_velocity_hypothesis = cautious_;
+      NavigatorParams p = params_;
       p.gvo.control_dt = in.dt;
       nav_ = std::make_unique<Navigator>(
           in.model ? in.model : std::shared_ptr<const RobotModel>(make_holonomic(in.limits)), p,
@@ -151,9 +163,8 @@ class NavigatorPlanner final : public Planner {
     }
   }
   std::string name_;
-  Proxemics mode_;
+  NavigatorParams params_;
   bool oracle_;
-  bool cautious_;
   Prediction future_;
   std::unique_ptr<Navigator> nav_;
   std::vector<std::pair<double, std::vector<Observation>>> pending_;
@@ -167,24 +178,26 @@ std::map<std::string, Factory>& registry() {
       {"orca", [](const BaselineParams& p) { return std::make_unique<OrcaPlanner>(p); }},
       {"gvo",
        [](const BaselineParams&) {
-         return std::make_unique<NavigatorPlanner>("gvo", Proxemics::kOff);
+         return std::make_unique<NavigatorPlanner>("gvo", with_proxemics(Proxemics::kOff));
        }},
       {"proxemic",
        [](const BaselineParams&) {
-         return std::make_unique<NavigatorPlanner>("proxemic", Proxemics::kEmotion);
+         return std::make_unique<NavigatorPlanner>("proxemic", with_proxemics(Proxemics::kEmotion));
        }},
       {"proxemic-neutral",
        [](const BaselineParams&) {
-         return std::make_unique<NavigatorPlanner>("proxemic-neutral", Proxemics::kNeutral);
+         return std::make_unique<NavigatorPlanner>("proxemic-neutral",
+                                                   with_proxemics(Proxemics::kNeutral));
        }},
       {"proxemic-cautious",
        [](const BaselineParams&) {
-         return std::make_unique<NavigatorPlanner>("proxemic-cautious", Proxemics::kEmotion, false,
-                                                   true);
+         return std::make_unique<NavigatorPlanner>(
+             "proxemic-cautious", with_proxemics(Proxemics::kEmotion, /*cautious=*/true));
        }},
       {"proxemic-oracle",
        [](const BaselineParams&) {
-         return std::make_unique<NavigatorPlanner>("proxemic-oracle", Proxemics::kEmotion, true);
+         return std::make_unique<NavigatorPlanner>(
+             "proxemic-oracle", with_proxemics(Proxemics::kEmotion), Forecast::kRecorded);
        }},
   };
   return r;

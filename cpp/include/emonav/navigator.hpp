@@ -27,6 +27,7 @@
 
 #include <map>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "emonav/emotion.hpp"
@@ -143,6 +144,10 @@ class Navigator {
 
  private:
   void feed(double time, const std::vector<Observation>& tracks);
+  /// Where to wait instead of a goal blocked by someone standing (NavigatorCommand::goal_blocked).
+  std::optional<Vec2> blocked_goal_stand_in(const std::vector<PedestrianState>& pedestrians) const;
+  /// NavigatorParams::constant_velocity_hypothesis: the second forecast rows of `pb`.
+  void add_constant_velocity_rows(const std::vector<Observation>& tracks, GvoProblem& pb) const;
 
   std::shared_ptr<const RobotModel> robot_;
   NavigatorParams params_;
