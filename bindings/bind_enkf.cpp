@@ -74,6 +74,7 @@ void bind_enkf(py::module_& m) {
       .def_readwrite("floor_radius", &EnkfParams::floor_radius)
       .def_readwrite("inflation", &EnkfParams::inflation)
       .def_readwrite("em_pref", &EnkfParams::em_pref)
+      .def_readwrite("pref_speed_noise_ratio", &EnkfParams::pref_speed_noise_ratio)
       .def_readwrite("maneuver_nis", &EnkfParams::maneuver_nis)
       .def_readwrite("maneuver_heading_sigma", &EnkfParams::maneuver_heading_sigma)
       .def_readwrite("init_pref_sigma", &EnkfParams::init_pref_sigma)

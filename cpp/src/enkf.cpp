@@ -54,6 +54,17 @@ void clamp(State& x, const Bounds& b) {
   }
 }
 
+// A factor A with A·Aᵀ = Q for a symmetric positive semi-definite Q (a zero floor leaves a zero
+// row and column): Cholesky when Q is definite, else LDLᵀ with pivoting and D clipped at 0.
+Matrix8 noise_factor(const Matrix8& q) {
+  const Eigen::LLT<Matrix8> llt(q);
+  if (llt.info() == Eigen::Success) return llt.matrixL();
+  const Eigen::LDLT<Matrix8> ldlt(q);
+  const Eigen::Matrix<double, 8, 1> d = ldlt.vectorD().cwiseMax(0.0).cwiseSqrt();
+  Matrix8 a = Matrix8(ldlt.matrixL()) * d.asDiagonal();
+  return ldlt.transpositionsP().transpose() * a;
+}
+
 // The normalised innovation squared νᵀS⁻¹ν of observation z against a forecast ensemble, with
 // S its position covariance (after the multiplicative inflation the update will apply) + r2·I.
 double forecast_nis(const std::vector<State>& members, const Eigen::Vector2d& z, double r2,
@@ -188,6 +199,9 @@ void validate(const EnkfParams& p) {
   EMONAV_CHECK(p.max_neighbors >= 0, "max_neighbors must be >= 0, got " << p.max_neighbors);
   EMONAV_CHECK(std::isfinite(p.inflation) && p.inflation >= 1.0 && p.inflation <= 2.0,
                "inflation must be in [1, 2], got " << p.inflation);
+  EMONAV_CHECK(std::isfinite(p.pref_speed_noise_ratio) && p.pref_speed_noise_ratio >= 0 &&
+                   p.pref_speed_noise_ratio <= 1,
+               "pref_speed_noise_ratio must be in [0, 1], got " << p.pref_speed_noise_ratio);
   EMONAV_CHECK(std::isfinite(p.neighbor_radius) && p.neighbor_radius > 0,
                "neighbor_radius must be finite and > 0, got " << p.neighbor_radius);
 }
@@ -310,8 +324,7 @@ void EnkfEstimator::predict_and_update(Track& track, const Vec2& z, double dt) {
   const std::size_t m = track.members.size();
 
   // Predict: ORCA among the neighbours' means, then the random walk x̂ⁱ = f(xⁱ) + qⁱ.
-  Eigen::LLT<Matrix8> llt(track.Q);
-  const Matrix8 L = llt.info() == Eigen::Success ? Matrix8(llt.matrixL()) : Matrix8::Zero();
+  const Matrix8 L = noise_factor(track.Q);
   // The neighbours and obstacle edges are selected once, at the pedestrian's mean (the members
   // lie within a few σ of it): its max_neighbors nearest within neighbor_dist, and the edges
   // within the largest obstacle range any member can have (τ_max·max_speed + r_max).
@@ -349,7 +362,18 @@ void EnkfEstimator::predict_and_update(Track& track, const Vec2& z, double dt) {
     for (State& x : track.members) {
       State xi;
       for (int k = 0; k < 8; ++k) xi[k] = track.rng.normal();
-      x += L.triangularView<Eigen::Lower>() * xi;
+      State q = L * xi;
+      // The preferred speed (a trait) walks slower than the heading: scale the part of v_pref's
+      // increment along the member's own preferred direction.
+      const double speed = std::hypot(x[kPrefX], x[kPrefY]);
+      if (p.pref_speed_noise_ratio != 1.0 && speed > 1e-9) {
+        const double ux = x[kPrefX] / speed;
+        const double uy = x[kPrefY] / speed;
+        const double along = (1.0 - p.pref_speed_noise_ratio) * (q[kPrefX] * ux + q[kPrefY] * uy);
+        q[kPrefX] -= along * ux;
+        q[kPrefY] -= along * uy;
+      }
+      x += q;
       if (p.inflation == 1.0) clamp(x, b);  // else clamped once, after inflation
     }
   };

@@ -328,7 +328,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     validation.add_argument("--json", type=Path, help="also write the figures to this JSON file")
     validation.add_argument(
-        "--seeds", type=_seeds, default=tuple(range(10)), help="crowd seeds (default 0–9)"
+        "--seeds", type=_seeds, default=tuple(range(30)), help="crowd seeds (default 0–29)"
     )
     validation.set_defaults(func=_cmd_bench_enkf)
     return parser

@@ -29,7 +29,9 @@ class EnkfParams:
     converged; floor_* : per-frame standard deviation floors of the process noise (position m,
     velocity m/s, preferred velocity m/s, τ s, r m); inflation : multiplicative inflation of
     the predicted ensemble's spread (1 = none); em_pref : EM re-estimates v_pref's noise too
-    (else a fixed random walk of floor_pref); maneuver_nis : χ²₂ threshold on the forecast's
+    (else a fixed random walk of floor_pref); pref_speed_noise_ratio : scale of v_pref's random
+    walk along each member's preferred direction (its speed, a trait) against across it (its
+    heading), in [0, 1]; maneuver_nis : χ²₂ threshold on the forecast's
     innovation above which the forecast is redone with half the members re-aimed along the
     observed displacement (0: off); maneuver_heading_sigma : their heading spread [rad];
     init_pref_sigma : initial spread of v_pref
@@ -52,6 +54,7 @@ class EnkfParams:
     floor_radius: float = _DEFAULTS.floor_radius
     inflation: float = _DEFAULTS.inflation
     em_pref: bool = _DEFAULTS.em_pref
+    pref_speed_noise_ratio: float = _DEFAULTS.pref_speed_noise_ratio
     maneuver_nis: float = _DEFAULTS.maneuver_nis
     maneuver_heading_sigma: float = _DEFAULTS.maneuver_heading_sigma
     init_pref_sigma: float = _DEFAULTS.init_pref_sigma

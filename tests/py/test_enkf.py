@@ -47,14 +47,64 @@ def speeds_through_a_turn(seed: int, **params: float) -> np.ndarray:
 @pytest.mark.parametrize("seed", range(5))
 def test_a_sharp_turn_does_not_read_as_slowing_down(seed: int) -> None:
     """Without manoeuvre handling the linear update turns v_pref along a chord and |v_pref|
-    collapses for a few frames; with it the speed holds through the turn."""
+    drops for a few frames (by 15–30 %, and more with an isotropic random walk of v_pref); with
+    it the speed holds through the turn (one frame may overshoot while the re-aimed members take
+    over)."""
     handled = speeds_through_a_turn(seed)
     plain = speeds_through_a_turn(seed, maneuver_nis=0.0)
     after = slice(16, 20)  # the four frames after the turn
-    assert handled[after].mean() == pytest.approx(1.5, rel=0.05)
-    assert handled[after].min() > 0.7 * 1.5
-    assert plain[after].mean() < 0.8 * 1.5  # the failure it prevents is real
+    assert np.median(handled[after]) == pytest.approx(1.5, rel=0.05)
+    assert 0.7 * 1.5 < handled[after].min() and handled[after].max() < 1.25 * 1.5
+    assert plain[after].mean() < 0.85 * 1.5  # the failure it prevents is real
     assert handled[-1] == pytest.approx(1.5, rel=0.1)
+
+
+def speed_errors_on_a_curve(seed: int, ratio: float) -> np.ndarray:
+    """Relative speed errors, from the 16th frame on, for a walker at 1.3 m/s on a curve
+    (0.15 rad/s, 16 s) tracked with σ = 0.05 m."""
+    rng = np.random.default_rng(seed)
+    heading = np.cumsum(np.full(39, 0.06))
+    steps = np.stack([np.cos(heading), np.sin(heading)], 1) * 1.3 * 0.4
+    xy = np.vstack([[0.0, 0.0], np.cumsum(steps, axis=0)]) + rng.normal(0, 0.05, (40, 2))
+    est = EnkfEstimator(EnkfParams(pref_speed_noise_ratio=ratio, seed=seed))
+    speeds = []
+    for k in range(40):
+        est.update(0.4 * k, [7], xy[k : k + 1])
+        speeds.append(est.estimates().speed[0] if k else np.nan)
+    return np.abs(np.array(speeds[15:]) / 1.3 - 1)
+
+
+def test_the_preferred_speed_holds_while_the_heading_turns() -> None:
+    """v_pref's random walk is mostly across the preferred direction: a walker who keeps
+    turning at a constant pace has their speed estimated more steadily than with an isotropic
+    walk (the failure mode: the heading's noise leaks into the speed)."""
+    anisotropic = np.array([speed_errors_on_a_curve(seed, 0.5) for seed in range(5)])
+    isotropic = np.array([speed_errors_on_a_curve(seed, 1.0) for seed in range(5)])
+    assert anisotropic.mean() < 0.8 * isotropic.mean()
+    assert anisotropic.mean(axis=1).max() < 0.03
+    assert anisotropic.max() < 0.1
+
+
+def heading_spread(seed: int, **params: float) -> float:
+    """The members' spread of v_pref across the walk after 10 s of a lone straight walker."""
+    rng = np.random.default_rng(seed)
+    xy = np.stack([0.48 * np.arange(25), np.zeros(25)], 1) + rng.normal(0, 0.05, (25, 2))
+    est = EnkfEstimator(EnkfParams(seed=seed, **params))  # type: ignore[arg-type]
+    for k in range(25):
+        est.update(0.4 * k, [5], xy[k : k + 1])
+    return float(np.std(est.members(5)[:, 5]))
+
+
+def test_zero_floors_for_tau_and_r_keep_the_rest_of_the_process_noise() -> None:
+    """τ and r held constant (zero floors: a singular Q) must not switch off the kinematic
+    noise: Q's factor is taken by LDLᵀ when Cholesky fails (it used to fall back to zero)."""
+    still = {"floor_position": 0.0, "floor_velocity": 0.0, "floor_pref": 0.0, "em_pref": False}
+    for seed in range(4):
+        constant_p = heading_spread(seed, floor_tau=0.0, floor_radius=0.0)
+        default = heading_spread(seed)
+        no_noise = heading_spread(seed, floor_tau=0.0, floor_radius=0.0, **still)
+        assert constant_p == pytest.approx(default, rel=0.4)
+        assert constant_p > 1.5 * no_noise
 
 
 def test_estimates_are_deterministic_and_respect_bounds() -> None:
@@ -100,6 +150,8 @@ def test_bad_frames_raise_naming_the_problem() -> None:
         EnkfParams(members=1)
     with pytest.raises(ValueError, match=r"measurement_sigma must be finite and >= 0, got -1"):
         EnkfParams(measurement_sigma=-1)
+    with pytest.raises(ValueError, match=r"pref_speed_noise_ratio must be in \[0, 1\], got 1.5"):
+        EnkfParams(pref_speed_noise_ratio=1.5)
 
 
 @pytest.mark.usefixtures("data")

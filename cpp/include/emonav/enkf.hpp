@@ -23,6 +23,8 @@
 ///   increments (which are a neutral fixed point of this EM: any level sustains itself) their
 ///   noise stayed as large as the corrections, and the filter forgot what interactions had
 ///   taught it (synthetic crowds: r error 22 % with EM on τ, r, 15 % without).
+/// - The random walk of v_pref is anisotropic: its component along each member's preferred
+///   direction (the speed) is scaled by `pref_speed_noise_ratio`, the heading's is not.
 /// - Manoeuvres: a person who reaches a goal turns, often sharply; a random walk of v_pref
 ///   cannot follow, and the linear update then "explains" the turn by shrinking |v_pref| (a
 ///   chord through the origin), a speed error that lasts. When the forecast's innovation has a
@@ -85,6 +87,14 @@ struct EnkfParams {
   /// false: v_pref keeps a random walk of floor_pref, the right model for a crowd whose
   /// preferences are constant but for turns (such as `emonav bench enkf`'s synthetic truth).
   bool em_pref = true;
+  /// The preferred speed is a person's trait (Table I's s), the heading follows their goal:
+  /// each member's v_pref increment (drawn from Q, EM-estimated or the floor) keeps its
+  /// component across the member's preferred direction and has the one along it scaled by
+  /// this ratio, in [0, 1] (1: isotropic, 0: only a turn changes the speed, by the update).
+  /// 0.5: synthetic crowds' s error 6.4 % → 4.4 % (free walkers 3.7 → 2.8 %, held up 10.9 →
+  /// 6.8 %), r 15.7 → 15.0 %; real scenes' one-step error +1.2 % (eth), +1.7 % (hotel),
+  /// +12 % (zara01, whose piecewise-linear tracks change pace at every annotated point).
+  double pref_speed_noise_ratio = 0.5;
   /// Manoeuvre threshold on the forecast's normalised innovation squared (χ² with 2 degrees of
   /// freedom), > 0; 0 turns manoeuvre handling off.
   double maneuver_nis = 9.0;
