@@ -61,6 +61,33 @@ void Navigator::reset() {
   fed_before_.clear();
   emotion_sums_.clear();
   previous_ = {};
+  clearing_turn_ = false;
+}
+
+Vec2 Navigator::steered_heading(const RobotState& robot, const Vec2& target, const Vec2& wanted) {
+  const Vec2 ahead{std::cos(robot.heading), std::sin(robot.heading)};
+  if (turning_clear(robot, target)) return ahead;
+  // At most a quarter turn from where the car points: backing up towards a goal behind matches a
+  // world-frame preferred velocity better, over the first second, than the start of a forward
+  // turn, and the car see-sawed between the two instead of turning round.
+  constexpr double kQuarterTurn = 1.5707963267948966;
+  const double e = std::atan2(det(ahead, wanted), dot(ahead, wanted));
+  if (std::fabs(e) <= kQuarterTurn) return wanted;
+  const double a = robot.heading + (e > 0 ? kQuarterTurn : -kQuarterTurn);
+  return {std::cos(a), std::sin(a)};
+}
+
+bool Navigator::turning_clear(const RobotState& robot, const Vec2& target) {
+  const TurningCircles tc = robot_->turning_circles(robot);
+  if (tc.radius <= 0) return false;
+  const Vec2 ahead{std::cos(robot.heading), std::sin(robot.heading)};
+  const Vec2 centre = det(ahead, target - robot.position) >= 0 ? tc.left : tc.right;
+  const double d = norm(target - centre);
+  // Deep enough inside that the tightest turn passes farther than the tolerance from it: clear
+  // it; once clear (outside the circle), turn in.
+  if (d < tc.radius - tolerance_) clearing_turn_ = true;
+  if (d >= tc.radius) clearing_turn_ = false;
+  return clearing_turn_;
 }
 
 void Navigator::set_goal(const Vec2& goal, double tolerance) {
@@ -71,6 +98,7 @@ void Navigator::set_goal(const Vec2& goal, double tolerance) {
   tolerance_ = tolerance;
   has_goal_ = true;
   grid_ready_ = false;
+  clearing_turn_ = false;
 }
 
 void Navigator::feed(double time, const std::vector<Observation>& tracks) {
@@ -280,9 +308,11 @@ NavigatorCommand Navigator::step(double time, const std::vector<Observation>& tr
     const Vec2 reachable = stand_in.value_or(goal_);
     const double approach = norm(reachable - robot.position);
     // Near a blocked goal, straight for its stand-in (the grid's path leads into the disc).
-    const Vec2 heading = out.goal_blocked && approach < kBlockedApproach && approach > 1e-9
-                             ? (reachable - robot.position) / approach
-                             : grid_.direction(robot.position);
+    Vec2 heading = out.goal_blocked && approach < kBlockedApproach && approach > 1e-9
+                       ? (reachable - robot.position) / approach
+                       : grid_.direction(robot.position);
+    if (robot_->turning_circles(robot).radius > 0)
+      heading = steered_heading(robot, reachable, heading);
     double speed = robot_->max_speed() * std::min(1.0, approach / params_.slowdown_distance);
     // Towards a stand-in, no faster than reaches it within the planner's horizon: the plans hold
     // the preferred velocity, and one that would carry the robot past it into the disc is

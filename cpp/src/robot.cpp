@@ -226,6 +226,14 @@ class Bicycle final : public RobotModel {
                        std::vector<Control>& out) const override {
     steering_.samples(forward(s), s.turn, dt, std::max(2, resolution), out);
   }
+  // At full lock δ the reference point moves along a circle of radius L / (cos β tan δ), its
+  // velocity at heading + β, the centre a quarter turn from that.
+  TurningCircles turning_circles(const RobotState& s) const override {
+    const double beta = slip(l_.max_steer);
+    const double r = l_.wheelbase / (std::cos(beta) * std::tan(l_.max_steer));
+    return {s.position + unit(s.heading + beta + 0.5 * kPi) * r,
+            s.position + unit(s.heading - beta - 0.5 * kPi) * r, r};
+  }
   bool respects_limits(const RobotState& a, const RobotState& b, double dt,
                        double tol) const override {
     const double v0 = forward(a), v1 = forward(b);

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from enum import Enum
 from typing import Any
 
@@ -231,6 +231,13 @@ class GvoParams:
 _NAV_DEFAULTS = _core.NavigatorParams()
 
 
+def _navigator_enkf() -> EnkfParams:
+    """The C++ NavigatorParams' estimator (navigator_enkf_params(): v_pref's random walk
+    isotropic, so that the forecasts follow changes of pace)."""
+    core = _NAV_DEFAULTS.enkf
+    return EnkfParams(**{f.name: getattr(core, f.name) for f in fields(EnkfParams)})
+
+
 def _default_tem() -> tuple[tuple[float, float, float], ...]:
     m = np.asarray(_NAV_DEFAULTS.tem_matrix, dtype=float).reshape(3, 3)
     return tuple((float(r[0]), float(r[1]), float(r[2])) for r in m)
@@ -240,7 +247,9 @@ def _default_tem() -> tuple[tuple[float, float, float], ...]:
 class NavigatorParams:
     """Navigator parameters (mirror of the C++ struct; defaults from it).
 
-    enkf : the estimator's :class:`emonav.enkf.EnkfParams`; estimation_period : frames go to the
+    enkf : the estimator's :class:`emonav.enkf.EnkfParams` (by default EnkfParams' defaults
+    but pref_speed_noise_ratio 1: its estimates start the forecasts, which must follow changes
+    of pace); estimation_period : frames go to the
     estimator this often [s] (the data sets' 0.4 s), > 0; tem_matrix : (3, 3) TEM matrix, rows
     (happy, angry, sad), columns (τ, r, s) (the paper's by default); label_threshold : θ of the
     label rule, in [0, 1]; bound_gamma : γ of the emotion bounds, in [0, 1); proxemics :
@@ -256,7 +265,7 @@ class NavigatorParams:
     collisions for more time; off by default).
     """
 
-    enkf: EnkfParams = field(default_factory=EnkfParams)
+    enkf: EnkfParams = field(default_factory=_navigator_enkf)
     estimation_period: float = _NAV_DEFAULTS.estimation_period
     tem_matrix: Any = field(default_factory=_default_tem)
     label_threshold: float = _NAV_DEFAULTS.label_threshold

@@ -148,6 +148,31 @@ TEST(Navigator, PlansWithAGivenForecastAndRejectsABadOneNamingIt) {
   told.step(0.1, frame, {}, {}, &f);  // the errors changed nothing
 }
 
+// A goal inside the car's tightest turning circle: turning in would orbit it for ever (as it did
+// in the replay benchmark); the car drives on until the goal is outside the circle, then turns in.
+TEST(Navigator, ACarReachesAGoalInsideItsTurningCircle) {
+  std::shared_ptr<const RobotModel> car(make_bicycle());
+  for (double side : {1.0, -1.0}) {
+    Navigator nav(car);
+    const Vec2 goal{0.2, 0.45 * side};  // 0.33 m from the centre of the 0.77 m circle
+    nav.set_goal(goal, 0.1);
+    RobotState s;
+    double path = 0, time = -1;
+    for (int k = 0; k < 300; ++k) {
+      const NavigatorCommand c = nav.step(0.1 * k, {}, {}, s);
+      if (c.at_goal) {
+        time = 0.1 * k;
+        break;
+      }
+      const RobotState next = car->step(s, c.control, 0.1);
+      path += norm(next.position - s.position);
+      s = next;
+    }
+    EXPECT_GT(time, 0) << "side " << side << ": still " << norm(s.position - goal) << " m away";
+    EXPECT_LT(path, 8.0) << side;
+  }
+}
+
 TEST(Navigator, WithoutAGoalTheRobotStops) {
   std::shared_ptr<const RobotModel> robot(make_holonomic());
   Navigator nav(robot);

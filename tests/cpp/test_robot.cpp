@@ -88,6 +88,27 @@ TEST(Robot, BodyDistancesAreExact) {
   EXPECT_NEAR(car->bounding_radius(), std::hypot(0.4, 0.25), 1e-15);
 }
 
+TEST(Robot, TheCarAtFullLockCirclesItsTurningCentre) {
+  const auto car = make_bicycle();  // wheelbase 0.5, max_steer 0.6
+  RobotState s;
+  for (int k = 0; k < 10; ++k) s = car->step(s, {0.5, 0.6}, 0.1);  // at full lock and speed
+  ASSERT_NEAR(s.turn, 0.6, 1e-12);
+  const TurningCircles tc = car->turning_circles(s);
+  const double beta = std::atan(0.5 * std::tan(0.6));
+  EXPECT_NEAR(tc.radius, 0.5 / (std::cos(beta) * std::tan(0.6)), 1e-12);  // 0.773 m
+  EXPECT_NEAR(norm(tc.left - s.position), tc.radius, 1e-12);
+  EXPECT_NEAR(norm(tc.right - s.position), tc.radius, 1e-12);
+  double worst = 0;
+  for (int k = 0; k < 100; ++k) {  // five turns round the left centre
+    s = car->step(s, {0.5, 0.6}, 0.1);
+    worst = std::max(worst, std::fabs(norm(s.position - tc.left) - tc.radius));
+  }
+  EXPECT_LT(worst, 2e-3);
+  for (const char* name : {"holonomic", "unicycle"}) {  // they turn on the spot
+    EXPECT_EQ(make_robot(name)->turning_circles(s).radius, 0.0) << name;
+  }
+}
+
 TEST(Robot, UnicycleTurnsOnTheSpotAndBicycleCannot) {
   const auto uni = make_unicycle();
   const auto car = make_bicycle();

@@ -386,6 +386,12 @@ def test_navigator_params_mirror_every_cpp_field() -> None:
     assert gvo_fields == set(GvoParams.__dataclass_fields__)
     nav_fields = {n for n in dir(_core.NavigatorParams()) if not n.startswith("_")}
     assert nav_fields == set(NavigatorParams.__dataclass_fields__)
+    # The navigator's estimator is C++'s navigator_enkf_params(), not EnkfParams' defaults.
+    cpp_enkf = _core.NavigatorParams().enkf
+    py_enkf = NavigatorParams().enkf
+    for name in py_enkf.__dataclass_fields__:
+        assert getattr(py_enkf, name) == getattr(cpp_enkf, name), name
+    assert py_enkf.pref_speed_noise_ratio == 1.0 != _core.EnkfParams().pref_speed_noise_ratio
     core = NavigatorParams(unconverged="neutral", comfort_margin=0.1).to_core()
     assert core.unconverged == _core.Emotion.NEUTRAL and core.comfort_margin == 0.1
     with pytest.raises(ValueError, match="unconverged must be one of happy, sad, angry, neutral"):

@@ -22,7 +22,12 @@
 ///    (soft) distance from its label (Table III); kNeutral — the neutral row for everyone;
 ///    kOff — the physical radius, no soft cost (plain GVO).
 /// 6. Preferred velocity: along the navigation grid's path round static obstacles, at top speed,
-///    slowing within `slowdown_distance` of the goal. GVO plans the command.
+///    slowing within `slowdown_distance` of the goal. For a car (a model with turning circles):
+///    the preferred heading is at most a quarter turn from the car's heading, so that it turns
+///    round forwards instead of see-sawing between that and backing towards a goal behind it;
+///    and a goal inside its tightest turning circle on that side, deeper than the goal tolerance,
+///    cannot be turned into (the car would orbit it): the car drives straight on until the goal
+///    is outside the circle, then turns in. GVO plans the command.
 /// The goal is set with set_goal(); without one the robot is told to stop.
 
 #include <map>
@@ -41,12 +46,24 @@ namespace emonav {
 
 enum class Proxemics { kEmotion = 0, kNeutral = 1, kOff = 2 };
 
+/// The Navigator's estimator: EnkfParams' defaults but for an isotropic random walk of v_pref
+/// (pref_speed_noise_ratio 1). Its estimates also start every short-term forecast, which must
+/// follow a walker's changes of pace; the estimator's default (0.5) holds the preferred speed as
+/// a trait, which is better for P (synthetic crowds) but not for planning: replay benchmark,
+/// 150 episodes of hotel / eth / zara01, proxemic's comfort intrusions 168 / 196 / 121 with 1,
+/// 171 / 205 / 130 with 0.5.
+inline EnkfParams navigator_enkf_params() {
+  EnkfParams p;
+  p.pref_speed_noise_ratio = 1.0;
+  return p;
+}
+
 struct NavigatorParams {
-  EnkfParams enkf;                           ///< the estimator
-  double estimation_period = 0.4;            ///< frames go to the estimator this often [s], > 0
-  Tem tem;                                   ///< TEM matrix (the paper's by default)
-  double label_threshold = kLabelThreshold;  ///< θ, in [0, 1]
-  double bound_gamma = kBoundGamma;          ///< γ, in [0, 1)
+  EnkfParams enkf = navigator_enkf_params();  ///< the estimator
+  double estimation_period = 0.4;             ///< frames go to the estimator this often [s], > 0
+  Tem tem;                                    ///< TEM matrix (the paper's by default)
+  double label_threshold = kLabelThreshold;   ///< θ, in [0, 1]
+  double bound_gamma = kBoundGamma;           ///< γ, in [0, 1)
   Proxemics proxemics = Proxemics::kEmotion;
   double pedestrian_radius = 0.25;  ///< physical radius for kOff [m], > 0
   /// Added to every comfort distance the planner keeps (not to the evaluation's) [m], ≥ 0: room
@@ -146,6 +163,12 @@ class Navigator {
   void feed(double time, const std::vector<Observation>& tracks);
   /// Where to wait instead of a goal blocked by someone standing (NavigatorCommand::goal_blocked).
   std::optional<Vec2> blocked_goal_stand_in(const std::vector<PedestrianState>& pedestrians) const;
+  /// Whether a car should drive straight on rather than turn towards `target`: it lies inside
+  /// the tightest turning circle on its side, where turning in would orbit it (with hysteresis:
+  /// from deeper than the goal tolerance until outside the circle).
+  bool turning_clear(const RobotState& robot, const Vec2& target);
+  /// A car's preferred heading towards `target` given the `wanted` one (step 6 above).
+  Vec2 steered_heading(const RobotState& robot, const Vec2& target, const Vec2& wanted);
   /// NavigatorParams::constant_velocity_hypothesis: the second forecast rows of `pb`.
   void add_constant_velocity_rows(const std::vector<Observation>& tracks, GvoProblem& pb) const;
 
@@ -172,6 +195,7 @@ class Navigator {
   };
   std::map<long, EmotionSum> emotion_sums_;
   Control previous_;
+  bool clearing_turn_ = false;  // driving straight on to bring the goal out of a turning circle
 };
 
 }  // namespace emonav

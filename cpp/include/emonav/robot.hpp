@@ -87,6 +87,13 @@ struct Footprint {
   double width = 0;   ///< box across [m]
 };
 
+/// Where a steered robot's tightest turns go (RobotModel::turning_circles).
+struct TurningCircles {
+  Vec2 left;          ///< centre of the tightest left turn [m]
+  Vec2 right;         ///< centre of the tightest right turn [m]
+  double radius = 0;  ///< their radius, at the robot's reference point [m]; 0: turns on the spot
+};
+
 /// One interface for every robot model.
 class RobotModel {
  public:
@@ -116,6 +123,11 @@ class RobotModel {
   /// Whether going from `before` to `after` in `dt` respects every limit (tolerance `tol`).
   virtual bool respects_limits(const RobotState& before, const RobotState& after, double dt,
                                double tol = 1e-9) const = 0;
+  /// The tightest left and right turns from `s`: their centres and radius [m]. Radius 0 (both
+  /// centres at the position) for a model that turns on the spot (holonomic, unicycle).
+  virtual TurningCircles turning_circles(const RobotState& s) const {
+    return {s.position, s.position, 0.0};
+  }
 };
 
 /// The models. Each validates its limits at construction.
