@@ -90,8 +90,11 @@ struct GvoParams {
   /// Pedestrian-centre-to-body distance of physical contact [m], ≥ 0 (body radius 0.25 + 5 cm).
   double contact_distance = 0.3;
   /// The fallback first avoids contact within this [s], ≥ 0; when every control makes contact
-  /// that soon, the robot stops instead.
-  double contact_horizon = 1.0;
+  /// that soon, the robot stops instead. Replay benchmark, 150 episodes of hotel / eth / zara01,
+  /// proxemic: 1.5 s against 1 s: collisions while moving within a second of braking 4 / 9 / 1 →
+  /// 2 / 5 / 0, comfort intrusions 168 / 196 / 121 → 171 / 192 / 123, additional time +31.3 /
+  /// +21.5 / +29.1 % → +31.4 / +22.7 / +29.1 % (2 s: 3 / 6 / 0 such collisions).
+  double contact_horizon = 1.5;
   double obstacle_check = 0.1;  ///< exact FCL queries below this bound [m], > obstacle_margin
   /// Beyond the horizon [s], ≥ 0 (0: off): each pedestrian walks on at its last forecast
   /// velocity and the robot at its final one for this long, and the intrusion there (∫ Σ
