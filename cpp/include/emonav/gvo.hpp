@@ -80,7 +80,12 @@ struct GvoParams {
   int resolution = 8;  ///< control sampling density, ≥ 2
   double velocity_time_constant =
       1.0;                    ///< weight of step k's velocity error ∝ exp(−t_k / this) [s], > 0
-  double reach_weight = 1.0;  ///< per m·s of reachability-disc depth × time, ≥ 0
+  /// Per m·s of reachability-disc depth × time, ≥ 0. Replay benchmark, 150 episodes of hotel /
+  /// eth / zara01, proxemic's comfort intrusions and additional time: 1.0: 171 / 192 / 123,
+  /// +31.4 / +22.0 / +28.8 %; 1.5: 153 / 172 / 114, +31.3 / +23.6 / +30.9 %; 2.0: 155 / 161 /
+  /// 101, +31.9 / +25.9 / +33.8 %; 3.0: 147 / 144 / 76, +33.7 / +28.3 / +36.9 % (keeping further
+  /// from everyone leaves fewer cycles with nothing feasible, for longer paths).
+  double reach_weight = 1.5;
   double smooth_weight = 0.1;     ///< per unit of control change, ≥ 0
   double obstacle_margin = 0.05;  ///< clearance kept from static obstacles [m], ≥ 0
   /// The fallback ranks controls by total intrusion [m·s] + this × the velocity cost [m/s], ≥ 0
