@@ -79,7 +79,7 @@ struct GvoParams {
   bool resume = true;  ///< after `hold`, track the preferred velocity (false: brake)
   int resolution = 8;  ///< control sampling density, ≥ 2
   double velocity_time_constant =
-      1.0;                    ///< weight of step k's velocity error ∝ exp(−t_k / this) [s], > 0
+      1.0;  ///< weight of step k's velocity error ∝ exp(−t_k / this) [s], > 0
   /// Per m·s of reachability-disc depth × time, ≥ 0. Replay benchmark, 150 episodes of hotel /
   /// eth / zara01, proxemic's comfort intrusions and additional time: 1.0: 171 / 192 / 123,
   /// +31.4 / +22.0 / +28.8 %; 1.5: 153 / 172 / 114, +31.3 / +23.6 / +30.9 %; 2.0: 155 / 161 /
