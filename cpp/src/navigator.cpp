@@ -64,9 +64,10 @@ void Navigator::reset() {
   clearing_turn_ = false;
 }
 
-Vec2 Navigator::steered_heading(const RobotState& robot, const Vec2& target, const Vec2& wanted) {
+Vec2 Navigator::steered_heading(const RobotState& robot, const TurningCircles& circles,
+                                const Vec2& target, const Vec2& wanted) {
   const Vec2 ahead{std::cos(robot.heading), std::sin(robot.heading)};
-  if (turning_clear(robot, target)) return ahead;
+  if (turning_clear(robot, circles, target)) return ahead;
   // At most a quarter turn from where the car points: backing up towards a goal behind matches a
   // world-frame preferred velocity better, over the first second, than the start of a forward
   // turn, and the car see-sawed between the two instead of turning round.
@@ -77,8 +78,8 @@ Vec2 Navigator::steered_heading(const RobotState& robot, const Vec2& target, con
   return {std::cos(a), std::sin(a)};
 }
 
-bool Navigator::turning_clear(const RobotState& robot, const Vec2& target) {
-  const TurningCircles tc = robot_->turning_circles(robot);
+bool Navigator::turning_clear(const RobotState& robot, const TurningCircles& tc,
+                              const Vec2& target) {
   if (tc.radius <= 0) return false;
   const Vec2 ahead{std::cos(robot.heading), std::sin(robot.heading)};
   const Vec2 centre = det(ahead, target - robot.position) >= 0 ? tc.left : tc.right;
@@ -311,8 +312,8 @@ NavigatorCommand Navigator::step(double time, const std::vector<Observation>& tr
     Vec2 heading = out.goal_blocked && approach < kBlockedApproach && approach > 1e-9
                        ? (reachable - robot.position) / approach
                        : grid_.direction(robot.position);
-    if (robot_->turning_circles(robot).radius > 0)
-      heading = steered_heading(robot, reachable, heading);
+    const TurningCircles circles = robot_->turning_circles(robot);
+    if (circles.radius > 0) heading = steered_heading(robot, circles, reachable, heading);
     double speed = robot_->max_speed() * std::min(1.0, approach / params_.slowdown_distance);
     // Towards a stand-in, no faster than reaches it within the planner's horizon: the plans hold
     // the preferred velocity, and one that would carry the robot past it into the disc is

@@ -166,9 +166,10 @@ class Navigator {
   /// Whether a car should drive straight on rather than turn towards `target`: it lies inside
   /// the tightest turning circle on its side, where turning in would orbit it (with hysteresis:
   /// from deeper than the goal tolerance until outside the circle).
-  bool turning_clear(const RobotState& robot, const Vec2& target);
+  bool turning_clear(const RobotState& robot, const TurningCircles& circles, const Vec2& target);
   /// A car's preferred heading towards `target` given the `wanted` one (step 6 above).
-  Vec2 steered_heading(const RobotState& robot, const Vec2& target, const Vec2& wanted);
+  Vec2 steered_heading(const RobotState& robot, const TurningCircles& circles, const Vec2& target,
+                       const Vec2& wanted);
   /// NavigatorParams::constant_velocity_hypothesis: the second forecast rows of `pb`.
   void add_constant_velocity_rows(const std::vector<Observation>& tracks, GvoProblem& pb) const;
 
