@@ -138,7 +138,7 @@ class EmonavConfig:
     clamp_speed : give v_pref the clamped preferred speed (else the EnKF's own; with the default
     pref_blend = 0 the predictor does not use v_pref at all); enkf : the estimator, M = 32 and
     floor_pref 0.1 m/s (the estimator's default 0.05 follows v_pref more slowly: ADE ÷ cv 0.79 on
-    eth and 0.81 on hotel, against 0.81 and 0.84 with 0.1, but 1.004 on zara01, against 0.99);
+    eth and 0.81 on hotel, against 0.80 and 0.825 with 0.1, but 1.004 on zara01, against 0.996);
     prediction : the predictor's parameters (horizon and dt are set from the scene)."""
 
     start: str = "observed"
