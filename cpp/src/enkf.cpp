@@ -365,13 +365,12 @@ void EnkfEstimator::predict_and_update(Track& track, const Vec2& z, double dt) {
       State q = L * xi;
       // The preferred speed (a trait) walks slower than the heading: scale the part of v_pref's
       // increment along the member's own preferred direction.
-      const double speed = std::hypot(x[kPrefX], x[kPrefY]);
-      if (p.pref_speed_noise_ratio != 1.0 && speed > 1e-9) {
-        const double ux = x[kPrefX] / speed;
-        const double uy = x[kPrefY] / speed;
-        const double along = (1.0 - p.pref_speed_noise_ratio) * (q[kPrefX] * ux + q[kPrefY] * uy);
-        q[kPrefX] -= along * ux;
-        q[kPrefY] -= along * uy;
+      const double speed_sq = x[kPrefX] * x[kPrefX] + x[kPrefY] * x[kPrefY];
+      if (p.pref_speed_noise_ratio != 1.0 && speed_sq > 1e-18) {
+        const double along = (1.0 - p.pref_speed_noise_ratio) *
+                             (q[kPrefX] * x[kPrefX] + q[kPrefY] * x[kPrefY]) / speed_sq;
+        q[kPrefX] -= along * x[kPrefX];
+        q[kPrefY] -= along * x[kPrefY];
       }
       x += q;
       if (p.inflation == 1.0) clamp(x, b);  // else clamped once, after inflation
