@@ -102,6 +102,11 @@ def _cmd_bench_enkf(args: argparse.Namespace) -> int:
     figures = enkf.synthetic_validation(seeds=args.seeds)
     known = enkf.synthetic_validation(seeds=args.seeds, known_model=True)
     figures.update({k.replace("enkf_", "enkf_known_model_", 1): v for k, v in known.items()})
+    # Side by side: the defaults but an isotropic random walk of v_pref.
+    iso = enkf.synthetic_validation(seeds=args.seeds, overrides={"pref_speed_noise_ratio": 1.0})
+    figures.update(
+        {k.replace("enkf_", "enkf_isotropic_pref_", 1): v for k, v in iso.items() if "median" in k}
+    )
     _print_figures(figures)
     if args.json:
         io.write_json(args.json, figures)

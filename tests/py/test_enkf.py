@@ -198,3 +198,20 @@ def test_perf_figures_are_named_and_positive() -> None:
     assert figures["enkf_us_per_ped_frame"] > 0
     assert figures["enkf_vs_orca_limit_ratio"] > 0 and figures["orca_query_us"] > 0
     assert figures["enkf_orca_share"] >= 1.0  # its ORCA transitions are part of the update
+
+
+def test_bench_enkf_writes_the_validation_side_by_side(tmp_path: Path) -> None:
+    """`emonav bench enkf` reports the defaults, the truth's preference model and the isotropic
+    v_pref walk on the same crowds; the preferred speed held as a trait is estimated better."""
+    out = tmp_path / "enkf.json"
+    assert cli.main(["bench", "enkf", "--seeds", "0,1,2,3,4", "--json", str(out)]) == 0
+    figures = json.loads(out.read_text())
+    assert figures["enkf_validation_pedestrians"] == 200
+    for prefix in ("enkf_", "enkf_known_model_", "enkf_isotropic_pref_"):
+        for name in ("speed", "radius", "tau_interacting", "speed_free", "speed_held_up"):
+            assert 0 < figures[f"{prefix}median_rel_error_{name}"] < 0.5, (prefix, name)
+    assert 0.8 <= figures["enkf_coverage90_all"] <= 1
+    assert (
+        figures["enkf_median_rel_error_speed"]
+        < 0.85 * figures["enkf_isotropic_pref_median_rel_error_speed"]
+    )

@@ -94,6 +94,7 @@ def synthetic_validation(
     side: float = 25.0,
     seeds: tuple[int, ...] = (0, 1, 2),
     known_model: bool = False,
+    overrides: dict[str, Any] | None = None,
 ) -> dict[str, float]:
     """Median absolute relative errors of s, r and τ after `seconds` of observation, and the
     coverage of the ensemble's 90 % interval, over crowds with the given seeds (n pedestrians in
@@ -106,7 +107,8 @@ def synthetic_validation(
     The estimator runs with its defaults but for what the truth fixes (σ, Table I's speed range,
     ORCA's combined radius r_i + r_j). With `known_model`, also the truth's preference model:
     constant but for turns at goals, i.e. no EM on v_pref and a small random walk
-    (em_pref=False, floor_pref=0.03) — the defaults are for real people, who change pace."""
+    (em_pref=False, floor_pref=0.03) — the defaults are for real people, who change pace.
+    `overrides`: EnkfParams fields to change besides (e.g. {"pref_speed_noise_ratio": 1.0})."""
     params = EnkfParams(
         measurement_sigma=sigma,
         speed_min=TABLE_I["speed"][0],
@@ -114,6 +116,8 @@ def synthetic_validation(
     )
     if known_model:
         params = replace(params, em_pref=False, floor_pref=0.03)
+    if overrides:
+        params = replace(params, **overrides)
     rel: dict[str, list[float]] = {
         "speed": [],
         "radius": [],
