@@ -75,7 +75,8 @@ void bind_replay(py::module_& m) {
          const std::map<long, std::string>& labels, const DoubleArray& episodes,
          const std::string& planner_name, double dt, double goal_tolerance,
          double pedestrian_radius, double robot_radius, double max_speed, double max_accel,
-         const std::string& robot_model, bool reactive) {
+         const std::string& robot_model, bool reactive,
+         const py::typing::Optional<NavigatorParams>& navigator) {
         EMONAV_CHECK(episodes.ndim() == 2 && episodes.shape(1) == 6,
                      "episodes must have shape (E, 6) [start x, start y, goal x, goal y, "
                      "start_time, timeout], got "
@@ -95,6 +96,7 @@ void bind_replay(py::module_& m) {
         replay_robot(params);  // an unknown model fails here, before any episode
         BaselineParams baseline;
         baseline.pedestrian_radius = pedestrian_radius;
+        if (!navigator.is_none()) baseline.navigator = navigator.cast<NavigatorParams>();
         auto planner = make_planner(planner_name, baseline);
         const ObstacleMap map = obstacles.is_none() ? ObstacleMap{} : obstacles.cast<ObstacleMap>();
         auto e = episodes.unchecked<2>();
@@ -124,8 +126,10 @@ void bind_replay(py::module_& m) {
       py::arg("planner"), py::arg("dt"), py::arg("goal_tolerance"), py::arg("pedestrian_radius"),
       py::arg("robot_radius"), py::arg("max_speed"), py::arg("max_accel"),
       py::arg("robot_model") = "holonomic", py::arg("reactive") = false,
+      py::arg("navigator") = py::none(),
       "Runs the episodes with one planner in C++; returns [(metrics dict, (T, 3) [t, x, y])].\n"
-      "reactive: the pedestrians give way to the robot (replay.hpp, ReactiveCrowd).");
+      "reactive: the pedestrians give way to the robot (replay.hpp, ReactiveCrowd).\n"
+      "navigator: the GVO planners' NavigatorParams (planner.hpp, BaselineParams::navigator).");
 }
 
 }  // namespace emonav::bindings

@@ -22,6 +22,6 @@ PYBIND11_MODULE(_core, m) {
   emonav::bindings::bind_orca(m);
   emonav::bindings::bind_enkf(m);
   emonav::bindings::bind_prediction(m);
+  emonav::bindings::bind_navigation(m);  // before replay: run_episodes takes NavigatorParams
   emonav::bindings::bind_replay(m);
-  emonav::bindings::bind_navigation(m);
 }

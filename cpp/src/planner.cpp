@@ -86,8 +86,8 @@ class OrcaPlanner final : public Planner {
 // Where a NavigatorPlanner's forecast comes from.
 enum class Forecast { kPredicted, kRecorded };
 
-NavigatorParams with_proxemics(Proxemics mode, bool cautious = false) {
-  NavigatorParams p;
+NavigatorParams with_proxemics(const BaselineParams& base, Proxemics mode, bool cautious = false) {
+  NavigatorParams p = base.navigator;
   p.proxemics = mode;
   p.constant_velocity_hypothesis = cautious;
   return p;
@@ -177,27 +177,28 @@ std::map<std::string, Factory>& registry() {
       {"straight", [](const BaselineParams& p) { return std::make_unique<StraightPlanner>(p); }},
       {"orca", [](const BaselineParams& p) { return std::make_unique<OrcaPlanner>(p); }},
       {"gvo",
-       [](const BaselineParams&) {
-         return std::make_unique<NavigatorPlanner>("gvo", with_proxemics(Proxemics::kOff));
+       [](const BaselineParams& b) {
+         return std::make_unique<NavigatorPlanner>("gvo", with_proxemics(b, Proxemics::kOff));
        }},
       {"proxemic",
-       [](const BaselineParams&) {
-         return std::make_unique<NavigatorPlanner>("proxemic", with_proxemics(Proxemics::kEmotion));
+       [](const BaselineParams& b) {
+         return std::make_unique<NavigatorPlanner>("proxemic",
+                                                   with_proxemics(b, Proxemics::kEmotion));
        }},
       {"proxemic-neutral",
-       [](const BaselineParams&) {
+       [](const BaselineParams& b) {
          return std::make_unique<NavigatorPlanner>("proxemic-neutral",
-                                                   with_proxemics(Proxemics::kNeutral));
+                                                   with_proxemics(b, Proxemics::kNeutral));
        }},
       {"proxemic-cautious",
-       [](const BaselineParams&) {
+       [](const BaselineParams& b) {
          return std::make_unique<NavigatorPlanner>(
-             "proxemic-cautious", with_proxemics(Proxemics::kEmotion, /*cautious=*/true));
+             "proxemic-cautious", with_proxemics(b, Proxemics::kEmotion, /*cautious=*/true));
        }},
       {"proxemic-oracle",
-       [](const BaselineParams&) {
+       [](const BaselineParams& b) {
          return std::make_unique<NavigatorPlanner>(
-             "proxemic-oracle", with_proxemics(Proxemics::kEmotion), Forecast::kRecorded);
+             "proxemic-oracle", with_proxemics(b, Proxemics::kEmotion), Forecast::kRecorded);
        }},
   };
   return r;
@@ -217,6 +218,7 @@ void validate(const BaselineParams& p) {
   check_positive(p.obstacle_time_horizon, "obstacle_time_horizon");
   check_positive(p.neighbor_dist, "neighbor_dist");
   EMONAV_CHECK(p.max_neighbors >= 1, "max_neighbors must be >= 1, got " << p.max_neighbors);
+  validate(p.navigator);
 }
 
 std::vector<std::string> planner_names() {

@@ -427,29 +427,6 @@ class Predictor:
     ) -> dict[str, typing.Any]: ...
     def reset(self) -> None: ...
 
-class PedestrianTracks:
-    """
-    Recorded tracks (see replay.hpp).
-    """
-    def __init__(
-        self,
-        t: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
-        ids: typing.Annotated[numpy.typing.ArrayLike, numpy.int64],
-        xy: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
-    ) -> None: ...
-    def at(
-        self, time: typing.SupportsFloat | typing.SupportsIndex
-    ) -> tuple[numpy.typing.NDArray[numpy.int64], numpy.typing.NDArray[numpy.float64]]:
-        """
-        (ids (n,), positions (n, 2)) of the pedestrians present at `time`.
-        """
-    @property
-    def end_time(self) -> float: ...
-    @property
-    def size(self) -> int: ...
-    @property
-    def start_time(self) -> float: ...
-
 class RobotState:
     """
     A robot's state (see robot.hpp).
@@ -768,6 +745,29 @@ class Navigator:
         Steps K of a forecast given to step(), one every gvo.dt.
         """
 
+class PedestrianTracks:
+    """
+    Recorded tracks (see replay.hpp).
+    """
+    def __init__(
+        self,
+        t: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+        ids: typing.Annotated[numpy.typing.ArrayLike, numpy.int64],
+        xy: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+    ) -> None: ...
+    def at(
+        self, time: typing.SupportsFloat | typing.SupportsIndex
+    ) -> tuple[numpy.typing.NDArray[numpy.int64], numpy.typing.NDArray[numpy.float64]]:
+        """
+        (ids (n,), positions (n, 2)) of the pedestrians present at `time`.
+        """
+    @property
+    def end_time(self) -> float: ...
+    @property
+    def size(self) -> int: ...
+    @property
+    def start_time(self) -> float: ...
+
 def _time_gvo_plans(
     pedestrians: typing.SupportsInt | typing.SupportsIndex,
     obstacles: ObstacleMap | None = None,
@@ -837,10 +837,12 @@ def run_episodes(
     max_accel: typing.SupportsFloat | typing.SupportsIndex,
     robot_model: str = "holonomic",
     reactive: bool = False,
+    navigator: NavigatorParams | None = None,
 ) -> list[tuple[dict[str, typing.Any], numpy.ndarray]]:
     """
     Runs the episodes with one planner in C++; returns [(metrics dict, (T, 3) [t, x, y])].
     reactive: the pedestrians give way to the robot (replay.hpp, ReactiveCrowd).
+    navigator: the GVO planners' NavigatorParams (planner.hpp, BaselineParams::navigator).
     """
 
 def tem_emotion(

@@ -12,7 +12,9 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from dataclasses import fields
 from pathlib import Path
+from typing import Any
 
 from emonav import __version__
 from emonav._argtypes import positive_int
@@ -145,6 +147,61 @@ def _names(text: str) -> list[str]:
     return names
 
 
+def _assignment(text: str) -> tuple[str, str]:
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip() or not value.strip():
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+    return name.strip(), value.strip()
+
+
+def _overrides(cls: Any, pairs: list[tuple[str, str]], flag: str) -> dict[str, Any]:
+    """NAME=VALUE pairs for the scalar fields of dataclass `cls`, converted to each field's type
+    (that of its default); ValueError naming an unknown field or a bad value."""
+    defaults = cls()
+    scalar = {
+        f.name: type(getattr(defaults, f.name))
+        for f in fields(cls)
+        if isinstance(getattr(defaults, f.name), bool | int | float | str)
+    }
+    out: dict[str, Any] = {}
+    for name, text in pairs:
+        if name not in scalar:
+            known = ", ".join(sorted(scalar))
+            raise ValueError(f"{flag}: unknown field {name!r}; known fields are {known}")
+        kind = scalar[name]
+        if kind is bool:
+            if text.lower() not in ("true", "false", "1", "0"):
+                raise ValueError(f"{flag} {name} must be true or false, got {text!r}")
+            out[name] = text.lower() in ("true", "1")
+        elif kind is str:
+            out[name] = text
+        else:
+            try:
+                out[name] = kind(text)
+            except ValueError:
+                what = "an integer" if kind is int else "a number"
+                raise ValueError(f"{flag} {name} must be {what}, got {text!r}") from None
+    return out
+
+
+def _navigator_params(args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
+    """The GVO planners' NavigatorParams from --navigator and --gvo (None when neither is given),
+    and the overrides, for the report."""
+    from emonav.navigation import GvoParams, NavigatorParams
+
+    nav = _overrides(NavigatorParams, args.navigator or [], "--navigator")
+    for name in ("proxemics", "constant_velocity_hypothesis"):
+        if name in nav:
+            raise ValueError(f"--navigator {name} is set by each planner's name (see --planners)")
+    gvo = _overrides(GvoParams, args.gvo or [], "--gvo")
+    if "control_dt" in gvo:
+        raise ValueError("--gvo control_dt is the episode's control period (RobotConfig.dt)")
+    if not nav and not gvo:
+        return None, {}
+    params = NavigatorParams(**nav, gvo=GvoParams(**gvo))
+    return params, {**nav, **{f"gvo.{k}": v for k, v in gvo.items()}}
+
+
 def _cmd_bench_nav(args: argparse.Namespace) -> int:
     from emonav import io, replay
     from emonav.bench import nav
@@ -170,13 +227,23 @@ def _cmd_bench_nav(args: argparse.Namespace) -> int:
             "proxemic-oracle plans with the recorded future: it runs on replayed pedestrians "
             "only, not with --pedestrians reactive"
         )
+    navigator, overrides = _navigator_params(args)
+    if overrides:
+        print("GVO planners with " + ", ".join(f"{k}={v}" for k, v in overrides.items()))
     labels = nav.evaluation_labels(scene)
     robot = replay.RobotConfig(model=args.robot, pedestrians=args.pedestrians)
     report, results = nav.run(
-        scene, episodes, args.planners, baseline=args.baseline, labels=labels, robot=robot
+        scene,
+        episodes,
+        args.planners,
+        baseline=args.baseline,
+        labels=labels,
+        robot=robot,
+        navigator=navigator,
     )
     report["robot"] = args.robot
     report["pedestrians"] = args.pedestrians
+    report["overrides"] = overrides
     print(nav.format_table(report))
     if args.json:
         print(f"wrote {io.write_json(args.json, report)}")
@@ -310,6 +377,21 @@ def build_parser() -> argparse.ArgumentParser:
         default="replay",
         help="replay: people walk their recordings, blind to the robot (the IROS paper's "
         "protocol, default); reactive: each walks its recording but gives way to the robot (ORCA)",
+    )
+    bnav.add_argument(
+        "--gvo",
+        type=_assignment,
+        action="append",
+        metavar="NAME=VALUE",
+        help="set a GvoParams field of the GVO planners (repeatable), e.g. reach_weight=1.0",
+    )
+    bnav.add_argument(
+        "--navigator",
+        type=_assignment,
+        action="append",
+        metavar="NAME=VALUE",
+        help="set a scalar NavigatorParams field of the GVO planners (repeatable), e.g. "
+        "comfort_margin=0.1",
     )
     bnav.set_defaults(func=_cmd_bench_nav)
     bpred = bench_sub.add_parser(

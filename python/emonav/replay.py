@@ -16,6 +16,7 @@ import numpy as np
 from emonav import _core, io
 from emonav._validate import FloatArray
 from emonav.datasets import Scene
+from emonav.navigation import NavigatorParams
 from emonav.obstacles import ObstacleMap
 
 
@@ -157,14 +158,17 @@ def run_planner(
     *,
     robot: RobotConfig | None = None,
     tracks: Any = None,
+    navigator: NavigatorParams | None = None,
 ) -> list[tuple[dict[str, Any], FloatArray]]:
     """Runs every episode of `scene` with `planner` (a name from planner_names()) in C++;
     returns, per episode, its metrics and the robot's trajectory (T, 3) [t, x, y]. `tracks`
-    (from tracks_of) may be passed to save rebuilding them."""
+    (from tracks_of) may be passed to save rebuilding them. `navigator`: the GVO planners'
+    parameters (default NavigatorParams(); each planner sets proxemics and
+    constant_velocity_hypothesis from its name, the control period from `robot`)."""
     walls = scene.obstacle_map() if not scene.obstacles.is_empty else None
     return run_on_tracks(
         tracks if tracks is not None else tracks_of(scene), episodes, planner, labels,
-        obstacles=walls, robot=robot,
+        obstacles=walls, robot=robot, navigator=navigator,
     )  # fmt: skip
 
 
@@ -176,8 +180,13 @@ def run_on_tracks(
     *,
     obstacles: ObstacleMap | None = None,
     robot: RobotConfig | None = None,
+    navigator: NavigatorParams | None = None,
 ) -> list[tuple[dict[str, Any], FloatArray]]:
     """run_planner on tracks that need not come from a Scene (e.g. synthetic ones)."""
+    if navigator is not None and not isinstance(navigator, NavigatorParams):
+        raise ValueError(
+            f"navigator must be an emonav.navigation.NavigatorParams, got {navigator!r}"
+        )
     if planner not in planner_names():
         raise ValueError(
             f"unknown planner {planner!r}: known planners are {', '.join(planner_names())}"
@@ -198,6 +207,7 @@ def run_on_tracks(
         cfg.max_accel,
         cfg.model,
         cfg.pedestrians == "reactive",
+        navigator.to_core() if navigator is not None else None,
     )
     return [(dict(m), np.asarray(traj)) for m, traj in results]
 

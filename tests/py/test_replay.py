@@ -162,6 +162,56 @@ def test_animation_of_an_episode(tmp_path: Path) -> None:
     assert path.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
 
 
+@pytest.mark.usefixtures("data")
+def test_the_gvo_planners_are_tuned_from_the_benchmark(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`navigator=` (CLI: --gvo, --navigator) reaches the GVO planners: the defaults reproduce
+    the plain run exactly, a changed field changes the runs, each planner still takes its
+    proxemics from its name, and bad fields or values are refused by name."""
+    from emonav.navigation import GvoParams, NavigatorParams
+
+    scene = load_scene("hotel")
+    episodes = replay.generate_episodes(scene, 5, seed=0)
+    labels = nav.evaluation_labels(scene)
+
+    def paths(planner: str, navigator: NavigatorParams | None) -> list[float]:
+        runs = replay.run_planner(scene, episodes, planner, labels, navigator=navigator)
+        return [m["path_m"] for m, _ in runs]
+
+    plain = paths("proxemic", None)
+    assert paths("proxemic", NavigatorParams()) == plain
+    assert paths("proxemic", NavigatorParams(proxemics="off")) == plain  # the name decides
+    assert paths("proxemic", NavigatorParams(gvo=GvoParams(horizon=1.5))) != plain
+    with pytest.raises(ValueError, match=r"navigator must be an emonav\.navigation\.Navigator"):
+        replay.run_planner(
+            scene,
+            episodes,
+            "gvo",
+            labels,
+            navigator={"comfort_margin": 1},  # type: ignore[arg-type]
+        )
+    code = cli.main(
+        ["bench", "nav", "--scene", "hotel", "--planners", "gvo,proxemic", "--episodes", "2",
+         "--gvo", "reach_weight=1.0", "--navigator", "comfort_margin=0.1",
+         "--json", str(tmp_path / "nav.json")]
+    )  # fmt: skip
+    assert code == 0
+    report = json.loads((tmp_path / "nav.json").read_text())
+    assert report["overrides"] == {"comfort_margin": 0.1, "gvo.reach_weight": 1.0}
+    assert "GVO planners with comfort_margin=0.1, gvo.reach_weight=1.0" in capsys.readouterr().out
+    base = ["bench", "nav", "--scene", "hotel", "--planners", "gvo", "--episodes", "1"]
+    for extra, message in [
+        (["--gvo", "reach_wieght=1"], "--gvo: unknown field 'reach_wieght'; known fields are"),
+        (["--gvo", "resolution=fine"], "--gvo resolution must be an integer, got 'fine'"),
+        (["--gvo", "reach_weight=-1"], "gvo reach_weight must be >= 0, got -1"),
+        (["--navigator", "proxemics=off"], "--navigator proxemics is set by each planner's name"),
+        (["--gvo", "control_dt=0.2"], "--gvo control_dt is the episode's control period"),
+    ]:
+        assert cli.main([*base, *extra]) == 2, extra
+        assert message in capsys.readouterr().err, extra
+
+
 def test_bench_nav_rejects_unknown_planners(capsys: pytest.CaptureFixture[str]) -> None:
     assert cli.main(["bench", "nav", "--scene", "hotel", "--planners", "teleport"]) == 2
     assert "unknown planner 'teleport'" in capsys.readouterr().err

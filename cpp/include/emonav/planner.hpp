@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "emonav/navigator.hpp"
 #include "emonav/obstacles.hpp"
 #include "emonav/proxemics.hpp"
 #include "emonav/robot.hpp"
@@ -69,7 +70,8 @@ class Planner {
   virtual std::string name() const = 0;
 };
 
-/// Parameters shared by the baseline planners.
+/// Parameters of the registry's planners: the baselines' fields, and `navigator` for the GVO
+/// planners.
 struct BaselineParams {
   double pedestrian_radius = 0.25;  ///< body radius assumed for pedestrians [m], > 0
   double brake_horizon = 1.5;  ///< straight: brake when contact is predicted within this [s], > 0
@@ -77,6 +79,10 @@ struct BaselineParams {
   double obstacle_time_horizon = 1.0;  ///< orca: τ against obstacles [s], > 0
   double neighbor_dist = 6.0;          ///< orca: [m], > 0
   int max_neighbors = 10;              ///< orca: ≥ 1
+  /// The GVO planners' Navigator (its GvoParams in `navigator.gvo`): each planner sets
+  /// `proxemics` and `constant_velocity_hypothesis` from its name, the episode's control period
+  /// as `gvo.control_dt`, and keeps the rest — to tune the planners on the benchmark.
+  NavigatorParams navigator;
 };
 
 void validate(const BaselineParams& params);

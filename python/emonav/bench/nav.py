@@ -24,6 +24,7 @@ from emonav import io, plots
 from emonav.datasets import Scene
 from emonav.estimate import EMOTION_COLOURS
 from emonav.estimate import run as estimate_scene
+from emonav.navigation import NavigatorParams
 from emonav.replay import Episode, RobotConfig, run_on_tracks, run_planner, tracks_of
 
 PLANNER_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
@@ -105,9 +106,11 @@ def run(
     robot: RobotConfig | None = None,
     labels: dict[int, str] | None = None,
     progress: bool = True,
+    navigator: NavigatorParams | None = None,
 ) -> tuple[dict[str, Any], dict[str, list[tuple[dict[str, Any], np.ndarray]]]]:
     """Runs the planners; returns (the JSON report, per-planner per-episode results).
-    `labels` are the evaluation labels (default: evaluation_labels(scene))."""
+    `labels` are the evaluation labels (default: evaluation_labels(scene)); `navigator` the GVO
+    planners' parameters (replay.run_planner)."""
     base = baseline or planners[0]
     if base not in planners:
         raise ValueError(f"baseline {base!r} is not among the planners {planners}")
@@ -126,7 +129,9 @@ def run(
         t0 = time.perf_counter()
         out = []
         for ep in episodes:  # one C++ call per episode, for the progress bar
-            out += run_planner(scene, [ep], name, labels, robot=robot, tracks=tracks)
+            out += run_planner(
+                scene, [ep], name, labels, robot=robot, tracks=tracks, navigator=navigator
+            )
             bar.update(1)
         results[name] = out
         seconds[name] = time.perf_counter() - t0
