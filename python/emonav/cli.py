@@ -187,19 +187,31 @@ def _overrides(cls: Any, pairs: list[tuple[str, str]], flag: str) -> dict[str, A
 def _navigator_params(args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
     """The GVO planners' NavigatorParams from --navigator and --gvo (None when neither is given),
     and the overrides, for the report."""
+    from dataclasses import replace
+
     from emonav.navigation import GvoParams, NavigatorParams
 
-    nav = _overrides(NavigatorParams, args.navigator or [], "--navigator")
+    pairs = args.navigator or []
+    enkf_pairs = [(n.removeprefix("enkf."), v) for n, v in pairs if n.startswith("enkf.")]
+    nav = _overrides(
+        NavigatorParams, [p for p in pairs if not p[0].startswith("enkf.")], "--navigator"
+    )
+    base = NavigatorParams()
+    enkf = _overrides(type(base.enkf), enkf_pairs, "--navigator enkf.")
     for name in ("proxemics", "constant_velocity_hypothesis"):
         if name in nav:
             raise ValueError(f"--navigator {name} is set by each planner's name (see --planners)")
     gvo = _overrides(GvoParams, args.gvo or [], "--gvo")
     if "control_dt" in gvo:
         raise ValueError("--gvo control_dt is the episode's control period (RobotConfig.dt)")
-    if not nav and not gvo:
+    if not nav and not gvo and not enkf:
         return None, {}
-    params = NavigatorParams(**nav, gvo=GvoParams(**gvo))
-    return params, {**nav, **{f"gvo.{k}": v for k, v in gvo.items()}}
+    params = NavigatorParams(**nav, gvo=GvoParams(**gvo), enkf=replace(base.enkf, **enkf))
+    return params, {
+        **nav,
+        **{f"enkf.{k}": v for k, v in enkf.items()},
+        **{f"gvo.{k}": v for k, v in gvo.items()},
+    }
 
 
 def _cmd_bench_nav(args: argparse.Namespace) -> int:
@@ -391,7 +403,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         metavar="NAME=VALUE",
         help="set a scalar NavigatorParams field of the GVO planners (repeatable), e.g. "
-        "comfort_margin=0.1",
+        "comfort_margin=0.1, or one of its estimator's: enkf.members=32",
     )
     bnav.set_defaults(func=_cmd_bench_nav)
     bpred = bench_sub.add_parser(

@@ -194,12 +194,18 @@ def test_the_gvo_planners_are_tuned_from_the_benchmark(
     code = cli.main(
         ["bench", "nav", "--scene", "hotel", "--planners", "gvo,proxemic", "--episodes", "2",
          "--gvo", "reach_weight=1.0", "--navigator", "comfort_margin=0.1",
-         "--json", str(tmp_path / "nav.json")]
+         "--navigator", "enkf.members=32", "--json", str(tmp_path / "nav.json")]
     )  # fmt: skip
     assert code == 0
     report = json.loads((tmp_path / "nav.json").read_text())
-    assert report["overrides"] == {"comfort_margin": 0.1, "gvo.reach_weight": 1.0}
-    assert "GVO planners with comfort_margin=0.1, gvo.reach_weight=1.0" in capsys.readouterr().out
+    assert report["overrides"] == {
+        "comfort_margin": 0.1,
+        "enkf.members": 32,
+        "gvo.reach_weight": 1.0,
+    }
+    assert "GVO planners with comfort_margin=0.1, enkf.members=32, gvo.reach_weight=1.0" in (
+        capsys.readouterr().out
+    )
     base = ["bench", "nav", "--scene", "hotel", "--planners", "gvo", "--episodes", "1"]
     for extra, message in [
         (["--gvo", "reach_wieght=1"], "--gvo: unknown field 'reach_wieght'; known fields are"),
@@ -207,6 +213,8 @@ def test_the_gvo_planners_are_tuned_from_the_benchmark(
         (["--gvo", "reach_weight=-1"], "gvo reach_weight must be >= 0, got -1"),
         (["--navigator", "proxemics=off"], "--navigator proxemics is set by each planner's name"),
         (["--gvo", "control_dt=0.2"], "--gvo control_dt is the episode's control period"),
+        (["--navigator", "enkf.membrs=3"], "--navigator enkf.: unknown field 'membrs'"),
+        (["--navigator", "enkf.members=1"], "members must be >= 2, got 1"),
     ]:
         assert cli.main([*base, *extra]) == 2, extra
         assert message in capsys.readouterr().err, extra

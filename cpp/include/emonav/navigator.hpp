@@ -50,8 +50,8 @@ enum class Proxemics { kEmotion = 0, kNeutral = 1, kOff = 2 };
 /// (pref_speed_noise_ratio 1). Its estimates also start every short-term forecast, which must
 /// follow a walker's changes of pace; the estimator's default (0.5) holds the preferred speed as
 /// a trait, which is better for P (synthetic crowds) but not for planning: replay benchmark,
-/// 150 episodes of hotel / eth / zara01, proxemic's comfort intrusions 168 / 196 / 121 with 1,
-/// 171 / 205 / 130 with 0.5.
+/// 150 episodes of hotel / eth / zara01, proxemic's comfort intrusions 153 / 172 / 114 with 1,
+/// 161 / 176 / 112 with 0.5 (`emonav bench nav --navigator enkf.pref_speed_noise_ratio=0.5`).
 inline EnkfParams navigator_enkf_params() {
   EnkfParams p;
   p.pref_speed_noise_ratio = 1.0;
