@@ -91,9 +91,10 @@ struct EnkfParams {
   /// each member's v_pref increment (drawn from Q, EM-estimated or the floor) keeps its
   /// component across the member's preferred direction and has the one along it scaled by
   /// this ratio, in [0, 1] (1: isotropic, 0: only a turn changes the speed, by the update).
-  /// 0.5: synthetic crowds' s error 6.4 % → 4.4 % (free walkers 3.7 → 2.8 %, held up 10.9 →
-  /// 6.8 %), r 15.7 → 15.0 %; real scenes' one-step error +1.2 % (eth), +1.7 % (hotel),
-  /// +12 % (zara01, whose piecewise-linear tracks change pace at every annotated point).
+  /// 0.5 against 1 (`emonav bench enkf`, 30 synthetic crowds): s error 6.6 % → 4.6 % (free
+  /// walkers 3.9 → 2.8 %, held up 12.2 → 7.7 %), r 15.8 → 15.9 %; real scenes' one-step error
+  /// +1.2 % (eth), +1.7 % (hotel), +12 % (zara01, whose piecewise-linear tracks change pace at
+  /// every annotated point). The Navigator keeps 1 (navigator_enkf_params).
   double pref_speed_noise_ratio = 0.5;
   /// Manoeuvre threshold on the forecast's normalised innovation squared (χ² with 2 degrees of
   /// freedom), > 0; 0 turns manoeuvre handling off.
