@@ -149,7 +149,17 @@ void bind_navigation(py::module_& m) {
           [](const RobotModel& r, const RobotState& s, std::pair<double, double> p) {
             return r.distance_to_body(s, vec(p, "point"));
           },
-          py::arg("state"), py::arg("point"));
+          py::arg("state"), py::arg("point"))
+      .def(
+          "turning_circles",
+          [](const RobotModel& r, const RobotState& s) {
+            const TurningCircles t = r.turning_circles(s);
+            return py::make_tuple(py::make_tuple(t.left.x, t.left.y),
+                                  py::make_tuple(t.right.x, t.right.y), t.radius);
+          },
+          py::arg("state"),
+          "((left centre), (right centre), radius) of the tightest turns from `state` [m];\n"
+          "radius 0 for a model that turns on the spot.");
 
   m.def(
       "make_robot",

@@ -478,6 +478,13 @@ class RobotModel:
             typing.SupportsFloat | typing.SupportsIndex, typing.SupportsFloat | typing.SupportsIndex
         ],
     ) -> tuple[float, float]: ...
+    def turning_circles(
+        self, state: RobotState
+    ) -> tuple[tuple[float, float], tuple[float, float], float]:
+        """
+        ((left centre), (right centre), radius) of the tightest turns from `state` [m];
+        radius 0 for a model that turns on the spot.
+        """
     @property
     def bounding_radius(self) -> float: ...
     @property

@@ -43,7 +43,9 @@ from emonav.obstacles import ObstacleMap
 RobotModel = _core.RobotModel
 """A robot model from :func:`make_robot`: ``name``, ``max_speed`` [m/s], ``max_accel`` [m/s²],
 ``bounding_radius`` [m], ``step(state, control, dt) -> RobotState``, ``track(state,
-desired_velocity) -> control``, ``distance_to_body(state, point) -> float`` [m, signed]."""
+desired_velocity) -> control``, ``distance_to_body(state, point) -> float`` [m, signed],
+``turning_circles(state) -> ((x, y) left centre, (x, y) right centre, radius)`` of the tightest
+turns [m] (radius 0 for the models that turn on the spot)."""
 
 RobotState = _core.RobotState
 """A robot's state: ``position``, ``velocity`` (world frame), ``heading`` [rad] and ``turn``

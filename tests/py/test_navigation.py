@@ -396,3 +396,26 @@ def test_navigator_params_mirror_every_cpp_field() -> None:
     assert core.unconverged == _core.Emotion.NEUTRAL and core.comfort_margin == 0.1
     with pytest.raises(ValueError, match="unconverged must be one of happy, sad, angry, neutral"):
         NavigatorParams(unconverged="bored")
+
+
+def test_the_car_reports_the_turning_circles_it_drives() -> None:
+    """turning_circles from Python: the car at full lock stays on the reported circle; the
+    models that turn on the spot report radius 0."""
+    from emonav.navigation import make_robot, robot_state
+
+    car = make_robot("bicycle")
+    s = robot_state((1.0, 2.0), heading=np.pi / 2)
+    for _ in range(10):  # reach full lock and speed
+        s = car.step(s, (0.5, 0.6), 0.1)
+    left, right, radius = car.turning_circles(s)
+    assert radius == pytest.approx(0.7724, abs=1e-4)
+    for centre in (left, right):  # each a quarter turn from its turn's velocity (slip), at r
+        assert np.hypot(*(np.array(centre) - np.array(s.position))) == pytest.approx(radius)
+    heading = np.array([np.cos(s.heading), np.sin(s.heading)])
+    rel = np.array(left) - np.array(s.position)
+    assert heading[0] * rel[1] - heading[1] * rel[0] > 0  # the left centre is on the left
+    for _ in range(40):
+        s = car.step(s, (0.5, 0.6), 0.1)
+        assert np.hypot(*(np.array(s.position) - left)) == pytest.approx(radius, abs=2e-3)
+    for name in ("holonomic", "unicycle"):
+        assert make_robot(name).turning_circles(s)[2] == 0.0
