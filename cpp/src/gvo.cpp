@@ -174,17 +174,23 @@ PlanResult GvoPlanner::plan(const GvoProblem& pb) {
   // its final velocity for `extrapolation` seconds: Σ max(0, required − distance) dt there.
   const std::size_t later_steps =
       K > 1 ? static_cast<std::size_t>(std::lround(params_.extrapolation / dt)) : 0;
+  last_velocity_.resize(n);  // each pedestrian's last forecast velocity (once per plan)
+  if (later_steps > 0)
+    for (std::size_t j : active_)
+      last_velocity_[j] = (pb.forecast[j * K + K - 1] - pb.forecast[j * K + K - 2]) / dt;
+  later_robot_.resize(later_steps);
   auto beyond = [&](const RobotState& end) {
     double total = 0;
     if (later_steps == 0) return total;
+    for (std::size_t i = 1; i <= later_steps;
+         ++i)  // the robot's positions: per sample, not per pedestrian
+      later_robot_[i - 1] = end.position + end.velocity * (dt * static_cast<double>(i));
     RobotState s = end;
     for (std::size_t j : active_) {
       const Vec2& q = pb.forecast[j * K + K - 1];
-      const Vec2 vq = (q - pb.forecast[j * K + K - 2]) / dt;
       for (std::size_t i = 1; i <= later_steps; ++i) {
-        const double t = dt * static_cast<double>(i);
-        s.position = end.position + end.velocity * t;
-        const Vec2 at = q + vq * t;
+        s.position = later_robot_[i - 1];
+        const Vec2 at = q + last_velocity_[j] * (dt * static_cast<double>(i));
         const double d = disc_body ? norm(at - s.position) - body_r : model.distance_to_body(s, at);
         if (d < required[j]) total += (required[j] - d) * dt;
       }

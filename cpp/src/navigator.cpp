@@ -126,6 +126,49 @@ void Navigator::observe(double time, const std::vector<Observation>& tracks) {
   has_time_ = true;
 }
 
+std::map<long, std::size_t> Navigator::forecast_rows(const Prediction& forecast,
+                                                     const std::vector<Observation>& tracks) const {
+  const std::size_t K = forecast_steps();
+  EMONAV_CHECK(std::fabs(forecast.dt - params_.gvo.dt) < 1e-9 && forecast.steps == K,
+               "navigator forecast must have dt " << params_.gvo.dt << " and " << K
+                                                  << " steps (the planner's), got dt "
+                                                  << forecast.dt << " and " << forecast.steps);
+  EMONAV_CHECK(forecast.positions.size() == forecast.ids.size() * K,
+               "navigator forecast holds " << forecast.positions.size() << " positions for "
+                                           << forecast.ids.size() << " ids x " << K << " steps");
+  std::map<long, std::size_t> row_of;
+  for (std::size_t i = 0; i < forecast.ids.size(); ++i)
+    EMONAV_CHECK(row_of.emplace(forecast.ids[i], i).second,
+                 "navigator forecast has id " << forecast.ids[i] << " twice");
+  for (const Observation& o : tracks) {
+    const auto row = row_of.find(o.id);
+    EMONAV_CHECK(row != row_of.end(), "navigator forecast has no row for track " << o.id);
+    for (std::size_t k = 0; k < K; ++k)
+      EMONAV_CHECK(is_finite(forecast.positions[row->second * K + k]),
+                   "navigator forecast of track " << o.id << " is not finite at step " << k + 1);
+  }
+  return row_of;
+}
+
+Prediction Navigator::in_track_order(const Prediction& forecast,
+                                     const std::map<long, std::size_t>& row_of,
+                                     const std::vector<Observation>& tracks) const {
+  const std::size_t K = forecast_steps();
+  const bool has_sigma = forecast.sigma.size() == forecast.positions.size();
+  Prediction pr;
+  pr.dt = forecast.dt;
+  pr.steps = K;
+  for (const Observation& o : tracks) {
+    const std::size_t row = row_of.at(o.id);
+    pr.ids.push_back(o.id);
+    for (std::size_t k = 0; k < K; ++k) {
+      pr.positions.push_back(forecast.positions[row * K + k]);
+      pr.sigma.push_back(has_sigma ? forecast.sigma[row * K + k] : 0.0);
+    }
+  }
+  return pr;
+}
+
 std::optional<Vec2> Navigator::blocked_goal_stand_in(
     const std::vector<PedestrianState>& pedestrians) const {
   // A goal inside the comfort distance of someone standing cannot be reached without intruding:
@@ -192,26 +235,7 @@ NavigatorCommand Navigator::step(double time, const std::vector<Observation>& tr
     face_of[f.id] = &f.e;
   }
   std::map<long, std::size_t> row_of;  // a given forecast's row of each track
-  if (forecast != nullptr) {
-    const std::size_t K = forecast_steps();
-    EMONAV_CHECK(std::fabs(forecast->dt - params_.gvo.dt) < 1e-9 && forecast->steps == K,
-                 "navigator forecast must have dt " << params_.gvo.dt << " and " << K
-                                                    << " steps (the planner's), got dt "
-                                                    << forecast->dt << " and " << forecast->steps);
-    EMONAV_CHECK(forecast->positions.size() == forecast->ids.size() * K,
-                 "navigator forecast holds " << forecast->positions.size() << " positions for "
-                                             << forecast->ids.size() << " ids x " << K << " steps");
-    for (std::size_t i = 0; i < forecast->ids.size(); ++i)
-      EMONAV_CHECK(row_of.emplace(forecast->ids[i], i).second,
-                   "navigator forecast has id " << forecast->ids[i] << " twice");
-    for (const Observation& o : tracks) {
-      const auto row = row_of.find(o.id);
-      EMONAV_CHECK(row != row_of.end(), "navigator forecast has no row for track " << o.id);
-      for (std::size_t k = 0; k < K; ++k)
-        EMONAV_CHECK(is_finite(forecast->positions[row->second * K + k]),
-                     "navigator forecast of track " << o.id << " is not finite at step " << k + 1);
-    }
-  }
+  if (forecast != nullptr) row_of = forecast_rows(*forecast, tracks);
 
   feed(time, tracks);
   const double dt_seen = has_time_ ? time - last_time_ : 0.0;
@@ -326,21 +350,8 @@ NavigatorCommand Navigator::step(double time, const std::vector<Observation>& tr
 
   if (forecast == nullptr) {
     out.prediction = predictor_->predict(agents, params_.gvo.horizon, params_.gvo.dt);
-  } else {  // the caller's, in the order of the tracks
-    const std::size_t K = forecast_steps();
-    Prediction& pr = out.prediction;
-    pr.dt = forecast->dt;
-    pr.steps = K;
-    for (const Observation& o : tracks) {
-      const std::size_t row = row_of.at(o.id);
-      pr.ids.push_back(o.id);
-      for (std::size_t k = 0; k < K; ++k) {
-        pr.positions.push_back(forecast->positions[row * K + k]);
-        pr.sigma.push_back(forecast->sigma.size() == forecast->positions.size()
-                               ? forecast->sigma[row * K + k]
-                               : 0.0);
-      }
-    }
+  } else {
+    out.prediction = in_track_order(*forecast, row_of, tracks);
   }
   pb.robot = robot;
   pb.preferred_velocity = out.preferred_velocity;

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -95,6 +96,16 @@ def test_bench_nav_report_has_the_stable_keys(tmp_path: Path) -> None:
     assert (tmp_path / "nav_hotel_success_rate.png").exists()
 
 
+def bench_nav_report(tmp_path: Path, planners: str, *args: str) -> dict[str, Any]:
+    """`emonav bench nav --scene hotel --planners P ARGS --json F` succeeds: F's report."""
+    out = tmp_path / "nav.json"
+    code = cli.main(["bench", "nav", "--scene", "hotel", "--planners", planners, *args,
+                     "--json", str(out)])  # fmt: skip
+    assert code == 0
+    report: dict[str, Any] = json.loads(out.read_text())
+    return report
+
+
 @pytest.mark.usefixtures("data")
 def test_bench_nav_runs_every_robot_model(tmp_path: Path) -> None:
     """The same episodes with a car: its box body is what the metrics measure, and the GVO
@@ -110,12 +121,8 @@ def test_bench_nav_runs_every_robot_model(tmp_path: Path) -> None:
     assert any(m["path_m"] != n["path_m"] for (m, _), (n, _) in zip(car, disc, strict=True))
     with pytest.raises(ValueError, match="unknown robot model 'tank'"):
         replay.run_planner(scene, episodes, "gvo", labels, robot=replay.RobotConfig(model="tank"))
-    code = cli.main(
-        ["bench", "nav", "--scene", "hotel", "--planners", "gvo", "--episodes", "1",
-         "--robot", "unicycle", "--json", str(tmp_path / "nav.json")]
-    )  # fmt: skip
-    assert code == 0
-    assert json.loads((tmp_path / "nav.json").read_text())["robot"] == "unicycle"
+    report = bench_nav_report(tmp_path, "gvo", "--episodes", "1", "--robot", "unicycle")
+    assert report["robot"] == "unicycle"
 
 
 @pytest.mark.usefixtures("data")
@@ -140,12 +147,8 @@ def test_reactive_pedestrians_give_way_where_replayed_ones_walk_into_the_robot(
         ValueError, match="pedestrians must be one of replay, reactive, got 'ghost'"
     ):
         replay.RobotConfig(pedestrians="ghost")
-    code = cli.main(
-        ["bench", "nav", "--scene", "hotel", "--planners", "straight", "--episodes", "1",
-         "--pedestrians", "reactive", "--json", str(tmp_path / "nav.json")]
-    )  # fmt: skip
-    assert code == 0
-    assert json.loads((tmp_path / "nav.json").read_text())["pedestrians"] == "reactive"
+    report = bench_nav_report(tmp_path, "straight", "--episodes", "1", "--pedestrians", "reactive")
+    assert report["pedestrians"] == "reactive"
     # the oracle needs the recorded future, which responding pedestrians do not follow
     args = ["bench", "nav", "--scene", "hotel", "--planners", "proxemic-oracle"]
     assert cli.main([*args, "--pedestrians", "reactive"]) == 2
@@ -191,13 +194,10 @@ def test_the_gvo_planners_are_tuned_from_the_benchmark(
             labels,
             navigator={"comfort_margin": 1},  # type: ignore[arg-type]
         )
-    code = cli.main(
-        ["bench", "nav", "--scene", "hotel", "--planners", "gvo,proxemic", "--episodes", "2",
-         "--gvo", "reach_weight=1.0", "--navigator", "comfort_margin=0.1",
-         "--navigator", "enkf.members=32", "--json", str(tmp_path / "nav.json")]
+    report = bench_nav_report(
+        tmp_path, "gvo,proxemic", "--episodes", "2", "--gvo", "reach_weight=1.0",
+        "--navigator", "comfort_margin=0.1", "--navigator", "enkf.members=32",
     )  # fmt: skip
-    assert code == 0
-    report = json.loads((tmp_path / "nav.json").read_text())
     assert report["overrides"] == {
         "comfort_margin": 0.1,
         "enkf.members": 32,

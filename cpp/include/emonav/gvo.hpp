@@ -182,6 +182,8 @@ class GvoPlanner {
   std::vector<double> weights_;
   std::vector<double> far_sq_;
   std::vector<double> required_;
+  std::vector<Vec2> last_velocity_;  // beyond the horizon: each pedestrian's last velocity
+  std::vector<Vec2> later_robot_;    // and the robot's positions there
   std::vector<ObstacleMap::Segment> local_walls_;
 };
 

@@ -83,9 +83,9 @@ struct NavigatorParams {
   /// Cautious planning: also keep every distance from where constant velocity puts each
   /// pedestrian (their displacement between the last two estimator frames, carried on), besides
   /// the forecast. Off by default (the replay benchmark's `proxemic-cautious` has it on): 150
-  /// episodes per scene, hotel / eth / zara01, it gave 132 / 157 / 76 comfort intrusions against
-  /// 166 / 194 / 115 and 16 / 15 / 3 moving collisions against 18 / 15 / 1, for +32 / +30 / +37 %
-  /// time against +31 / +21 / +29 %.
+  /// episodes per scene, hotel / eth / zara01, it gave 124 / 141 / 71 comfort intrusions against
+  /// 153 / 172 / 114 and 19 / 9 / 1 moving collisions against 16 / 12 / 0, for +37 / +33 / +40 %
+  /// time against +31 / +24 / +31 %.
   bool constant_velocity_hypothesis = false;
 };
 
@@ -118,8 +118,8 @@ struct NavigatorCommand {
   bool at_goal = false;  ///< within goal_tolerance (the command is stop)
   /// The goal lies within the comfort distance (plus the robot's bounding radius) of someone
   /// standing (< 0.3 m/s): the robot heads for the nearest point 0.3 m outside it and waits
-  /// there, instead of circling them (replay: hotel episode 0, 20.5 m of path → 12.1). Never
-  /// with proxemics off.
+  /// there, instead of circling them (replay: hotel episode 0, 20.5 m of path before, 6.9 m
+  /// now). Never with proxemics off.
   bool goal_blocked = false;
   PlanResult plan;
   Vec2 preferred_velocity;
@@ -161,6 +161,12 @@ class Navigator {
 
  private:
   void feed(double time, const std::vector<Observation>& tracks);
+  /// A given forecast checked against the tracks (step()'s contract): its row of each track.
+  std::map<long, std::size_t> forecast_rows(const Prediction& forecast,
+                                            const std::vector<Observation>& tracks) const;
+  /// A given forecast's rows in the order of the tracks (sigma 0 when it has none).
+  Prediction in_track_order(const Prediction& forecast, const std::map<long, std::size_t>& row_of,
+                            const std::vector<Observation>& tracks) const;
   /// Where to wait instead of a goal blocked by someone standing (NavigatorCommand::goal_blocked).
   std::optional<Vec2> blocked_goal_stand_in(const std::vector<PedestrianState>& pedestrians) const;
   /// Whether a car should drive straight on rather than turn towards `target`: it lies inside
