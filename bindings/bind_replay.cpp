@@ -1,4 +1,6 @@
 // Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
+#include <limits>
+
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -130,6 +132,46 @@ void bind_replay(py::module_& m) {
       "Runs the episodes with one planner in C++; returns [(metrics dict, (T, 3) [t, x, y])].\n"
       "reactive: the pedestrians give way to the robot (replay.hpp, ReactiveCrowd).\n"
       "navigator: the GVO planners' NavigatorParams (planner.hpp, BaselineParams::navigator).");
+
+  m.def(
+      "intrusion_free_arrival",
+      [](const PedestrianTracks& tracks, const py::typing::Optional<ObstacleMap>& obstacles,
+         const std::map<long, std::string>& labels, const DoubleArray& episodes, double dt,
+         double goal_tolerance, double robot_radius, double max_speed, double cell, double border) {
+        EMONAV_CHECK(episodes.ndim() == 2 && episodes.shape(1) == 6,
+                     "episodes must have shape (E, 6) [start x, start y, goal x, goal y, "
+                     "start_time, timeout], got "
+                         << shape_of(episodes));
+        std::map<long, Emotion> emotions;
+        for (const auto& [id, name] : labels) emotions[id] = emotion_from_string(name);
+        ReplayParams params;
+        params.dt = dt;
+        params.goal_tolerance = goal_tolerance;
+        params.robot.radius = robot_radius;
+        params.robot.max_speed = max_speed;
+        BoundParams bound;
+        bound.cell = cell;
+        bound.border = border;
+        const ObstacleMap map = obstacles.is_none() ? ObstacleMap{} : obstacles.cast<ObstacleMap>();
+        auto e = episodes.unchecked<2>();
+        std::vector<double> times;
+        {
+          py::gil_scoped_release release;
+          for (py::ssize_t k = 0; k < episodes.shape(0); ++k) {
+            const BoundResult r = intrusion_free_arrival(
+                tracks, map, emotions, {{e(k, 0), e(k, 1)}, {e(k, 2), e(k, 3)}, e(k, 4), e(k, 5)},
+                params, bound);
+            times.push_back(r.reachable ? r.time_s : std::numeric_limits<double>::quiet_NaN());
+          }
+        }
+        return py::array_t<double>(static_cast<py::ssize_t>(times.size()), times.data());
+      },
+      py::arg("tracks"), py::arg("obstacles"), py::arg("labels"), py::arg("episodes"),
+      py::arg("dt"), py::arg("goal_tolerance"), py::arg("robot_radius"), py::arg("max_speed"),
+      py::arg("cell") = BoundParams{}.cell, py::arg("border") = BoundParams{}.border,
+      "The omniscient reference per episode (replay.hpp, intrusion_free_arrival): the earliest\n"
+      "arrival [s] with no comfort intrusion for a robot that knows the future, at top speed and\n"
+      "without acceleration limit; NaN where no such path exists within the timeout.");
 }
 
 }  // namespace emonav::bindings

@@ -7,6 +7,7 @@
 
 #include "emonav/error.hpp"
 #include "emonav/orca.hpp"
+#include "geometry.hpp"
 
 namespace emonav {
 
@@ -283,6 +284,142 @@ EpisodeResult run_episode(const PedestrianTracks& tracks, const ObstacleMap& obs
   m.time_s = out.times.back();
   m.mean_accel = accel_n ? accel_sum / accel_n : 0.0;
   m.mean_jerk = jerk_n ? jerk_sum / jerk_n : 0.0;
+  return out;
+}
+
+BoundResult intrusion_free_arrival(const PedestrianTracks& tracks, const ObstacleMap& obstacles,
+                                   const std::map<long, Emotion>& labels, const Episode& ep,
+                                   const ReplayParams& params, const BoundParams& bound) {
+  validate(params);
+  check_positive(bound.cell, "bound cell");
+  check_non_negative(bound.border, "bound border");
+  EMONAV_CHECK(bound.max_cells >= 1, "bound max_cells must be >= 1");
+  EMONAV_CHECK(is_finite(ep.start) && is_finite(ep.goal) && std::isfinite(ep.start_time),
+               "episode start, goal and start_time must be finite");
+  EMONAV_CHECK(std::isfinite(ep.timeout) && ep.timeout > 0,
+               "episode timeout must be > 0, got " << ep.timeout);
+  const double dt = params.dt, radius = params.robot.radius;
+  // The cell, shrunk so that a step's travel is a whole number of cells: along the axes the
+  // growth is then exact (with 1 cm and 8.3 cells a step it lost 3.6 %).
+  const double travel = params.robot.max_speed * dt;
+  const double h = travel / std::ceil(travel / bound.cell - 1e-9);
+  const Vec2 lo{std::min(ep.start.x, ep.goal.x) - bound.border,
+                std::min(ep.start.y, ep.goal.y) - bound.border};
+  const long nx =
+      static_cast<long>(std::ceil((std::max(ep.start.x, ep.goal.x) + bound.border - lo.x) / h)) + 1;
+  const long ny =
+      static_cast<long>(std::ceil((std::max(ep.start.y, ep.goal.y) + bound.border - lo.y) / h)) + 1;
+  EMONAV_CHECK(
+      static_cast<double>(nx) * static_cast<double>(ny) <= static_cast<double>(bound.max_cells),
+      "bound grid of " << nx << " x " << ny << " cells exceeds max_cells " << bound.max_cells
+                       << " (raise cell or max_cells)");
+  auto index = [&](long i, long j) { return static_cast<std::size_t>(i * ny + j); };
+  auto centre = [&](long i, long j) {
+    return Vec2{lo.x + static_cast<double>(i) * h, lo.y + static_cast<double>(j) * h};
+  };
+  const std::size_t cells = static_cast<std::size_t>(nx * ny);
+  // Static: cells within the robot's radius of an obstacle edge.
+  std::vector<unsigned char> free_static(cells, 1);
+  std::vector<ObstacleMap::Segment> edges = obstacles.segments();
+  for (const auto& poly : obstacles.polygons())
+    for (std::size_t v = 0; v < poly.size(); ++v)
+      edges.push_back({poly[v], poly[(v + 1) % poly.size()]});
+  for (const auto& e : edges) {
+    const long c0 =
+        std::max(0L, static_cast<long>(std::floor((std::min(e[0].x, e[1].x) - radius - lo.x) / h)));
+    const long c1 = std::min(
+        nx - 1, static_cast<long>(std::ceil((std::max(e[0].x, e[1].x) + radius - lo.x) / h)));
+    const long d0 =
+        std::max(0L, static_cast<long>(std::floor((std::min(e[0].y, e[1].y) - radius - lo.y) / h)));
+    const long d1 = std::min(
+        ny - 1, static_cast<long>(std::ceil((std::max(e[0].y, e[1].y) + radius - lo.y) / h)));
+    for (long i = c0; i <= c1; ++i)
+      for (long j = d0; j <= d1; ++j)
+        if (detail::point_segment_distance(centre(i, j), e[0], e[1]) < radius)
+          free_static[index(i, j)] = 0;
+  }
+  // One step of growth: every cell within max_speed × dt of a reachable one.
+  const double reach = travel / h;
+  const long rmax = static_cast<long>(std::floor(reach));
+  std::vector<std::pair<long, long>> disc;
+  for (long a = -rmax; a <= rmax; ++a)
+    for (long b = -rmax; b <= rmax; ++b)
+      if (static_cast<double>(a * a + b * b) <= reach * reach + 1e-9) disc.emplace_back(a, b);
+  std::vector<std::size_t> goal_cells;
+  for (long i = 0; i < nx; ++i)
+    for (long j = 0; j < ny; ++j)
+      if (norm(centre(i, j) - ep.goal) <= params.goal_tolerance) goal_cells.push_back(index(i, j));
+
+  std::vector<unsigned char> now(cells, 0), next(cells, 0);
+  const long si = std::lround((ep.start.x - lo.x) / h), sj = std::lround((ep.start.y - lo.y) / h);
+  now[index(si, sj)] = 1;
+  long i0 = si, i1 = si, j0 = sj, j1 = sj;  // bounding box of the reachable set (in `now`)
+  long q0 = 0, q1 = -1, r0 = 0, r1 = -1;    // and of what `next` still holds
+  std::vector<long> ids;
+  std::vector<Vec2> pos;
+  BoundResult out;
+  const int max_steps = static_cast<int>(std::ceil(ep.timeout / dt));
+  for (int k = 1; k <= max_steps; ++k) {
+    const long a0 = std::max(0L, i0 - rmax - 1), a1 = std::min(nx - 1, i1 + rmax + 1);
+    const long b0 = std::max(0L, j0 - rmax - 1), b1 = std::min(ny - 1, j1 + rmax + 1);
+    for (long i = q0; i <= q1; ++i)  // the set of two steps ago
+      std::fill(next.begin() + static_cast<std::ptrdiff_t>(index(i, r0)),
+                next.begin() + static_cast<std::ptrdiff_t>(index(i, r1)) + 1, 0);
+    for (long i = i0; i <= i1; ++i)
+      for (long j = j0; j <= j1; ++j) {
+        if (!now[index(i, j)]) continue;
+        // Inside the set (all four neighbours reachable) a cell's disc adds nothing its
+        // neighbours' do not, but for the cell itself.
+        const bool inner = i > 0 && j > 0 && i + 1 < nx && j + 1 < ny && now[index(i - 1, j)] &&
+                           now[index(i + 1, j)] && now[index(i, j - 1)] && now[index(i, j + 1)];
+        if (inner) {
+          next[index(i, j)] = 1;
+          continue;
+        }
+        for (const auto& [da, db] : disc) {
+          const long a = i + da, b = j + db;
+          if (a >= 0 && b >= 0 && a < nx && b < ny) next[index(a, b)] = 1;
+        }
+      }
+    // Now remove where the robot may not be at t.
+    const double t = ep.start_time + k * dt;
+    tracks.at(t, ids, pos);
+    for (std::size_t p = 0; p < ids.size(); ++p) {
+      const auto lab = labels.find(ids[p]);
+      const double rr =
+          proxemic_distances(lab == labels.end() ? Emotion::kNeutral : lab->second).comfort +
+          radius;
+      const long c0 = std::max(a0, static_cast<long>(std::floor((pos[p].x - rr - lo.x) / h)));
+      const long c1 = std::min(a1, static_cast<long>(std::ceil((pos[p].x + rr - lo.x) / h)));
+      const long e0 = std::max(b0, static_cast<long>(std::floor((pos[p].y - rr - lo.y) / h)));
+      const long e1 = std::min(b1, static_cast<long>(std::ceil((pos[p].y + rr - lo.y) / h)));
+      for (long i = c0; i <= c1; ++i)
+        for (long j = e0; j <= e1; ++j)
+          if (norm(centre(i, j) - pos[p]) < rr) next[index(i, j)] = 0;
+    }
+    long n0 = nx, n1 = -1, m0 = ny, m1 = -1;
+    for (long i = a0; i <= a1; ++i)
+      for (long j = b0; j <= b1; ++j) {
+        unsigned char& c = next[index(i, j)];
+        c &= free_static[index(i, j)];
+        if (!c) continue;
+        n0 = std::min(n0, i);
+        n1 = std::max(n1, i);
+        m0 = std::min(m0, j);
+        m1 = std::max(m1, j);
+      }
+    if (n1 < 0) return out;  // caught: every place is inside someone's disc
+    // What the growth wrote outside the new set's box was removed again, so the box holds it.
+    now.swap(next);
+    q0 = i0, q1 = i1, r0 = j0, r1 = j1;
+    i0 = n0, i1 = n1, j0 = m0, j1 = m1;
+    for (std::size_t g : goal_cells)
+      if (now[g]) {
+        out.reachable = true;
+        out.time_s = k * dt;
+        return out;
+      }
+  }
   return out;
 }
 

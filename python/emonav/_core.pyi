@@ -31,6 +31,7 @@ __all__: list[str] = [
     "RobotState",
     "emotion_bounds",
     "emotion_label",
+    "intrusion_free_arrival",
     "make_robot",
     "orca_velocity",
     "planner_names",
@@ -813,6 +814,24 @@ def emotion_label(
     ],
     theta: typing.SupportsFloat | typing.SupportsIndex = 0.55,
 ) -> str: ...
+def intrusion_free_arrival(
+    tracks: PedestrianTracks,
+    obstacles: ObstacleMap | None,
+    labels: collections.abc.Mapping[typing.SupportsInt | typing.SupportsIndex, str],
+    episodes: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+    dt: typing.SupportsFloat | typing.SupportsIndex,
+    goal_tolerance: typing.SupportsFloat | typing.SupportsIndex,
+    robot_radius: typing.SupportsFloat | typing.SupportsIndex,
+    max_speed: typing.SupportsFloat | typing.SupportsIndex,
+    cell: typing.SupportsFloat | typing.SupportsIndex = 0.01,
+    border: typing.SupportsFloat | typing.SupportsIndex = 5.0,
+) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    The omniscient reference per episode (replay.hpp, intrusion_free_arrival): the earliest
+    arrival [s] with no comfort intrusion for a robot that knows the future, at top speed and
+    without acceleration limit; NaN where no such path exists within the timeout.
+    """
+
 def make_robot(
     name: str,
     limits: collections.abc.Mapping[str, typing.SupportsFloat | typing.SupportsIndex] = {},

@@ -252,6 +252,7 @@ def _cmd_bench_nav(args: argparse.Namespace) -> int:
         labels=labels,
         robot=robot,
         navigator=navigator,
+        with_bound=args.bound,
     )
     report["robot"] = args.robot
     report["pedestrians"] = args.pedestrians
@@ -404,6 +405,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME=VALUE",
         help="set a scalar NavigatorParams field of the GVO planners (repeatable), e.g. "
         "comfort_margin=0.1, or one of its estimator's: enkf.members=32",
+    )
+    bnav.add_argument(
+        "--bound",
+        action="store_true",
+        help="also the omniscient reference: the earliest intrusion-free arrival of a robot that "
+        "knows the future (holonomic, replayed pedestrians; about 0.3 s an episode)",
     )
     bnav.set_defaults(func=_cmd_bench_nav)
     bpred = bench_sub.add_parser(

@@ -241,6 +241,88 @@ TEST(Replay, BadInputIsRejectedNamingIt) {
             "unknown emotion 'furious': expected happy, angry, sad or neutral");
 }
 
+TEST(Bound, InFreeSpaceItIsTheStraightLineAtTopSpeed) {
+  // 7.5 m to the edge of the goal's 0.5 m tolerance at 0.083 m a step: 91 steps. Along an axis
+  // the grid is exact; at a slant it is late by up to 5.5 %, never early.
+  const ReplayParams params;
+  const PedestrianTracks nobody = standing({100, 100});
+  const double d = 8.0;
+  const BoundResult axis =
+      intrusion_free_arrival(nobody, ObstacleMap{}, {}, {{0, 0}, {d, 0}, 0.0, 60.0}, params);
+  ASSERT_TRUE(axis.reachable);
+  EXPECT_NEAR(axis.time_s, 9.1, 1e-9);
+  for (double degrees : {10.0, 22.5, 30.0, 45.0}) {
+    const double a = degrees * M_PI / 180.0;
+    const BoundResult slant = intrusion_free_arrival(
+        nobody, ObstacleMap{}, {}, {{0, 0}, {d * std::cos(a), d * std::sin(a)}, 0.0, 60.0}, params);
+    ASSERT_TRUE(slant.reachable);
+    EXPECT_GE(slant.time_s, 9.1 - 1e-9) << degrees;
+    EXPECT_LE(slant.time_s, 9.1 * 1.055 + 1e-9) << degrees;
+  }
+}
+
+TEST(Bound, AStandingPedestrianIsPassedOnTheShortestPathRoundTheirComfortDisc) {
+  // A neutral pedestrian midway: the robot's centre keeps cd + radius = 1.2203 m. The shortest
+  // path to the goal's edge is tangent, arc, tangent, less the 0.5 m tolerance: 7.875 m, 95
+  // steps at 0.083 m.
+  const ReplayParams params;
+  const double R = 0.9203 + params.robot.radius, half = 4.0;
+  const double tangent = std::sqrt(half * half - R * R);
+  const double arc = R * (M_PI - 2.0 * std::acos(R / half));
+  const double length = 2.0 * tangent + arc - params.goal_tolerance;
+  const double steps = std::ceil(length / (params.robot.max_speed * params.dt));
+  const BoundResult r = intrusion_free_arrival(standing({half, 0}), ObstacleMap{}, {},
+                                               {{0, 0}, {2 * half, 0}, 0.0, 60.0}, params);
+  ASSERT_TRUE(r.reachable);
+  EXPECT_GE(r.time_s, steps * params.dt - 1e-9);
+  EXPECT_LE(r.time_s, steps * params.dt * 1.055 + 1e-9);
+  // Sad (cd = 1.1271 m): a longer way round.
+  const BoundResult sad =
+      intrusion_free_arrival(standing({half, 0}), ObstacleMap{}, {{1, Emotion::kSad}},
+                             {{0, 0}, {2 * half, 0}, 0.0, 60.0}, params);
+  ASSERT_TRUE(sad.reachable);
+  EXPECT_GT(sad.time_s, r.time_s);
+  // A wall across the way, leaving no gap wider than the robot: walled off.
+  const ObstacleMap wall({{{Vec2{4, -20}, Vec2{4, 20}}}}, {});
+  EXPECT_FALSE(
+      intrusion_free_arrival(standing({100, 100}), wall, {}, {{0, 0}, {8, 0}, 0.0, 60.0}, params)
+          .reachable);
+}
+
+TEST(Bound, NoPathWhenSomeoneStandsAtTheGoalOrWalksIntoTheRobot) {
+  const ReplayParams params;
+  EXPECT_FALSE(intrusion_free_arrival(standing({8, 0}), ObstacleMap{}, {},
+                                      {{0, 0}, {8, 0}, 0.0, 20.0}, params)
+                   .reachable);
+  // Someone faster than the robot runs it down from behind.
+  const PedestrianTracks runner({0.0, 10.0}, {1, 1}, {{-2, 0}, {18, 0}});
+  EXPECT_FALSE(
+      intrusion_free_arrival(runner, ObstacleMap{}, {}, {{0, 0}, {30, 0}, 0.0, 60.0}, params)
+          .reachable);
+}
+
+TEST(Bound, BadInputIsRejectedNamingIt) {
+  const PedestrianTracks tracks = standing({4, 0});
+  BoundParams coarse;
+  coarse.cell = 0;
+  EXPECT_EQ(error_of([&] {
+              intrusion_free_arrival(tracks, ObstacleMap{}, {}, {{0, 0}, {8, 0}, 0.0, 60.0}, {},
+                                     coarse);
+            }),
+            "bound cell must be > 0, got 0");
+  EXPECT_EQ(error_of([&] {
+              intrusion_free_arrival(tracks, ObstacleMap{}, {}, {{0, 0}, {8, 0}, 0.0, -1.0});
+            }),
+            "episode timeout must be > 0, got -1");
+  BoundParams small;
+  small.max_cells = 1000;
+  EXPECT_EQ(error_of([&] {
+              intrusion_free_arrival(tracks, ObstacleMap{}, {}, {{0, 0}, {8, 0}, 0.0, 60.0}, {},
+                                     small);
+            }),
+            "bound grid of 1953 x 1086 cells exceeds max_cells 1000 (raise cell or max_cells)");
+}
+
 }  // namespace
 }  // namespace emonav
 

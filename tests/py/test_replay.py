@@ -241,3 +241,32 @@ def test_replay_reproduces_recorded_positions_at_annotation_times(name: str) -> 
         order = np.argsort(ids, kind="stable")
         np.testing.assert_array_equal(got_ids, ids[order])
         np.testing.assert_array_equal(got_xy, xy[order])
+
+
+@pytest.mark.usefixtures("data")
+def test_the_bound_is_reported_beside_the_planners(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`--bound`: per episode the omniscient intrusion-free arrival (or none), and each planner
+    against it. An episode some planner finished without a comfort intrusion has such a path, and
+    the reference, which has no acceleration limit, is at most the grid's 5.5 % later than it."""
+    report = bench_nav_report(tmp_path, "gvo,proxemic", "--episodes", "6", "--bound")
+    b = report["bound"]
+    assert b["episodes"] == 6 and len(b["arrival_s"]) == 6
+    assert b["episodes_free"] == sum(t is not None for t in b["arrival_s"])
+    for name in ("gvo", "proxemic"):
+        assert set(b["planners"][name]) == {
+            "both", "time_over_bound_pct", "comfort_where_avoidable", "comfort_where_unavoidable",
+        }  # fmt: skip
+        total = b["planners"][name]["comfort_where_avoidable"]
+        total += b["planners"][name]["comfort_where_unavoidable"]
+        assert total == report["planners"][name]["comfort_intrusions"]
+        for m, t in zip(report["per_episode"][name], b["arrival_s"], strict=True):
+            if m["success"] and m["comfort_intrusions"] == 0:
+                assert t is not None and t <= 1.055 * m["time_s"] + 1e-9
+    assert "bound (knows the future" in capsys.readouterr().out
+    scene = load_scene("hotel")
+    episodes = replay.generate_episodes(scene, 1, seed=0)
+    for robot in (replay.RobotConfig(model="bicycle"), replay.RobotConfig(pedestrians="reactive")):
+        with pytest.raises(ValueError, match="the bound is for the holonomic robot among replayed"):
+            nav.run(scene, episodes, ["gvo"], robot=robot, progress=False, with_bound=True)

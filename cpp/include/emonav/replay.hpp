@@ -140,4 +140,33 @@ EpisodeResult run_episode(const PedestrianTracks& tracks, const ObstacleMap& obs
                           const std::map<long, Emotion>& labels, const Episode& episode,
                           Planner& planner, const ReplayParams& params = {});
 
+/// The omniscient reference of the benchmark (`emonav bench nav --bound`): how soon a disc robot
+/// of params.robot.radius that knows the recorded future, moves at up to params.robot.max_speed in
+/// any direction with no acceleration limit, and never enters anyone's comfort disc (the
+/// evaluation labels, checked every params.dt as the metrics do) nor comes within its radius of
+/// an obstacle, can be within the goal tolerance.
+///
+/// The set of places reachable without intrusion is grown every dt by one step's travel on a
+/// grid (`cell`, shrunk so that a step is a whole number of cells) over the box round start and
+/// goal padded by `border`, and the places inside someone's comfort disc then are removed. Every
+/// path the grid holds is a real one (cell centre to cell centre at no more than top speed,
+/// checked where the robot is at each dt), so each arrival is achievable; the grid only loses
+/// speed where the set's edge meets the cells at a slant: free space, 7.5 m, exact along the
+/// axes, up to 5.5 % late at 1 cm (2.2 % at 5 mm; tests). An episode the grid finds no path for
+/// may still have one that threads a gap narrower than that loss.
+struct BoundParams {
+  double cell = 0.01;   ///< grid cell [m], > 0
+  double border = 5.0;  ///< the box round start and goal is padded by this [m], ≥ 0
+  std::size_t max_cells = 20'000'000;  ///< refuses a bigger grid (invalid_argument), ≥ 1
+};
+
+struct BoundResult {
+  bool reachable = false;  ///< an intrusion-free path reaches the goal within the timeout
+  double time_s = 0;       ///< its arrival time after the start [s] (0 when not reachable)
+};
+
+BoundResult intrusion_free_arrival(const PedestrianTracks& tracks, const ObstacleMap& obstacles,
+                                   const std::map<long, Emotion>& labels, const Episode& episode,
+                                   const ReplayParams& params = {}, const BoundParams& bound = {});
+
 }  // namespace emonav

@@ -20,7 +20,7 @@ from matplotlib.animation import FuncAnimation, PillowWriter
 from matplotlib.axes import Axes
 from tqdm import tqdm
 
-from emonav import io, plots
+from emonav import _core, io, plots
 from emonav.datasets import Scene
 from emonav.estimate import EMOTION_COLOURS
 from emonav.estimate import run as estimate_scene
@@ -97,6 +97,60 @@ def paired(base: list[dict[str, Any]], other: list[dict[str, Any]]) -> dict[str,
     }
 
 
+def bound(
+    scene: Scene,
+    episodes: list[Episode],
+    labels: dict[int, str],
+    *,
+    robot: RobotConfig | None = None,
+    cell: float = 0.01,
+) -> np.ndarray:
+    """The omniscient reference per episode (replay.hpp, intrusion_free_arrival): the earliest
+    arrival [s] of a disc robot of the configured radius that knows the recorded future, moves at
+    up to top speed in any direction with no acceleration limit and never enters a comfort disc
+    (the evaluation `labels`) nor comes within its radius of an obstacle; NaN where no such path
+    exists within the episode's timeout (every planner intrudes at least once there). `cell`: the
+    grid [m] (finer is slower; 1 cm loses at most a step in 8 m)."""
+    cfg = robot or RobotConfig()
+    walls = scene.obstacle_map() if not scene.obstacles.is_empty else None
+    arr = np.array([[*e.start, *e.goal, e.start_time, e.timeout] for e in episodes], dtype=float)
+    return np.asarray(
+        _core.intrusion_free_arrival(
+            tracks_of(scene), walls._impl if walls is not None else None, dict[Any, str](labels),
+            arr.reshape(-1, 6), cfg.dt, cfg.goal_tolerance, cfg.radius, cfg.max_speed, cell,
+        )
+    )  # fmt: skip
+
+
+def bound_report(times: np.ndarray, results: dict[str, list[dict[str, Any]]]) -> dict[str, Any]:
+    """The reference against each planner's per-episode metrics: in how many episodes an
+    intrusion-free path exists, and on the episodes where it does and the planner finished, the
+    planner's additional time over it (%), its comfort intrusions there, and those of all the
+    episodes where none exists (unavoidable: at least one each)."""
+    free = np.isfinite(times)
+    out: dict[str, Any] = {
+        "episodes_free": int(free.sum()),
+        "episodes": len(times),
+        "arrival_s": [float(t) if np.isfinite(t) else None for t in times],
+        "planners": {},
+    }
+    for name, metrics in results.items():
+        ok = [k for k, m in enumerate(metrics) if free[k] and m["success"]]
+        tb = float(sum(times[k] for k in ok))
+        tp = float(sum(metrics[k]["time_s"] for k in ok))
+        out["planners"][name] = {
+            "both": len(ok),
+            "time_over_bound_pct": 100.0 * (tp - tb) / tb if tb > 0 else float("nan"),
+            "comfort_where_avoidable": int(
+                sum(m["comfort_intrusions"] for k, m in enumerate(metrics) if free[k])
+            ),
+            "comfort_where_unavoidable": int(
+                sum(m["comfort_intrusions"] for k, m in enumerate(metrics) if not free[k])
+            ),
+        }
+    return out
+
+
 def run(
     scene: Scene,
     episodes: list[Episode],
@@ -107,10 +161,12 @@ def run(
     labels: dict[int, str] | None = None,
     progress: bool = True,
     navigator: NavigatorParams | None = None,
+    with_bound: bool = False,
 ) -> tuple[dict[str, Any], dict[str, list[tuple[dict[str, Any], np.ndarray]]]]:
     """Runs the planners; returns (the JSON report, per-planner per-episode results).
     `labels` are the evaluation labels (default: evaluation_labels(scene)); `navigator` the GVO
-    planners' parameters (replay.run_planner)."""
+    planners' parameters (replay.run_planner); `with_bound`: also the omniscient reference
+    (bound(), report key "bound"; holonomic robots only)."""
     base = baseline or planners[0]
     if base not in planners:
         raise ValueError(f"baseline {base!r} is not among the planners {planners}")
@@ -151,6 +207,17 @@ def run(
         },
         "per_episode": {name: [m for m, _ in res] for name, res in results.items()},
     }
+    if with_bound:
+        cfg = robot or RobotConfig()
+        if cfg.model != "holonomic" or cfg.pedestrians != "replay":
+            raise ValueError(
+                "the bound is for the holonomic robot among replayed pedestrians "
+                f"(got robot {cfg.model!r}, pedestrians {cfg.pedestrians!r})"
+            )
+        times = bound(scene, episodes, labels, robot=robot)
+        report["bound"] = bound_report(
+            times, {name: [m for m, _ in res] for name, res in results.items()}
+        )
     return report, results
 
 
@@ -189,6 +256,18 @@ def format_table(report: dict[str, Any]) -> str:
             f"({p['both_succeeded']} episodes both finished), intrusions avoided "
             f"{p['intrusions_avoided']} (comfort {p['comfort_intrusions_avoided']})"
         )
+    if "bound" in report:
+        b = report["bound"]
+        lines.append(
+            f"bound (knows the future, top speed, no acceleration limit): no comfort intrusion "
+            f"needed in {b['episodes_free']}/{b['episodes']} episodes"
+        )
+        for name, p in b["planners"].items():
+            lines.append(
+                f"  {name}: {p['time_over_bound_pct']:+.1f}% time over the bound "
+                f"({p['both']} episodes), comfort intrusions {p['comfort_where_avoidable']} "
+                f"where avoidable + {p['comfort_where_unavoidable']} where not"
+            )
     return "\n".join(lines)
 
 
