@@ -303,8 +303,11 @@ BoundResult intrusion_free_arrival(const PedestrianTracks& tracks, const Obstacl
   // growth is then exact (with 1 cm and 8.3 cells a step it lost 3.6 %).
   const double travel = params.robot.max_speed * dt;
   const double h = travel / std::ceil(travel / bound.cell - 1e-9);
-  const Vec2 lo{std::min(ep.start.x, ep.goal.x) - bound.border,
-                std::min(ep.start.y, ep.goal.y) - bound.border};
+  // The start on a cell centre, so that every path of the grid begins where the robot is.
+  const Vec2 lo{
+      ep.start.x - h * std::ceil((ep.start.x - std::min(ep.start.x, ep.goal.x) + bound.border) / h),
+      ep.start.y -
+          h * std::ceil((ep.start.y - std::min(ep.start.y, ep.goal.y) + bound.border) / h)};
   const long nx =
       static_cast<long>(std::ceil((std::max(ep.start.x, ep.goal.x) + bound.border - lo.x) / h)) + 1;
   const long ny =

@@ -410,7 +410,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--bound",
         action="store_true",
         help="also the omniscient reference: the earliest intrusion-free arrival of a robot that "
-        "knows the future (holonomic, replayed pedestrians; about 0.3 s an episode)",
+        "knows the future (holonomic, replayed pedestrians; about 0.25 s an episode)",
     )
     bnav.set_defaults(func=_cmd_bench_nav)
     bpred = bench_sub.add_parser(

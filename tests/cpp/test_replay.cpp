@@ -320,7 +320,7 @@ TEST(Bound, BadInputIsRejectedNamingIt) {
               intrusion_free_arrival(tracks, ObstacleMap{}, {}, {{0, 0}, {8, 0}, 0.0, 60.0}, {},
                                      small);
             }),
-            "bound grid of 1953 x 1086 cells exceeds max_cells 1000 (raise cell or max_cells)");
+            "bound grid of 1954 x 1087 cells exceeds max_cells 1000 (raise cell or max_cells)");
 }
 
 }  // namespace

@@ -110,7 +110,7 @@ def bound(
     up to top speed in any direction with no acceleration limit and never enters a comfort disc
     (the evaluation `labels`) nor comes within its radius of an obstacle; NaN where no such path
     exists within the episode's timeout (every planner intrudes at least once there). `cell`: the
-    grid [m] (finer is slower; 1 cm loses at most a step in 8 m)."""
+    grid [m] (finer is slower; at 1 cm an arrival is late by at most 5.5 % in free space)."""
     cfg = robot or RobotConfig()
     walls = scene.obstacle_map() if not scene.obstacles.is_empty else None
     arr = np.array([[*e.start, *e.goal, e.start_time, e.timeout] for e in episodes], dtype=float)
