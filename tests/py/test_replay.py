@@ -256,8 +256,11 @@ def test_the_bound_is_reported_beside_the_planners(
     assert b["episodes_free"] == sum(t is not None for t in b["arrival_s"])
     for name in ("gvo", "proxemic"):
         assert set(b["planners"][name]) == {
-            "both", "time_over_bound_pct", "comfort_where_avoidable", "comfort_where_unavoidable",
+            "both", "time_over_bound_pct", "comfort_where_avoidable",
+            "comfort_where_avoidable_appeared", "comfort_where_unavoidable",
         }  # fmt: skip
+        p = b["planners"][name]
+        assert p["comfort_where_avoidable_appeared"] <= p["comfort_where_avoidable"]
         total = b["planners"][name]["comfort_where_avoidable"]
         total += b["planners"][name]["comfort_where_unavoidable"]
         assert total == report["planners"][name]["comfort_intrusions"]

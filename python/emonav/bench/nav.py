@@ -125,7 +125,8 @@ def bound(
 def bound_report(times: np.ndarray, results: dict[str, list[dict[str, Any]]]) -> dict[str, Any]:
     """The reference against each planner's per-episode metrics: in how many episodes an
     intrusion-free path exists, and on the episodes where it does and the planner finished, the
-    planner's additional time over it (%), its comfort intrusions there, and those of all the
+    planner's additional time over it (%), its comfort intrusions there (and of those, the ones
+    by people seen for under a second, whom the reference knew all along), and those of all the
     episodes where none exists (unavoidable: at least one each)."""
     free = np.isfinite(times)
     out: dict[str, Any] = {
@@ -143,6 +144,10 @@ def bound_report(times: np.ndarray, results: dict[str, list[dict[str, Any]]]) ->
             "time_over_bound_pct": 100.0 * (tp - tb) / tb if tb > 0 else float("nan"),
             "comfort_where_avoidable": int(
                 sum(m["comfort_intrusions"] for k, m in enumerate(metrics) if free[k])
+            ),
+            # of which by people seen for under a second (the reference knew them all along)
+            "comfort_where_avoidable_appeared": int(
+                sum(m["comfort_appeared"] for k, m in enumerate(metrics) if free[k])
             ),
             "comfort_where_unavoidable": int(
                 sum(m["comfort_intrusions"] for k, m in enumerate(metrics) if not free[k])
@@ -266,7 +271,8 @@ def format_table(report: dict[str, Any]) -> str:
             lines.append(
                 f"  {name}: {p['time_over_bound_pct']:+.1f}% time over the bound "
                 f"({p['both']} episodes), comfort intrusions {p['comfort_where_avoidable']} "
-                f"where avoidable + {p['comfort_where_unavoidable']} where not"
+                f"where avoidable ({p['comfort_where_avoidable_appeared']} by people seen < 1 s) "
+                f"+ {p['comfort_where_unavoidable']} where not"
             )
     return "\n".join(lines)
 
