@@ -38,6 +38,25 @@ py::typing::Dict<py::str, py::object> metrics_dict(const EpisodeMetrics& m) {
   return d;
 }
 
+// Rows [start x, start y, goal x, goal y, start_time, timeout] as episodes.
+std::vector<Episode> episodes_of(const DoubleArray& episodes) {
+  EMONAV_CHECK(episodes.ndim() == 2 && episodes.shape(1) == 6,
+               "episodes must have shape (E, 6) [start x, start y, goal x, goal y, start_time, "
+               "timeout], got "
+                   << shape_of(episodes));
+  auto e = episodes.unchecked<2>();
+  std::vector<Episode> out;
+  for (py::ssize_t k = 0; k < episodes.shape(0); ++k)
+    out.push_back({{e(k, 0), e(k, 1)}, {e(k, 2), e(k, 3)}, e(k, 4), e(k, 5)});
+  return out;
+}
+
+std::map<long, Emotion> emotions_of(const std::map<long, std::string>& labels) {
+  std::map<long, Emotion> out;
+  for (const auto& [id, name] : labels) out[id] = emotion_from_string(name);
+  return out;
+}
+
 }  // namespace
 
 void bind_replay(py::module_& m) {
@@ -79,12 +98,8 @@ void bind_replay(py::module_& m) {
          double pedestrian_radius, double robot_radius, double max_speed, double max_accel,
          const std::string& robot_model, bool reactive,
          const py::typing::Optional<NavigatorParams>& navigator) {
-        EMONAV_CHECK(episodes.ndim() == 2 && episodes.shape(1) == 6,
-                     "episodes must have shape (E, 6) [start x, start y, goal x, goal y, "
-                     "start_time, timeout], got "
-                         << shape_of(episodes));
-        std::map<long, Emotion> emotions;
-        for (const auto& [id, name] : labels) emotions[id] = emotion_from_string(name);
+        const std::vector<Episode> tasks = episodes_of(episodes);
+        const std::map<long, Emotion> emotions = emotions_of(labels);
         ReplayParams params;
         params.dt = dt;
         params.goal_tolerance = goal_tolerance;
@@ -101,14 +116,11 @@ void bind_replay(py::module_& m) {
         if (!navigator.is_none()) baseline.navigator = navigator.cast<NavigatorParams>();
         auto planner = make_planner(planner_name, baseline);
         const ObstacleMap map = obstacles.is_none() ? ObstacleMap{} : obstacles.cast<ObstacleMap>();
-        auto e = episodes.unchecked<2>();
         std::vector<EpisodeResult> results;
         {
           py::gil_scoped_release release;
-          for (py::ssize_t k = 0; k < episodes.shape(0); ++k)
-            results.push_back(run_episode(
-                tracks, map, emotions, {{e(k, 0), e(k, 1)}, {e(k, 2), e(k, 3)}, e(k, 4), e(k, 5)},
-                *planner, params));
+          for (const Episode& ep : tasks)
+            results.push_back(run_episode(tracks, map, emotions, ep, *planner, params));
         }
         py::typing::List<py::typing::Tuple<py::typing::Dict<py::str, py::object>, py::array>> out;
         for (const EpisodeResult& r : results) {
@@ -138,12 +150,8 @@ void bind_replay(py::module_& m) {
       [](const PedestrianTracks& tracks, const py::typing::Optional<ObstacleMap>& obstacles,
          const std::map<long, std::string>& labels, const DoubleArray& episodes, double dt,
          double goal_tolerance, double robot_radius, double max_speed, double cell, double border) {
-        EMONAV_CHECK(episodes.ndim() == 2 && episodes.shape(1) == 6,
-                     "episodes must have shape (E, 6) [start x, start y, goal x, goal y, "
-                     "start_time, timeout], got "
-                         << shape_of(episodes));
-        std::map<long, Emotion> emotions;
-        for (const auto& [id, name] : labels) emotions[id] = emotion_from_string(name);
+        const std::vector<Episode> tasks = episodes_of(episodes);
+        const std::map<long, Emotion> emotions = emotions_of(labels);
         ReplayParams params;
         params.dt = dt;
         params.goal_tolerance = goal_tolerance;
@@ -153,14 +161,11 @@ void bind_replay(py::module_& m) {
         bound.cell = cell;
         bound.border = border;
         const ObstacleMap map = obstacles.is_none() ? ObstacleMap{} : obstacles.cast<ObstacleMap>();
-        auto e = episodes.unchecked<2>();
         std::vector<double> times;
         {
           py::gil_scoped_release release;
-          for (py::ssize_t k = 0; k < episodes.shape(0); ++k) {
-            const BoundResult r = intrusion_free_arrival(
-                tracks, map, emotions, {{e(k, 0), e(k, 1)}, {e(k, 2), e(k, 3)}, e(k, 4), e(k, 5)},
-                params, bound);
+          for (const Episode& ep : tasks) {
+            const BoundResult r = intrusion_free_arrival(tracks, map, emotions, ep, params, bound);
             times.push_back(r.reachable ? r.time_s : std::numeric_limits<double>::quiet_NaN());
           }
         }
