@@ -4,10 +4,11 @@ The hotel scene of ETH/UCY (recorded pedestrians, replayed; they do not react to
 the paper's evaluation) gets the benchmark's episodes (`emonav bench nav`, same seed, same
 generator); `gvo` (physical radii), `proxemic` (emotion-aware, through the Navigator) and
 `proxemic-neutral` (neutral distances for everyone) run each of them, and the demo writes a
-metrics table (Markdown and JSON), the robots' paths over the scene image, one chart per metric,
-and a GIF of one episode with both robots, each pedestrian coloured by its evaluation label and
-drawn with its comfort disc. Without the data folder it runs the same on a synthetic ORCA crowd
-and says so.
+metrics table (Markdown and JSON, with the omniscient reference of `bench nav --bound`: how soon
+a robot that knew the future could have arrived without any comfort intrusion), the robots' paths
+over the scene image, one chart per metric, and a GIF of one episode with both robots, each
+pedestrian coloured by its evaluation label and drawn with its comfort disc. Without the data
+folder it runs the same on a synthetic ORCA crowd and says so.
 """
 
 from __future__ import annotations
@@ -174,6 +175,21 @@ def markdown_table(report: dict[str, Any], description: str) -> str:
             f"({p['both_succeeded']} episodes both finished), intrusions avoided "
             f"{p['intrusions_avoided']} (comfort {p['comfort_intrusions_avoided']})"
         )
+    if "bound" in report:
+        b = report["bound"]
+        lines += [
+            "",
+            f"A robot that knew the future (top speed, no acceleration limit) could have reached "
+            f"the goal without any comfort intrusion in {b['episodes_free']} of {b['episodes']} "
+            "episodes (`emonav bench nav --bound`); against that reference:",
+        ]
+        for name, p in b["planners"].items():
+            lines.append(
+                f"- {name}: time {_signed(p['time_over_bound_pct'])} % against it "
+                f"({p['both']} episodes), "
+                f"comfort intrusions {p['comfort_where_avoidable']} where avoidable, "
+                f"{p['comfort_where_unavoidable']} where not"
+            )
     lines += [
         "",
         "Counts are totals over the episodes; times and paths are means over the successful "
@@ -181,6 +197,10 @@ def markdown_table(report: dict[str, Any], description: str) -> str:
         "entering a pedestrian's comfort (reachability) distance of Table III.",
     ]
     return "\n".join(lines) + "\n"
+
+
+def _signed(v: float) -> str:
+    return f"{v:+.1f}" if math.isfinite(v) else "-"
 
 
 def showcase_episode(report: dict[str, Any], planners: Sequence[str]) -> int:
@@ -324,7 +344,7 @@ def main(
     eps = replay.generate_episodes(s, episodes, seed=seed)
     labels = nav.evaluation_labels(s)
     report, results = nav.run(
-        s, eps, planners, baseline=planners[0], labels=labels, progress=progress
+        s, eps, planners, baseline=planners[0], labels=labels, progress=progress, with_bound=True
     )
     report = {"data": {"synthetic": data.synthetic, "description": data.description}, **report}
     print(nav.format_table(report))

@@ -49,6 +49,8 @@ def _check_demo_output(folder: Path, scene: str, out: str) -> None:
     assert report["paired"]["proxemic"]["baseline"] == "gvo"
     table = (folder / "metrics.md").read_text()
     assert "| gvo |" in table and "| proxemic |" in table
+    assert "could have reached the goal without any comfort intrusion in" in table
+    assert set(report["bound"]["planners"]) == {"gvo", "proxemic"}
     path_plot = folder / f"nav_{scene}_episode_000.png"
     assert path_plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (folder / f"nav_{scene}_comfort_intrusions.png").stat().st_size > 0
