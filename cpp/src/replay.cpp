@@ -327,15 +327,17 @@ BoundResult intrusion_free_arrival(const PedestrianTracks& tracks, const Obstacl
   for (const auto& poly : obstacles.polygons())
     for (std::size_t v = 0; v < poly.size(); ++v)
       edges.push_back({poly[v], poly[(v + 1) % poly.size()]});
+  // The cells [first, last] whose centres lie within [a, b] on one axis (grid origin o),
+  // clipped to [clip0, clip1].
+  auto span = [&](double a, double b, double o, long clip0, long clip1) {
+    return std::pair<long, long>{std::max(clip0, static_cast<long>(std::floor((a - o) / h))),
+                                 std::min(clip1, static_cast<long>(std::ceil((b - o) / h)))};
+  };
   for (const auto& e : edges) {
-    const long c0 =
-        std::max(0L, static_cast<long>(std::floor((std::min(e[0].x, e[1].x) - radius - lo.x) / h)));
-    const long c1 = std::min(
-        nx - 1, static_cast<long>(std::ceil((std::max(e[0].x, e[1].x) + radius - lo.x) / h)));
-    const long d0 =
-        std::max(0L, static_cast<long>(std::floor((std::min(e[0].y, e[1].y) - radius - lo.y) / h)));
-    const long d1 = std::min(
-        ny - 1, static_cast<long>(std::ceil((std::max(e[0].y, e[1].y) + radius - lo.y) / h)));
+    const auto [c0, c1] =
+        span(std::min(e[0].x, e[1].x) - radius, std::max(e[0].x, e[1].x) + radius, lo.x, 0, nx - 1);
+    const auto [d0, d1] =
+        span(std::min(e[0].y, e[1].y) - radius, std::max(e[0].y, e[1].y) + radius, lo.y, 0, ny - 1);
     for (long i = c0; i <= c1; ++i)
       for (long j = d0; j <= d1; ++j)
         if (detail::point_segment_distance(centre(i, j), e[0], e[1]) < radius)
@@ -392,10 +394,8 @@ BoundResult intrusion_free_arrival(const PedestrianTracks& tracks, const Obstacl
       const double rr =
           proxemic_distances(lab == labels.end() ? Emotion::kNeutral : lab->second).comfort +
           radius;
-      const long c0 = std::max(a0, static_cast<long>(std::floor((pos[p].x - rr - lo.x) / h)));
-      const long c1 = std::min(a1, static_cast<long>(std::ceil((pos[p].x + rr - lo.x) / h)));
-      const long e0 = std::max(b0, static_cast<long>(std::floor((pos[p].y - rr - lo.y) / h)));
-      const long e1 = std::min(b1, static_cast<long>(std::ceil((pos[p].y + rr - lo.y) / h)));
+      const auto [c0, c1] = span(pos[p].x - rr, pos[p].x + rr, lo.x, a0, a1);
+      const auto [e0, e1] = span(pos[p].y - rr, pos[p].y + rr, lo.y, b0, b1);
       for (long i = c0; i <= c1; ++i)
         for (long j = e0; j <= e1; ++j)
           if (norm(centre(i, j) - pos[p]) < rr) next[index(i, j)] = 0;

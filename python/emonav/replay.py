@@ -84,7 +84,7 @@ def generate_episodes(
     times = scene.times()
     counts = np.array([len(scene.frame(t)[0]) for t in times])
     busy = times[counts >= max(1, int(np.median(counts)))]
-    walls = scene.obstacle_map() if not scene.obstacles.is_empty else None
+    walls = walls_of(scene)
     episodes: list[Episode] = []
     tries = 0
     while len(episodes) < n:
@@ -145,6 +145,17 @@ def load_episodes(path: str | os.PathLike[str]) -> tuple[str, list[Episode]]:
     return str(doc["scene"]), episodes
 
 
+def walls_of(scene: Scene) -> ObstacleMap | None:
+    """The scene's static obstacles as an ObstacleMap, or None when it has none."""
+    return scene.obstacle_map() if not scene.obstacles.is_empty else None
+
+
+def episode_rows(episodes: list[Episode]) -> FloatArray:
+    """(E, 6) rows [start x, start y, goal x, goal y, start_time, timeout] (the C++ input)."""
+    arr = np.array([[*e.start, *e.goal, e.start_time, e.timeout] for e in episodes], dtype=float)
+    return arr.reshape(-1, 6)
+
+
 def tracks_of(scene: Scene) -> Any:
     """The scene's recorded tracks as the C++ replay reads them."""
     return _core.PedestrianTracks(scene.t, scene.ped_id, scene.positions)
@@ -165,7 +176,7 @@ def run_planner(
     (from tracks_of) may be passed to save rebuilding them. `navigator`: the GVO planners'
     parameters (default NavigatorParams(); each planner sets proxemics and
     constant_velocity_hypothesis from its name, the control period from `robot`)."""
-    walls = scene.obstacle_map() if not scene.obstacles.is_empty else None
+    walls = walls_of(scene)
     return run_on_tracks(
         tracks if tracks is not None else tracks_of(scene), episodes, planner, labels,
         obstacles=walls, robot=robot, navigator=navigator,
@@ -192,12 +203,11 @@ def run_on_tracks(
             f"unknown planner {planner!r}: known planners are {', '.join(planner_names())}"
         )
     cfg = robot or RobotConfig()
-    arr = np.array([[*e.start, *e.goal, e.start_time, e.timeout] for e in episodes], dtype=float)
     results = _core.run_episodes(
         tracks,
         obstacles._impl if obstacles is not None else None,
         dict[Any, str](labels),
-        arr.reshape(-1, 6),
+        episode_rows(episodes),
         planner,
         cfg.dt,
         cfg.goal_tolerance,

@@ -25,7 +25,15 @@ from emonav.datasets import Scene
 from emonav.estimate import EMOTION_COLOURS
 from emonav.estimate import run as estimate_scene
 from emonav.navigation import NavigatorParams
-from emonav.replay import Episode, RobotConfig, run_on_tracks, run_planner, tracks_of
+from emonav.replay import (
+    Episode,
+    RobotConfig,
+    episode_rows,
+    run_on_tracks,
+    run_planner,
+    tracks_of,
+    walls_of,
+)
 
 PLANNER_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
 SUMMARY_KEYS = (
@@ -104,20 +112,28 @@ def bound(
     *,
     robot: RobotConfig | None = None,
     cell: float = 0.01,
+    tracks: Any = None,
 ) -> np.ndarray:
     """The omniscient reference per episode (replay.hpp, intrusion_free_arrival): the earliest
     arrival [s] of a disc robot of the configured radius that knows the recorded future, moves at
     up to top speed in any direction with no acceleration limit and never enters a comfort disc
     (the evaluation `labels`) nor comes within its radius of an obstacle; NaN where no such path
     exists within the episode's timeout (every planner intrudes at least once there). `cell`: the
-    grid [m] (finer is slower; at 1 cm an arrival is late by at most 5.5 % in free space)."""
+    grid [m] (finer is slower; at 1 cm an arrival is late by at most 5.5 % in free space).
+    `tracks` (from tracks_of) may be passed to save rebuilding them. Raises ValueError for a robot
+    other than the holonomic one or pedestrians other than replayed ones."""
     cfg = robot or RobotConfig()
-    walls = scene.obstacle_map() if not scene.obstacles.is_empty else None
-    arr = np.array([[*e.start, *e.goal, e.start_time, e.timeout] for e in episodes], dtype=float)
+    if cfg.model != "holonomic" or cfg.pedestrians != "replay":
+        raise ValueError(
+            "the bound is for the holonomic robot among replayed pedestrians "
+            f"(got robot {cfg.model!r}, pedestrians {cfg.pedestrians!r})"
+        )
+    walls = walls_of(scene)
     return np.asarray(
         _core.intrusion_free_arrival(
-            tracks_of(scene), walls._impl if walls is not None else None, dict[Any, str](labels),
-            arr.reshape(-1, 6), cfg.dt, cfg.goal_tolerance, cfg.radius, cfg.max_speed, cell,
+            tracks if tracks is not None else tracks_of(scene),
+            walls._impl if walls is not None else None, dict[Any, str](labels),
+            episode_rows(episodes), cfg.dt, cfg.goal_tolerance, cfg.radius, cfg.max_speed, cell,
         )
     )  # fmt: skip
 
@@ -177,6 +193,8 @@ def run(
         raise ValueError(f"baseline {base!r} is not among the planners {planners}")
     labels = labels if labels is not None else evaluation_labels(scene)
     tracks = tracks_of(scene)
+    # The reference first: a configuration it does not cover is refused before any work.
+    times = bound(scene, episodes, labels, robot=robot, tracks=tracks) if with_bound else None
     results: dict[str, list[tuple[dict[str, Any], np.ndarray]]] = {}
     seconds: dict[str, float] = {}
     bar = tqdm(
@@ -212,14 +230,7 @@ def run(
         },
         "per_episode": {name: [m for m, _ in res] for name, res in results.items()},
     }
-    if with_bound:
-        cfg = robot or RobotConfig()
-        if cfg.model != "holonomic" or cfg.pedestrians != "replay":
-            raise ValueError(
-                "the bound is for the holonomic robot among replayed pedestrians "
-                f"(got robot {cfg.model!r}, pedestrians {cfg.pedestrians!r})"
-            )
-        times = bound(scene, episodes, labels, robot=robot)
+    if times is not None:
         report["bound"] = bound_report(
             times, {name: [m for m, _ in res] for name, res in results.items()}
         )
@@ -286,7 +297,7 @@ def _background(ax: Axes, scene: Scene) -> Callable[[np.ndarray], np.ndarray]:
         ax.imshow(plt.imread(str(image)), cmap="gray")
         ax.set_axis_off()
         return lambda xy: scene.world_to_pixel(np.atleast_2d(xy))
-    plots.draw_obstacles(ax, scene.obstacle_map() if not scene.obstacles.is_empty else None)
+    plots.draw_obstacles(ax, walls_of(scene))
     pos = scene.positions
     ax.plot(pos[:, 0], pos[:, 1], ",", color="0.75")
     ax.set_aspect("equal")
