@@ -91,6 +91,8 @@ void bind_enkf(py::module_& m) {
       .def_readwrite("max_neighbors", &EnkfParams::max_neighbors)
       .def_readwrite("neighbor_radius", &EnkfParams::neighbor_radius)
       .def_readwrite("neighbors_estimated_radius", &EnkfParams::neighbors_estimated_radius)
+      .def_readwrite("neighbor_observations", &EnkfParams::neighbor_observations)
+      .def_readwrite("neighbor_gain", &EnkfParams::neighbor_gain)
       .def_readwrite("seed", &EnkfParams::seed)
       .def("validate", [](const EnkfParams& p) { validate(p); });
 

@@ -109,6 +109,14 @@ struct EnkfEstimator::Track {
   std::deque<double> nis;       // normalised innovation squared of the last updates
   Matrix8 Q = Matrix8::Zero();
   int updates = 0;
+  // This frame (between the forecast and the update): the observation, the members' forecast
+  // positions, and the ids of the neighbours the forecast used.
+  bool predicted = false;
+  Vec2 z;
+  double dt = 0;
+  std::vector<Vec2> forecast;
+  std::vector<long> used;
+  std::vector<const Track*> used_by;  // the tracks whose forecasts used this one's radii
 };
 
 struct EnkfEstimator::Scratch {
@@ -120,6 +128,12 @@ struct EnkfEstimator::Scratch {
   std::vector<std::pair<double, std::size_t>> nearest;
   std::vector<Neighbor> candidates;
   std::vector<Neighbor> selected;
+  std::vector<std::size_t> candidate_index, selected_index;  // their snapshot indices
+  std::vector<double> member_radii;  // snapshot: each track's members' r (n × M)
+  std::vector<Neighbor> paired;      // `selected` with member m's radii
+  std::vector<std::pair<double, const Track*>> observers;  // a track's used_by, by distance
+  std::vector<Eigen::Vector2d> augmented;  // their forecast positions (n × M), being updated
+  std::vector<Eigen::Matrix2d> gains;      // and their gains for the observation in hand
   std::vector<std::pair<double, std::size_t>> obstacle_edges;
   std::vector<State> before;  // a track's members before the forecast
 
@@ -127,7 +141,10 @@ struct EnkfEstimator::Scratch {
     positions.clear();
     snapshot.clear();
     snapshot_ids.clear();
+    member_radii.clear();
     for (const auto& [id, t] : tracks) {
+      if (p.neighbors_estimated_radius && p.neighbor_observations > 0)
+        for (const State& x : t->members) member_radii.push_back(x[kRadius]);
       const State& m = t->mean;
       positions.push_back({m[kPx], m[kPy]});
       snapshot.push_back({{m[kPx], m[kPy]},
@@ -142,6 +159,7 @@ struct EnkfEstimator::Scratch {
   // neighbor_dist + 1 m, from which each member's ORCA query selects its own nearest.
   void gather(long id, const Vec2& p, const EnkfParams& params) {
     candidates.clear();
+    candidate_index.clear();
     if (params.max_neighbors == 0 || snapshot.empty()) return;
     const auto self = std::lower_bound(snapshot_ids.begin(), snapshot_ids.end(), id);
     const std::size_t exclude = (self != snapshot_ids.end() && *self == id)
@@ -150,7 +168,10 @@ struct EnkfEstimator::Scratch {
     const double range = params.neighbor_dist + 1.0;
     tree.nearest(p, range * range, 2 * static_cast<std::size_t>(params.max_neighbors), exclude,
                  nearest);
-    for (const auto& e : nearest) candidates.push_back(snapshot[e.second]);
+    for (const auto& e : nearest) {
+      candidates.push_back(snapshot[e.second]);
+      candidate_index.push_back(e.second);
+    }
   }
 
   // `selected`: the max_neighbors nearest others (not track `id`) within neighbor_dist of p,
@@ -158,10 +179,14 @@ struct EnkfEstimator::Scratch {
   void select(long id, const Vec2& p, const EnkfParams& params) {
     gather(id, p, params);
     selected.clear();
+    selected_index.clear();
     const double range_sq = params.neighbor_dist * params.neighbor_dist;
-    for (const Neighbor& n : candidates) {
+    for (std::size_t c = 0; c < candidates.size(); ++c) {
       if (selected.size() == static_cast<std::size_t>(params.max_neighbors)) break;
-      if (abs_sq(n.position - p) < range_sq) selected.push_back(n);
+      if (abs_sq(candidates[c].position - p) < range_sq) {
+        selected.push_back(candidates[c]);
+        selected_index.push_back(candidate_index[c]);
+      }
     }
   }
 };
@@ -204,6 +229,10 @@ void validate(const EnkfParams& p) {
                "pref_speed_noise_ratio must be in [0, 1], got " << p.pref_speed_noise_ratio);
   EMONAV_CHECK(std::isfinite(p.neighbor_radius) && p.neighbor_radius > 0,
                "neighbor_radius must be finite and > 0, got " << p.neighbor_radius);
+  EMONAV_CHECK(p.neighbor_observations >= 0,
+               "neighbor_observations must be >= 0, got " << p.neighbor_observations);
+  EMONAV_CHECK(std::isfinite(p.neighbor_gain) && p.neighbor_gain >= 0 && p.neighbor_gain <= 1,
+               "neighbor_gain must be in [0, 1], got " << p.neighbor_gain);
 }
 
 EnkfEstimator::EnkfEstimator(const EnkfParams& params, ObstacleMap obstacles)
@@ -259,8 +288,13 @@ void EnkfEstimator::update(double time, const std::vector<Observation>& frame) {
   for (const Observation& o : frame) {
     auto it = tracks_.find(o.id);
     if (it != tracks_.end()) {
-      predict_and_update(*it->second, o.position, time - it->second->last_time);
-      it->second->last_time = time;
+      Track& track = *it->second;
+      predict(track, o.position, time - track.last_time);
+      track.last_time = time;
+      if (!neighbor_observations_used()) {  // nobody else's observation concerns it
+        update_track(track);
+        track.predicted = false;
+      }
       continue;
     }
     auto pend = pending_.find(o.id);
@@ -308,6 +342,24 @@ void EnkfEstimator::update(double time, const std::vector<Observation>& frame) {
     tracks_[o.id] = std::move(track);
   }
 
+  // With the neighbours' observations: the updates, once every forecast is known (a track's r
+  // is also updated from the observations of the neighbours whose forecasts used it).
+  if (neighbor_observations_used()) {
+    for (auto& [id, track] : tracks_) track->used_by.clear();
+    for (auto& [id, track] : tracks_)
+      if (track->predicted)
+        for (long u : track->used) {
+          const auto it = tracks_.find(u);
+          if (it != tracks_.end() && it->second->predicted)
+            it->second->used_by.push_back(track.get());
+        }
+    for (auto& [id, track] : tracks_)
+      if (track->predicted) {
+        update_track(*track);
+        track->predicted = false;
+      }
+  }
+
   // One more step ahead for every track, among everyone's posterior means: the predicted next
   // position, and f(x̄_k) for the next EM residual.
   scratch_->take_snapshot(tracks_, params_);
@@ -317,7 +369,7 @@ void EnkfEstimator::update(double time, const std::vector<Observation>& frame) {
   timing_.update_seconds += seconds_since(started);
 }
 
-void EnkfEstimator::predict_and_update(Track& track, const Vec2& z, double dt) {
+void EnkfEstimator::predict(Track& track, const Vec2& z, double dt) {
   const EnkfParams& p = params_;
   const Bounds b = widened(p);
   Scratch& s = *scratch_;
@@ -344,14 +396,19 @@ void EnkfEstimator::predict_and_update(Track& track, const Vec2& z, double dt) {
   // avoid), then the random walk x̂ⁱ = f(xⁱ) + qⁱ.
   auto forecast = [&]() {
     const Clock::time_point t0 = Clock::now();
-    for (State& x : track.members) {
+    const bool paired = !s.member_radii.empty() && neighbor_observations_used();
+    if (paired) s.paired = s.selected;
+    for (std::size_t i = 0; i < m; ++i) {
+      State& x = track.members[i];
       ap.radius = x[kRadius];
       ap.time_horizon = ap.obstacle_time_horizon = x[kTau];
       const AgentState st{{x[kPx], x[kPy]}, {x[kVx], x[kVy]}, {x[kPrefX], x[kPrefY]}};
+      if (paired)
+        for (std::size_t k = 0; k < s.selected.size(); ++k)
+          s.paired[k].radius = s.member_radii[s.selected_index[k] * m + i];
+      const Neighbor* nb = paired ? s.paired.data() : s.selected.data();
       const Vec2 v =
-          s.solver
-              .solve(st, ap, s.selected.data(), s.selected.size(), obstacles, s.obstacle_edges, dt)
-              .velocity;
+          s.solver.solve(st, ap, nb, s.selected.size(), obstacles, s.obstacle_edges, dt).velocity;
       x[kVx] = v.x;
       x[kVy] = v.y;
       x[kPx] += v.x * dt;
@@ -395,20 +452,65 @@ void EnkfEstimator::predict_and_update(Track& track, const Vec2& z, double dt) {
     }
     forecast();
   }
+  if (p.inflation != 1.0) {  // multiplicative inflation of the prior ensemble's spread
+    State mean = State::Zero();
+    for (const State& x : track.members) mean += x;
+    mean /= static_cast<double>(m);
+    for (State& x : track.members) {
+      x = mean + p.inflation * (x - mean);
+      clamp(x, b);
+    }
+  }
+  track.used.clear();
+  track.forecast.clear();
+  if (neighbor_observations_used()) {
+    for (std::size_t k : s.selected_index) track.used.push_back(s.snapshot_ids[k]);
+    track.forecast.resize(m);
+    for (std::size_t i = 0; i < m; ++i)
+      track.forecast[i] = {track.members[i][kPx], track.members[i][kPy]};
+  }
+  track.z = z;
+  track.dt = dt;
+  track.predicted = true;
+}
+
+void EnkfEstimator::update_track(Track& track) {
+  const EnkfParams& p = params_;
+  const Bounds b = widened(p);
+  const std::size_t m = track.members.size();
+  const Vec2 z = track.z;
+  const double dt = track.dt;
+  const Eigen::Vector2d zv(z.x, z.y);
+  const double r2 = p.measurement_sigma * p.measurement_sigma;
+
+  // The nearest tracks whose forecasts used this track's members' radii, and their forecast
+  // positions (augmented state): updated with this track's own observation first, then with
+  // each one's observation in turn, so that no observation counts twice (serial assimilation).
+  Scratch& s = *scratch_;
+  s.observers.clear();
+  const Vec2 at{track.mean[kPx], track.mean[kPy]};
+  for (const Track* j : track.used_by)
+    if (j->forecast.size() == m) s.observers.push_back({abs_sq(j->z - at), j});
+  std::sort(s.observers.begin(), s.observers.end(),
+            [](const auto& a, const auto& c) { return a.first < c.first; });
+  const std::size_t n =
+      std::min(s.observers.size(), static_cast<std::size_t>(std::max(0, p.neighbor_observations)));
+  s.augmented.resize(n * m);
+  for (std::size_t k = 0; k < n; ++k)
+    for (std::size_t i = 0; i < m; ++i) {
+      const Vec2& f = s.observers[k].second->forecast[i];
+      s.augmented[k * m + i] = {f.x, f.y};
+    }
+  auto augmented_mean = [&](std::size_t k) {
+    Eigen::Vector2d a = Eigen::Vector2d::Zero();
+    for (std::size_t i = 0; i < m; ++i) a += s.augmented[k * m + i];
+    return Eigen::Vector2d(a / static_cast<double>(m));
+  };
 
   // Update with perturbed observations.
   State mean = State::Zero();
   for (const State& x : track.members) mean += x;
   mean /= static_cast<double>(m);
-  if (p.inflation != 1.0) {  // multiplicative inflation of the prior ensemble's spread
-    for (State& x : track.members) {
-      x = mean + p.inflation * (x - mean);
-      clamp(x, b);
-    }
-    mean.setZero();
-    for (const State& x : track.members) mean += x;
-    mean /= static_cast<double>(m);
-  }
   Eigen::Matrix<double, 8, 2> pht = Eigen::Matrix<double, 8, 2>::Zero();
   for (const State& x : track.members) {
     const State d = x - mean;
@@ -423,15 +525,70 @@ void EnkfEstimator::predict_and_update(Track& track, const Vec2& z, double dt) {
   if (det_s > 1e-18) {  // a collapsed ensemble with exact measurements carries no information
     const Eigen::Matrix2d S_inv = S.inverse();
     const Eigen::Matrix<double, 8, 2> K = pht * S_inv;
+    // The augmented positions' gains: their covariance with this track's forecast position.
+    s.gains.assign(n, Eigen::Matrix2d::Zero());
+    for (std::size_t k = 0; k < n; ++k) {
+      const Eigen::Vector2d a = augmented_mean(k);
+      Eigen::Matrix2d c = Eigen::Matrix2d::Zero();
+      for (std::size_t i = 0; i < m; ++i)
+        c += (s.augmented[k * m + i] - a) *
+             (track.members[i].head<2>() - mean.head<2>()).transpose();
+      s.gains[k] = c / static_cast<double>(m - 1) * S_inv;
+    }
     const Eigen::Vector2d innovation = zv - mean.head<2>();
     track.nis.push_back(innovation.dot(S_inv * innovation));
     if (static_cast<int>(track.nis.size()) > p.em_window) track.nis.pop_front();
-    for (State& x : track.members) {
+    for (std::size_t i = 0; i < m; ++i) {
+      State& x = track.members[i];
       const Eigen::Vector2d noisy(zv.x() + p.measurement_sigma * track.rng.normal(),
                                   zv.y() + p.measurement_sigma * track.rng.normal());
-      x += K * (noisy - x.head<2>());
+      const Eigen::Vector2d nu = noisy - x.head<2>();
+      x += K * nu;
       clamp(x, b);
+      for (std::size_t k = 0; k < n; ++k) s.augmented[k * m + i] += s.gains[k] * nu;
     }
+  }
+  // Then r from each such neighbour's observation against its forecast, through their
+  // covariance (its transition saw this track with each member's radius).
+  for (std::size_t k = 0; k < n; ++k) {
+    const Track& j = *s.observers[k].second;
+    const Eigen::Vector2d yk = augmented_mean(k);
+    double rbar = 0;
+    for (const State& x : track.members) rbar += x[kRadius];
+    rbar /= static_cast<double>(m);
+    Eigen::Matrix2d Sj = Eigen::Matrix2d::Zero();
+    Eigen::RowVector2d cr = Eigen::RowVector2d::Zero();
+    for (std::size_t i = 0; i < m; ++i) {
+      const Eigen::Vector2d dy = s.augmented[k * m + i] - yk;
+      Sj += dy * dy.transpose();
+      cr += (track.members[i][kRadius] - rbar) * dy.transpose();
+    }
+    Sj /= static_cast<double>(m - 1);
+    cr /= static_cast<double>(m - 1);
+    Sj(0, 0) += r2;
+    Sj(1, 1) += r2;
+    if (Sj.determinant() <= 1e-18) continue;
+    const Eigen::Matrix2d Sj_inv = Sj.inverse();
+    // The later neighbours' augmented positions: their covariance with this one's.
+    for (std::size_t l = k + 1; l < n; ++l) {
+      const Eigen::Vector2d a = augmented_mean(l);
+      Eigen::Matrix2d c = Eigen::Matrix2d::Zero();
+      for (std::size_t i = 0; i < m; ++i)
+        c += (s.augmented[l * m + i] - a) * (s.augmented[k * m + i] - yk).transpose();
+      s.gains[l] = c / static_cast<double>(m - 1) * Sj_inv;
+    }
+    const Eigen::RowVector2d kr = p.neighbor_gain * cr * Sj_inv;
+    for (std::size_t i = 0; i < m; ++i) {
+      const Eigen::Vector2d noisy(j.z.x + p.measurement_sigma * track.rng.normal(),
+                                  j.z.y + p.measurement_sigma * track.rng.normal());
+      const Eigen::Vector2d nu = noisy - s.augmented[k * m + i];
+      State& x = track.members[i];
+      x[kRadius] += kr.dot(nu);
+      clamp(x, b);
+      for (std::size_t l = k + 1; l < n; ++l) s.augmented[l * m + i] += s.gains[l] * nu;
+    }
+  }
+  if (det_s > 1e-18 || n > 0) {
     mean.setZero();
     for (const State& x : track.members) mean += x;
     mean /= static_cast<double>(m);

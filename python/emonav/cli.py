@@ -109,6 +109,15 @@ def _cmd_bench_enkf(args: argparse.Namespace) -> int:
     figures.update(
         {k.replace("enkf_", "enkf_isotropic_pref_", 1): v for k, v in iso.items() if "median" in k}
     )
+    # And with each track's r updated from its own observations only.
+    own = enkf.synthetic_validation(seeds=args.seeds, overrides={"neighbor_observations": 0})
+    figures.update(
+        {
+            k.replace("enkf_", "enkf_own_observations_", 1): v
+            for k, v in own.items()
+            if "median" in k or "coverage" in k
+        }
+    )
     _print_figures(figures)
     if args.json:
         io.write_json(args.json, figures)

@@ -40,7 +40,10 @@ class EnkfParams:
     by this fraction of its width per side (speed_min defaults to 0, not Table I's 0.93, so that
     standing people fit the model); max_speed, neighbor_dist, max_neighbors : ORCA's fixed
     parameters in the transition; neighbor_radius : the radius by which the others count in the
-    transition [m] (or, with neighbors_estimated_radius, their estimated r); seed : random seed.
+    transition [m] (or, with neighbors_estimated_radius, their estimated r);
+    neighbor_observations : with neighbors_estimated_radius, each track's r is also updated
+    from the observations of up to this many nearest tracks whose forecasts used it (0: off);
+    neighbor_gain : factor on that update's gain, in [0, 1]; seed : random seed.
     """
 
     members: int = _DEFAULTS.members
@@ -71,6 +74,8 @@ class EnkfParams:
     max_neighbors: int = _DEFAULTS.max_neighbors
     neighbor_radius: float = _DEFAULTS.neighbor_radius
     neighbors_estimated_radius: bool = _DEFAULTS.neighbors_estimated_radius
+    neighbor_observations: int = _DEFAULTS.neighbor_observations
+    neighbor_gain: float = _DEFAULTS.neighbor_gain
     seed: int = _DEFAULTS.seed
 
     def __post_init__(self) -> None:
@@ -80,7 +85,10 @@ class EnkfParams:
         """The C++ struct, validated (ValueError quoting the first bad value)."""
         p = _core.EnkfParams()
         for name, value in asdict(self).items():
-            if name in ("members", "em_window", "converged_frames", "max_neighbors", "seed"):
+            if name in (
+                "members", "em_window", "converged_frames", "max_neighbors",
+                "neighbor_observations", "seed",
+            ):  # fmt: skip
                 if not float(value).is_integer():
                     raise ValueError(f"{name} must be an integer, got {value}")
                 value = int(value)

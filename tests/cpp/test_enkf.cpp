@@ -133,9 +133,10 @@ TEST(Enkf, MembersNeverLeaveTheBounds) {
 }
 
 TEST(Enkf, ResultsDependOnlyOnTheSeedNotOnTheOrderOfIds) {
-  auto run = [](bool reversed, std::uint64_t seed) {
+  auto run = [](bool reversed, std::uint64_t seed, bool combined = false) {
     EnkfParams p;
     p.seed = seed;
+    p.neighbors_estimated_radius = combined;  // with it, the neighbours' observations as well
     EnkfEstimator est(p);
     for (int k = 0; k < 10; ++k) {
       std::vector<Observation> frame{
@@ -155,6 +156,74 @@ TEST(Enkf, ResultsDependOnlyOnTheSeedNotOnTheOrderOfIds) {
     EXPECT_EQ(a[i].predicted_position, b[i].predicted_position);
   }
   EXPECT_NE(a[0].tau, c[0].tau);
+  const auto d = run(false, 1, true);
+  const auto e = run(true, 1, true);
+  ASSERT_EQ(d.size(), 3u);
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    EXPECT_EQ(d[i].radius, e[i].radius);
+    EXPECT_EQ(d[i].predicted_position, e[i].predicted_position);
+  }
+}
+
+// A crowd of ORCA walkers with different radii, observed with noise (ids 0…n−1).
+std::vector<PedestrianEstimate> run_crowd(const EnkfParams& p, int frames = 20) {
+  EnkfEstimator est(p);
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> u(-5.0, 5.0);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  Crowd crowd(CrowdParams{0.4});
+  for (int i = 0; i < 16; ++i) {
+    AgentParams ap;
+    ap.time_horizon = 0.5 + 0.3 * (i % 4);
+    ap.radius = 0.3 + 0.1 * (i % 5);
+    const Vec2 at{u(rng), u(rng)};
+    crowd.add_agent({at, {}, -0.25 * at}, ap);  // everyone heads across the middle
+  }
+  for (int k = 0; k < frames; ++k) {
+    std::vector<Observation> frame;
+    for (std::size_t i = 0; i < crowd.size(); ++i)
+      frame.push_back(
+          {static_cast<long>(i), crowd.state(i).position + Vec2{noise(rng), noise(rng)}});
+    est.update(0.4 * k, frame);
+    crowd.step();
+  }
+  return est.estimates();
+}
+
+TEST(Enkf, NeighbourObservationsUpdateRadiiOnlyInTheCombinedRadiusModel) {
+  // With the others counted at a fixed radius, their walk does not depend on this track's r:
+  // neighbour_observations must change nothing at all.
+  EnkfParams own;
+  own.neighbor_observations = 0;
+  EnkfParams with = own;
+  with.neighbor_observations = 2;
+  const auto a = run_crowd(own), b = run_crowd(with);
+  ASSERT_EQ(a.size(), 16u);
+  ASSERT_EQ(b.size(), a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].radius, b[i].radius);
+    EXPECT_EQ(a[i].tau, b[i].tau);
+    EXPECT_EQ(a[i].position, b[i].position);
+  }
+  // With the combined radius r_i + r_j they are in use: the radii move, and stay in bounds.
+  own.neighbors_estimated_radius = with.neighbors_estimated_radius = true;
+  const auto c = run_crowd(own), d = run_crowd(with);
+  ASSERT_EQ(d.size(), c.size());
+  const auto bounds = EnkfEstimator(with).bounds();
+  int moved = 0;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (std::fabs(c[i].radius - d[i].radius) > 1e-3) ++moved;
+    EXPECT_GE(d[i].radius, bounds[2]);
+    EXPECT_LE(d[i].radius, bounds[3]);
+    EXPECT_TRUE(std::isfinite(d[i].covariance[4]) && d[i].covariance[4] >= 0);
+  }
+  EXPECT_GE(moved, 8) << "the neighbours' observations should inform most radii";
+  // Invalid settings are refused, naming the field.
+  with.neighbor_observations = -1;
+  EXPECT_EQ(error_of([&] { EnkfEstimator e(with); }), "neighbor_observations must be >= 0, got -1");
+  with.neighbor_observations = 2;
+  with.neighbor_gain = 1.5;
+  EXPECT_EQ(error_of([&] { EnkfEstimator e(with); }), "neighbor_gain must be in [0, 1], got 1.5");
 }
 
 TEST(Enkf, TracksAppearAndEnd) {

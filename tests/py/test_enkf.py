@@ -193,10 +193,25 @@ def test_estimate_of_an_unknown_scene_is_a_clear_error(capsys: pytest.CaptureFix
     assert "no-such-scene" in capsys.readouterr().err
 
 
+def test_neighbours_observations_teach_each_radius_more_than_its_own_walk() -> None:
+    """In an ORCA crowd a pair's avoidance depends on r_i + r_j: updating each track's r from
+    its neighbours' observations too must estimate radii better, without over-confidence
+    (30 synthetic crowds, 1200 pedestrians: 14.5 % against 15.9 %)."""
+    seeds = tuple(range(30))
+    own = enkf_bench.synthetic_validation(seeds=seeds, overrides={"neighbor_observations": 0})
+    both = enkf_bench.synthetic_validation(seeds=seeds)
+    assert both["enkf_median_rel_error_radius"] < 0.95 * own["enkf_median_rel_error_radius"]
+    assert both["enkf_median_rel_error_radius"] <= 0.15
+    assert both["enkf_coverage90_radius"] >= 0.85
+    assert both["enkf_median_rel_error_speed"] <= 1.05 * own["enkf_median_rel_error_speed"]
+
+
 def test_perf_figures_are_named_and_positive() -> None:
     figures = enkf_bench.perf_figures(repeats=1)
     assert figures["enkf_us_per_ped_frame"] > 0
     assert figures["enkf_vs_orca_limit_ratio"] > 0 and figures["orca_query_us"] > 0
+    assert figures["enkf_combined_radius_us_per_ped_frame"] > 0
+    assert figures["enkf_combined_radius_vs_orca_limit_ratio"] > 0
     assert figures["enkf_orca_share"] >= 1.0  # its ORCA transitions are part of the update
 
 
@@ -215,3 +230,5 @@ def test_bench_enkf_writes_the_validation_side_by_side(tmp_path: Path) -> None:
         figures["enkf_median_rel_error_speed"]
         < 0.85 * figures["enkf_isotropic_pref_median_rel_error_speed"]
     )
+    assert 0 < figures["enkf_own_observations_median_rel_error_radius"] < 0.5
+    assert 0.8 <= figures["enkf_own_observations_coverage90_all"] <= 1

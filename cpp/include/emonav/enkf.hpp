@@ -33,6 +33,22 @@
 ///   heading of the observed displacement since the last posterior mean (± maneuver_heading_sigma),
 ///   each keeping its own preferred speed; the update then picks whichever explains the
 ///   observation. Synthetic crowds (random goals): s error 8.0 % → 5.7 %, r 22 % → 14 %.
+/// - Neighbours' observations (with neighbors_estimated_radius): in an ORCA crowd a pair's
+///   avoidance depends on the combined radius r_i + r_j, so j's walk carries as much about r_i
+///   as i's own does. Each member m of j's forecast sees its neighbour i with the radius of i's
+///   member m (members paired by index), which gives the ensemble a covariance between r_i and
+///   j's forecast position; after i's own update, r_i is updated from j's observation through
+///   it, for the `neighbor_observations` nearest such j, one after the other (their forecast
+///   positions, carried as augmented state, are updated with each observation before the next,
+///   so that none counts twice), with the gain × `neighbor_gain`. Only r is updated so: j's walk
+///   does not depend on i's τ, v or v_pref. `emonav bench enkf` (30 crowds; and 100 others,
+///   seeds 30–129), r's median relative error and its 90 % interval's coverage: own
+///   observations only 15.9 % (16.5 %), 0.94 (0.93); 1 neighbour at full gain 14.4 % (15.3 %);
+///   2 at gain 0.7 (the defaults) 14.5 % (14.4 %), 0.91 (0.91); 2 at 0.5 14.8 % (14.2 %), 0.95;
+///   3 at 0.5 14.8 % (14.7 %), 0.91; 10 at 0.2 14.3 % (15.0 %); at full gain 3 give 16.7 % with
+///   coverage 0.72 and 6 19.3 % with 0.48 (spurious covariances shrink the spread). Pairing
+///   the members without these updates was worse than the neighbours' means (16.6 % against
+///   16.5 %, seeds 30–129): alone it only adds their spread to the forecast.
 /// - Bounds: τ, r and |v_pref| are kept inside the paper's Table I ranges widened by
 ///   `bound_margin` of each range's width on both sides (default 10 %), except that the preferred
 ///   speed may go down to 0 (see speed_min): after every predict and every update each member is
@@ -125,6 +141,15 @@ struct EnkfParams {
   /// Use each neighbour's estimated r instead (the model of ORCA-simulated crowds, where the
   /// combined radius is r_i + r_j), e.g. for validation against synthetic truth.
   bool neighbors_estimated_radius = false;
+  /// With neighbors_estimated_radius: each track's r is also updated from the observations of
+  /// up to this many of the nearest tracks whose forecasts used it (their motion depends on
+  /// r_i + r_j as much as its own does), ≥ 0 (0: its own observations only). See the file's
+  /// comment ("Neighbours' observations").
+  int neighbor_observations = 2;
+  /// Factor on the gain of those updates, in [0, 1]: their covariances rest on 64 members and a
+  /// weak dependence, and at full gain the spurious part shrinks the spread without information
+  /// (see the file's comment for the figures).
+  double neighbor_gain = 0.7;
   std::uint64_t seed = 0;  ///< random seed
 };
 
@@ -196,7 +221,12 @@ class EnkfEstimator {
 
  private:
   struct Track;
-  void predict_and_update(Track& track, const Vec2& z, double dt);
+  void predict(Track& track, const Vec2& z, double dt);
+  void update_track(Track& track);
+  bool neighbor_observations_used() const {
+    return params_.neighbors_estimated_radius && params_.neighbor_observations > 0;
+  }
+
   void refresh_prediction(Track& track);
   PedestrianEstimate estimate_of(const Track& track) const;
 

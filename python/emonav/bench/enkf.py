@@ -177,34 +177,44 @@ def perf_figures(repeats: int = 5) -> dict[str, float]:
     - enkf_vs_orca_limit_ratio: enkf_us_per_ped_frame ÷ (M × orca_query_us), the issue's
       definition: 1.0 would cost no more than M plain queries;
     - enkf_orca_share: update time ÷ the time spent in its own ORCA transitions (timed inside
-      the estimator), i.e. the overhead of the filter around the ORCA work it does."""
+      the estimator), i.e. the overhead of the filter around the ORCA work it does;
+    - enkf_combined_radius_us_per_ped_frame, enkf_combined_radius_vs_orca_limit_ratio: the same
+      with neighbors_estimated_radius (the model of ORCA crowds, `emonav bench enkf`'s), where
+      each track's r is also updated from its neighbours' observations; measured after the
+      defaults in the same run, against the same queries."""
     world = synthetic_crowd(50, 8.0, side=12.0, seed=7)
-    params = EnkfParams(members=64)
-    per_ped: list[float] = []
+    configs = {
+        "enkf": EnkfParams(members=64),
+        "enkf_combined_radius": EnkfParams(members=64, neighbors_estimated_radius=True),
+    }
+    per_ped: dict[str, list[float]] = {name: [] for name in configs}
     per_query: list[float] = []
     share: list[float] = []
-    for _ in range(repeats):
-        est = EnkfEstimator(params)
-        frames = world["frames"]
-        for t, ids, xy in frames[:3]:  # tracks start on their second frame
-            est.update(t, ids, xy)
-        before = est._impl.timing()
-        spent = 0.0
-        for t, ids, xy in frames[3:]:
-            t0 = time.perf_counter()
-            est.update(t, ids, xy)
-            spent += time.perf_counter() - t0
-        after = est._impl.timing()
-        per_ped.append(spent / (len(frames[3:]) * 50))
-        share.append((after[0] - before[0]) / (after[1] - before[1]))
-        live = est.estimates()
-        per_query.append(
-            _core._time_orca_queries(live.position, live.velocity, params.to_core(), 200)
-        )
-    ratios = np.array(per_ped) / (params.members * np.array(per_query))
-    return {
-        "enkf_us_per_ped_frame": float(np.median(per_ped)) * 1e6,
-        "orca_query_us": float(np.median(per_query)) * 1e6,
-        "enkf_vs_orca_limit_ratio": float(np.median(ratios)),
-        "enkf_orca_share": float(np.median(share)),
-    }
+    for name, params in configs.items():  # the defaults first, exactly as before
+        for _ in range(repeats):
+            est = EnkfEstimator(params)
+            frames = world["frames"]
+            for t, ids, xy in frames[:3]:  # tracks start on their second frame
+                est.update(t, ids, xy)
+            before = est._impl.timing()
+            spent = 0.0
+            for t, ids, xy in frames[3:]:
+                t0 = time.perf_counter()
+                est.update(t, ids, xy)
+                spent += time.perf_counter() - t0
+            after = est._impl.timing()
+            per_ped[name].append(spent / (len(frames[3:]) * 50))
+            if name == "enkf":
+                share.append((after[0] - before[0]) / (after[1] - before[1]))
+                live = est.estimates()
+                per_query.append(
+                    _core._time_orca_queries(live.position, live.velocity, params.to_core(), 200)
+                )
+    out: dict[str, float] = {}
+    for name, times in per_ped.items():  # paired per repetition
+        ratios = np.array(times) / (configs[name].members * np.array(per_query))
+        out[f"{name}_us_per_ped_frame"] = float(np.median(times)) * 1e6
+        out[f"{name}_vs_orca_limit_ratio"] = float(np.median(ratios))
+    out["orca_query_us"] = float(np.median(per_query)) * 1e6
+    out["enkf_orca_share"] = float(np.median(share))
+    return out
