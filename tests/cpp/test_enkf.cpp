@@ -24,6 +24,15 @@ std::vector<Observation> frame_of(const Crowd& crowd) {
   return frame;
 }
 
+// Every agent's position with Gaussian noise, as observations with ids 0…n−1.
+std::vector<Observation> noisy_frame(const Crowd& crowd, std::normal_distribution<double>& noise,
+                                     std::mt19937& rng) {
+  std::vector<Observation> frame;
+  for (std::size_t i = 0; i < crowd.size(); ++i)
+    frame.push_back({static_cast<long>(i), crowd.state(i).position + Vec2{noise(rng), noise(rng)}});
+  return frame;
+}
+
 TEST(Enkf, ZeroNoiseReproducesTheExactOrcaPropagation) {
   // No process noise, no measurement noise, no initial spread: every member is the mean, and the
   // estimator's one-step prediction must be exactly ORCA's next position, interactions included.
@@ -109,11 +118,7 @@ TEST(Enkf, MembersNeverLeaveTheBounds) {
     crowd.add_agent({{u(rng), u(rng)}, {}, {u(rng) / 4.0, u(rng) / 4.0}}, ap);
   }
   for (int k = 0; k < 30; ++k) {
-    std::vector<Observation> frame;
-    for (std::size_t i = 0; i < crowd.size(); ++i)
-      frame.push_back(
-          {static_cast<long>(i), crowd.state(i).position + Vec2{noise(rng), noise(rng)}});
-    est.update(0.4 * k, frame);
+    est.update(0.4 * k, noisy_frame(crowd, noise, rng));
     for (const auto& e : est.estimates()) {
       const std::vector<double> m = est.members(e.id);
       for (std::size_t j = 0; j < m.size(); j += 8) {
@@ -180,11 +185,7 @@ std::vector<PedestrianEstimate> run_crowd(const EnkfParams& p, int frames = 20) 
     crowd.add_agent({at, {}, -0.25 * at}, ap);  // everyone heads across the middle
   }
   for (int k = 0; k < frames; ++k) {
-    std::vector<Observation> frame;
-    for (std::size_t i = 0; i < crowd.size(); ++i)
-      frame.push_back(
-          {static_cast<long>(i), crowd.state(i).position + Vec2{noise(rng), noise(rng)}});
-    est.update(0.4 * k, frame);
+    est.update(0.4 * k, noisy_frame(crowd, noise, rng));
     crowd.step();
   }
   return est.estimates();
