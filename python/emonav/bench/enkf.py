@@ -211,7 +211,7 @@ def perf_figures(repeats: int = 5) -> dict[str, float]:
                     _core._time_orca_queries(live.position, live.velocity, params.to_core(), 200)
                 )
     out: dict[str, float] = {}
-    for name, times in per_ped.items():  # paired per repetition
+    for name, times in per_ped.items():  # each run against the same repetition's queries
         ratios = np.array(times) / (configs[name].members * np.array(per_query))
         out[f"{name}_us_per_ped_frame"] = float(np.median(times)) * 1e6
         out[f"{name}_vs_orca_limit_ratio"] = float(np.median(ratios))
