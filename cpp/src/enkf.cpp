@@ -507,6 +507,8 @@ void EnkfEstimator::update_track(Track& track) {
     return Eigen::Vector2d(a / static_cast<double>(m));
   };
 
+  s.gains.assign(n, Eigen::Matrix2d::Zero());
+
   // Update with perturbed observations.
   State mean = State::Zero();
   for (const State& x : track.members) mean += x;
@@ -526,7 +528,6 @@ void EnkfEstimator::update_track(Track& track) {
     const Eigen::Matrix2d S_inv = S.inverse();
     const Eigen::Matrix<double, 8, 2> K = pht * S_inv;
     // The augmented positions' gains: their covariance with this track's forecast position.
-    s.gains.assign(n, Eigen::Matrix2d::Zero());
     for (std::size_t k = 0; k < n; ++k) {
       const Eigen::Vector2d a = augmented_mean(k);
       Eigen::Matrix2d c = Eigen::Matrix2d::Zero();

@@ -232,3 +232,30 @@ def test_bench_enkf_writes_the_validation_side_by_side(tmp_path: Path) -> None:
     )
     assert 0 < figures["enkf_own_observations_median_rel_error_radius"] < 0.5
     assert 0.8 <= figures["enkf_own_observations_coverage90_all"] <= 1
+
+
+def test_random_frames_in_every_mode_give_finite_estimates() -> None:
+    """Tracks that come and go every frame, exact or noisy measurements, small or large
+    ensembles, with and without the neighbours' observations: never a crash, never a NaN. (The
+    first sequences, seed 0, once wrote past a buffer: two members and exact measurements make
+    a covariance of rank one.)"""
+    for seed, combined_only in ((0, True), (1, False)):
+        rng = np.random.default_rng(seed)
+        for trial in range(20):
+            params = EnkfParams(
+                neighbors_estimated_radius=combined_only or bool(rng.integers(0, 2)),
+                members=int(rng.integers(2, 40)),
+                neighbor_observations=int(rng.integers(0, 6)),
+                neighbor_gain=float(rng.uniform(0, 1)),
+                measurement_sigma=float(rng.choice([0.0, 0.01, 0.05])),
+                seed=trial,
+            )
+            est = EnkfEstimator(params)
+            pos = rng.uniform(-3, 3, (30, 2))
+            for k in range(40):
+                ids = np.sort(rng.choice(30, size=int(rng.integers(1, 30)), replace=False))
+                pos[ids] += rng.normal(0, 0.3, (len(ids), 2))
+                est.update(0.4 * k, ids, pos[ids])
+                e = est.estimates()
+                for field in (e.radius, e.tau, e.speed, e.position, e.covariance, e.alpha):
+                    assert np.all(np.isfinite(field)), (seed, trial, k)
