@@ -507,7 +507,7 @@ void EnkfEstimator::update_track(Track& track) {
     return Eigen::Vector2d(a / static_cast<double>(m));
   };
 
-  s.gains.assign(n, Eigen::Matrix2d::Zero());
+  s.gains.assign(n, Eigen::Matrix2d::Zero());  // whether or not the own update below runs
 
   // Update with perturbed observations.
   State mean = State::Zero();
