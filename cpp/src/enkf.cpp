@@ -137,13 +137,16 @@ struct EnkfEstimator::Scratch {
   std::vector<std::pair<double, std::size_t>> obstacle_edges;
   std::vector<State> before;  // a track's members before the forecast
 
-  void take_snapshot(const std::map<long, std::unique_ptr<Track>>& tracks, const EnkfParams& p) {
+  // `with_members`: also every track's members' radii (the forecasts with the neighbours'
+  // observations pair them; the one-step predictions use the means only).
+  void take_snapshot(const std::map<long, std::unique_ptr<Track>>& tracks, const EnkfParams& p,
+                     bool with_members) {
     positions.clear();
     snapshot.clear();
     snapshot_ids.clear();
     member_radii.clear();
     for (const auto& [id, t] : tracks) {
-      if (p.neighbors_estimated_radius && p.neighbor_observations > 0)
+      if (with_members)
         for (const State& x : t->members) member_radii.push_back(x[kRadius]);
       const State& m = t->mean;
       positions.push_back({m[kPx], m[kPy]});
@@ -283,7 +286,7 @@ void EnkfEstimator::update(double time, const std::vector<Observation>& frame) {
     it = seen.count(it->first) == 0 ? pending_.erase(it) : std::next(it);
 
   // Neighbours during the transition are the tracks as they stood at the previous frame.
-  scratch_->take_snapshot(tracks_, params_);
+  scratch_->take_snapshot(tracks_, params_, neighbor_observations_used());
   const Bounds b = widened(params_);
   for (const Observation& o : frame) {
     auto it = tracks_.find(o.id);
@@ -362,7 +365,7 @@ void EnkfEstimator::update(double time, const std::vector<Observation>& frame) {
 
   // One more step ahead for every track, among everyone's posterior means: the predicted next
   // position, and f(x̄_k) for the next EM residual.
-  scratch_->take_snapshot(tracks_, params_);
+  scratch_->take_snapshot(tracks_, params_, false);
   for (auto& [id, track] : tracks_) refresh_prediction(*track);
   last_time_ = time;
   has_time_ = true;
@@ -396,7 +399,7 @@ void EnkfEstimator::predict(Track& track, const Vec2& z, double dt) {
   // avoid), then the random walk x̂ⁱ = f(xⁱ) + qⁱ.
   auto forecast = [&]() {
     const Clock::time_point t0 = Clock::now();
-    const bool paired = !s.member_radii.empty() && neighbor_observations_used();
+    const bool paired = neighbor_observations_used();
     if (paired) s.paired = s.selected;
     for (std::size_t i = 0; i < m; ++i) {
       State& x = track.members[i];

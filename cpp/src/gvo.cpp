@@ -182,8 +182,8 @@ PlanResult GvoPlanner::plan(const GvoProblem& pb) {
   auto beyond = [&](const RobotState& end) {
     double total = 0;
     if (later_steps == 0) return total;
-    for (std::size_t i = 1; i <= later_steps;
-         ++i)  // the robot's positions: per sample, not per pedestrian
+    // The robot's positions: once per sample, not per pedestrian.
+    for (std::size_t i = 1; i <= later_steps; ++i)
       later_robot_[i - 1] = end.position + end.velocity * (dt * static_cast<double>(i));
     RobotState s = end;
     for (std::size_t j : active_) {

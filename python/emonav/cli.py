@@ -102,22 +102,24 @@ def _cmd_bench_enkf(args: argparse.Namespace) -> int:
     from emonav.bench import enkf
 
     figures = enkf.synthetic_validation(seeds=args.seeds)
-    known = enkf.synthetic_validation(seeds=args.seeds, known_model=True)
-    figures.update({k.replace("enkf_", "enkf_known_model_", 1): v for k, v in known.items()})
-    # Side by side: the defaults but an isotropic random walk of v_pref.
-    iso = enkf.synthetic_validation(seeds=args.seeds, overrides={"pref_speed_noise_ratio": 1.0})
-    figures.update(
-        {k.replace("enkf_", "enkf_isotropic_pref_", 1): v for k, v in iso.items() if "median" in k}
-    )
+
+    def beside(prefix: str, keep: tuple[str, ...] | None = None, **kwargs: Any) -> None:
+        """The same crowds with one thing changed, as enkf_<prefix>_* (only the figures whose
+        names hold one of `keep`, when given)."""
+        other = enkf.synthetic_validation(seeds=args.seeds, **kwargs)
+        figures.update(
+            {
+                k.replace("enkf_", f"enkf_{prefix}_", 1): v
+                for k, v in other.items()
+                if keep is None or any(word in k for word in keep)
+            }
+        )
+
+    beside("known_model", known_model=True)  # the truth's preference model
+    # The defaults but an isotropic random walk of v_pref.
+    beside("isotropic_pref", ("median",), overrides={"pref_speed_noise_ratio": 1.0})
     # And with each track's r updated from its own observations only.
-    own = enkf.synthetic_validation(seeds=args.seeds, overrides={"neighbor_observations": 0})
-    figures.update(
-        {
-            k.replace("enkf_", "enkf_own_observations_", 1): v
-            for k, v in own.items()
-            if "median" in k or "coverage" in k
-        }
-    )
+    beside("own_observations", ("median", "coverage"), overrides={"neighbor_observations": 0})
     _print_figures(figures)
     if args.json:
         io.write_json(args.json, figures)
