@@ -30,9 +30,14 @@ include(CTest)  # defines BUILD_TESTING (ON unless told otherwise)
 # ---- the library ---------------------------------------------------------------------------------
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fcl 0.6 REQUIRED)  # Debian's libfcl-dev (0.7): the planner's obstacle distances
+# Debian's libopencv-dev (4.6): perception (detection, video, tracking's homography).
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio objdetect video calib3d dnn)
 
 add_library(emonav STATIC
+  cpp/src/assignment.cpp
+  cpp/src/camera.cpp
   cpp/src/collision.cpp
+  cpp/src/detection.cpp
   cpp/src/emotion.cpp
   cpp/src/enkf.cpp
   cpp/src/gvo.cpp
@@ -46,6 +51,8 @@ add_library(emonav STATIC
   cpp/src/proxemics.cpp
   cpp/src/replay.cpp
   cpp/src/robot.cpp
+  cpp/src/tracking.cpp
+  cpp/src/video.cpp
 )
 add_library(emonav::emonav ALIAS emonav)
 target_include_directories(emonav PUBLIC
@@ -53,6 +60,8 @@ target_include_directories(emonav PUBLIC
   $<INSTALL_INTERFACE:include>)
 target_compile_features(emonav PUBLIC cxx_std_17)
 target_link_libraries(emonav PRIVATE Eigen3::Eigen fcl)
+# Public: detection.hpp and video.hpp take and give cv::Mat images.
+target_link_libraries(emonav PUBLIC ${OpenCV_LIBS})
 
 set(EMONAV_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 if(EMONAV_WERROR)
@@ -66,12 +75,14 @@ if(EMONAV_BUILD_PYTHON)
   find_package(pybind11 CONFIG REQUIRED)
   pybind11_add_module(_core
     bindings/module.cpp
+    bindings/bind_detection.cpp
     bindings/bind_enkf.cpp
     bindings/bind_navigation.cpp
     bindings/bind_obstacles.cpp
     bindings/bind_orca.cpp
     bindings/bind_prediction.cpp
     bindings/bind_replay.cpp
+    bindings/bind_tracking.cpp
   )
   target_link_libraries(_core PRIVATE emonav)
   target_compile_options(_core PRIVATE ${EMONAV_WARNINGS})
@@ -95,6 +106,9 @@ if(BUILD_TESTING AND NOT SKBUILD)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_executable(emonav_tests
+    tests/cpp/test_assignment.cpp
+    tests/cpp/test_camera.cpp
+    tests/cpp/test_detection.cpp
     tests/cpp/test_enkf.cpp
     tests/cpp/test_gvo.cpp
     tests/cpp/test_kdtree.cpp
@@ -104,6 +118,8 @@ if(BUILD_TESTING AND NOT SKBUILD)
     tests/cpp/test_prediction.cpp
     tests/cpp/test_replay.cpp
     tests/cpp/test_robot.cpp
+    tests/cpp/test_tracking.cpp
+    tests/cpp/test_video.cpp
   )
   target_link_libraries(emonav_tests PRIVATE emonav GTest::gtest GTest::gtest_main)
   target_compile_options(emonav_tests PRIVATE ${EMONAV_WARNINGS})
@@ -124,6 +140,7 @@ if(NOT SKBUILD)
   install(EXPORT emonavTargets NAMESPACE emonav:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/emonav)
   file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/emonavConfig.cmake
        "include(CMakeFindDependencyMacro)\nfind_dependency(Eigen3 3.3 NO_MODULE)\nfind_dependency(fcl 0.6)\n"
+       "find_dependency(OpenCV 4)\n"
        "include(\${CMAKE_CURRENT_LIST_DIR}/emonavTargets.cmake)\n")
   write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/emonavConfigVersion.cmake
                                    COMPATIBILITY SameMinorVersion)

@@ -7,12 +7,14 @@
 namespace py = pybind11;
 
 namespace emonav::bindings {
+void bind_detection(py::module_& m);
 void bind_enkf(py::module_& m);
 void bind_navigation(py::module_& m);
 void bind_obstacles(py::module_& m);
 void bind_orca(py::module_& m);
 void bind_prediction(py::module_& m);
 void bind_replay(py::module_& m);
+void bind_tracking(py::module_& m);
 }  // namespace emonav::bindings
 
 PYBIND11_MODULE(_core, m) {
@@ -24,4 +26,6 @@ PYBIND11_MODULE(_core, m) {
   emonav::bindings::bind_prediction(m);
   emonav::bindings::bind_navigation(m);  // before replay: run_episodes takes NavigatorParams
   emonav::bindings::bind_replay(m);
+  emonav::bindings::bind_detection(m);
+  emonav::bindings::bind_tracking(m);
 }

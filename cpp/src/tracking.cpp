@@ -1,0 +1,2 @@
+// Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
+#include "emonav/tracking.hpp"

@@ -1,0 +1,4 @@
+// Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
+#include "emonav/tracking.hpp"
+
+#include <gtest/gtest.h>
