@@ -97,7 +97,8 @@ void bind_replay(py::module_& m) {
          const std::string& planner_name, double dt, double goal_tolerance,
          double pedestrian_radius, double robot_radius, double max_speed, double max_accel,
          const std::string& robot_model, bool reactive,
-         const py::typing::Optional<NavigatorParams>& navigator) {
+         const py::typing::Optional<NavigatorParams>& navigator,
+         const py::typing::Optional<PedestrianTracks>& perceived) {
         const std::vector<Episode> tasks = episodes_of(episodes);
         const std::map<long, Emotion> emotions = emotions_of(labels);
         ReplayParams params;
@@ -116,11 +117,13 @@ void bind_replay(py::module_& m) {
         if (!navigator.is_none()) baseline.navigator = navigator.cast<NavigatorParams>();
         auto planner = make_planner(planner_name, baseline);
         const ObstacleMap map = obstacles.is_none() ? ObstacleMap{} : obstacles.cast<ObstacleMap>();
+        const PedestrianTracks* seen =
+            perceived.is_none() ? nullptr : &perceived.cast<const PedestrianTracks&>();
         std::vector<EpisodeResult> results;
         {
           py::gil_scoped_release release;
           for (const Episode& ep : tasks)
-            results.push_back(run_episode(tracks, map, emotions, ep, *planner, params));
+            results.push_back(run_episode(tracks, map, emotions, ep, *planner, params, seen));
         }
         py::typing::List<py::typing::Tuple<py::typing::Dict<py::str, py::object>, py::array>> out;
         for (const EpisodeResult& r : results) {
@@ -140,10 +143,12 @@ void bind_replay(py::module_& m) {
       py::arg("planner"), py::arg("dt"), py::arg("goal_tolerance"), py::arg("pedestrian_radius"),
       py::arg("robot_radius"), py::arg("max_speed"), py::arg("max_accel"),
       py::arg("robot_model") = "holonomic", py::arg("reactive") = false,
-      py::arg("navigator") = py::none(),
+      py::arg("navigator") = py::none(), py::arg("perceived") = py::none(),
       "Runs the episodes with one planner in C++; returns [(metrics dict, (T, 3) [t, x, y])].\n"
       "reactive: the pedestrians give way to the robot (replay.hpp, ReactiveCrowd).\n"
-      "navigator: the GVO planners' NavigatorParams (planner.hpp, BaselineParams::navigator).");
+      "navigator: the GVO planners' NavigatorParams (planner.hpp, BaselineParams::navigator).\n"
+      "perceived: a tracker's tracks of the crowd, all the planner sees (replay.hpp, "
+      "run_episode).");
 
   m.def(
       "intrusion_free_arrival",

@@ -119,8 +119,13 @@ std::shared_ptr<const RobotModel> replay_robot(const ReplayParams& p) {
 
 EpisodeResult run_episode(const PedestrianTracks& tracks, const ObstacleMap& obstacles,
                           const std::map<long, Emotion>& labels, const Episode& ep,
-                          Planner& planner, const ReplayParams& params) {
+                          Planner& planner, const ReplayParams& params,
+                          const PedestrianTracks* perceived) {
   validate(params);
+  EMONAV_CHECK(perceived == nullptr || !params.reactive,
+               "perceived tracks are a recording of the crowd: they cannot follow pedestrians "
+               "that respond to the robot (reactive)");
+  const PedestrianTracks& seen = perceived != nullptr ? *perceived : tracks;  // the planner's view
   EMONAV_CHECK(is_finite(ep.start) && is_finite(ep.goal) && std::isfinite(ep.start_time),
                "episode start " << ep.start << ", goal " << ep.goal << " and start_time "
                                 << ep.start_time << " must be finite");
@@ -160,8 +165,8 @@ EpisodeResult run_episode(const PedestrianTracks& tracks, const ObstacleMap& obs
   const int warm_steps = static_cast<int>(std::floor(params.warmup / dt + 1e-9));
   for (int k = warm_steps; k >= 1; --k) {
     const double tw = ep.start_time - k * dt;
-    if (tw < tracks.start_time()) continue;
-    tracks.at(tw, ids, pos);
+    if (tw < seen.start_time()) continue;
+    seen.at(tw, ids, pos);
     planner.observe(tw, ids, pos);
   }
 
@@ -175,14 +180,15 @@ EpisodeResult run_episode(const PedestrianTracks& tracks, const ObstacleMap& obs
   walker.radius = params.crowd.radius;
   walker.time_horizon = walker.obstacle_time_horizon = params.crowd.time_horizon;
   walker.max_speed = params.crowd.max_speed;
-  // The pedestrians present at `time` (the recording says who), where they are, their velocities.
+  // The pedestrians present at `time` in `source` (the recording says who), where they are, their
+  // velocities.
   std::vector<Vec2> vel;
-  auto people = [&](double time) {
-    tracks.at(time, ids, pos);
+  auto people = [&](const PedestrianTracks& source, double time) {
+    source.at(time, ids, pos);
     vel.assign(ids.size(), Vec2{});
     for (std::size_t i = 0; i < ids.size(); ++i) {
       Vec2 before;
-      if (tracks.position(ids[i], time - dt, before)) vel[i] = (pos[i] - before) / dt;
+      if (source.position(ids[i], time - dt, before)) vel[i] = (pos[i] - before) / dt;
       if (!params.reactive) continue;
       const auto [w, added] = walkers.emplace(ids[i], Walker{pos[i], vel[i]});
       pos[i] = w->second.position;
@@ -210,7 +216,7 @@ EpisodeResult run_episode(const PedestrianTracks& tracks, const ObstacleMap& obs
 
   for (int k = 0; k < max_steps; ++k) {
     // What the planner sees: pedestrians now, velocities over the last period (the past only).
-    people(t);
+    people(seen, t);
     in.time = t;
     in.robot = robot;
     in.pedestrian_ids = ids;
@@ -239,8 +245,8 @@ EpisodeResult run_episode(const PedestrianTracks& tracks, const ObstacleMap& obs
     out.times.push_back(t - ep.start_time);
     out.positions.push_back(robot.position);
 
-    // Metrics on the new state.
-    people(t);
+    // Metrics on the new state, against the recording.
+    people(tracks, t);
     const bool moving = norm(robot.velocity) > params.moving_speed;
     constexpr double kSlack = 1e-9;
     const bool braked_recently = t - last_braking <= params.attribution_window + kSlack;

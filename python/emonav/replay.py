@@ -170,16 +170,19 @@ def run_planner(
     robot: RobotConfig | None = None,
     tracks: Any = None,
     navigator: NavigatorParams | None = None,
+    perceived: Any = None,
 ) -> list[tuple[dict[str, Any], FloatArray]]:
     """Runs every episode of `scene` with `planner` (a name from planner_names()) in C++;
     returns, per episode, its metrics and the robot's trajectory (T, 3) [t, x, y]. `tracks`
     (from tracks_of) may be passed to save rebuilding them. `navigator`: the GVO planners'
     parameters (default NavigatorParams(); each planner sets proxemics and
-    constant_velocity_hypothesis from its name, the control period from `robot`)."""
+    constant_velocity_hypothesis from its name, the control period from `robot`). `perceived`
+    (tracks_of a tracker's output of the same crowd): all the planner sees, while the metrics
+    are judged against the scene's own tracks."""
     walls = walls_of(scene)
     return run_on_tracks(
         tracks if tracks is not None else tracks_of(scene), episodes, planner, labels,
-        obstacles=walls, robot=robot, navigator=navigator,
+        obstacles=walls, robot=robot, navigator=navigator, perceived=perceived,
     )  # fmt: skip
 
 
@@ -192,6 +195,7 @@ def run_on_tracks(
     obstacles: ObstacleMap | None = None,
     robot: RobotConfig | None = None,
     navigator: NavigatorParams | None = None,
+    perceived: Any = None,
 ) -> list[tuple[dict[str, Any], FloatArray]]:
     """run_planner on tracks that need not come from a Scene (e.g. synthetic ones)."""
     if navigator is not None and not isinstance(navigator, NavigatorParams):
@@ -218,6 +222,7 @@ def run_on_tracks(
         cfg.model,
         cfg.pedestrians == "reactive",
         navigator.to_core() if navigator is not None else None,
+        perceived,
     )
     return [(dict(m), np.asarray(traj)) for m, traj in results]
 

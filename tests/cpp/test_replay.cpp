@@ -212,6 +212,28 @@ TEST(Replay, StraightBrakesForAnOncomingPedestrianAndOrcaGoesAround) {
   EXPECT_GT(o.metrics.min_distance_m, 0.25);
 }
 
+TEST(Replay, WithPerceivedTracksThePlannerSeesOnlyThemAndTheRecordingJudges) {
+  const PedestrianTracks oncoming({0.0, 20.0}, {1, 1}, {{6, 0}, {-14, 0}});  // 1 m/s towards it
+  const Episode ep{{-4, 0.05}, {4, 0.05}, 0.0, 40.0};
+  auto orca = make_planner("orca");
+  const EpisodeResult truth = run_episode(oncoming, ObstacleMap{}, {}, ep, *orca, {});
+  // A perfect tracker (its own ids) changes nothing.
+  const PedestrianTracks same({0.0, 20.0}, {42, 42}, {{6, 0}, {-14, 0}});
+  const EpisodeResult perfect = run_episode(oncoming, ObstacleMap{}, {}, ep, *orca, {}, &same);
+  EXPECT_EQ(perfect.positions, truth.positions);
+  EXPECT_EQ(perfect.metrics.collisions_moving, 0);
+  // A tracker that misses the pedestrian: the robot drives into them, and the metrics say so.
+  const PedestrianTracks nobody = standing({100, 100}, 9);
+  const EpisodeResult blind = run_episode(oncoming, ObstacleMap{}, {}, ep, *orca, {}, &nobody);
+  EXPECT_EQ(blind.metrics.collisions_moving, 1);
+  EXPECT_LT(blind.metrics.min_distance_m, 0.25);
+  ReplayParams reactive;
+  reactive.reactive = true;
+  EXPECT_EQ(error_of([&] { run_episode(oncoming, ObstacleMap{}, {}, ep, *orca, reactive, &same); }),
+            "perceived tracks are a recording of the crowd: they cannot follow pedestrians that "
+            "respond to the robot (reactive)");
+}
+
 TEST(Replay, RobotDynamicsRespectLimitsAndNeverActOnNaN) {
   const HolonomicLimits lim;
   RobotState s{{0, 0}, {0, 0}};

@@ -135,10 +135,14 @@ struct EpisodeResult {
 
 /// Runs one episode. `labels` maps pedestrian ids to their evaluation emotion (others: neutral).
 /// With params.reactive the planner sees, and the metrics measure, the responding pedestrians;
-/// the warm-up still observes the recordings (the robot is not there yet).
+/// the warm-up still observes the recordings (the robot is not there yet). `perceived` (not with
+/// reactive): what a tracker made of the same crowd (its own ids, misses and false tracks): the
+/// planner sees only these, while the metrics are judged against `tracks` — the cost of
+/// perception to the robot.
 EpisodeResult run_episode(const PedestrianTracks& tracks, const ObstacleMap& obstacles,
                           const std::map<long, Emotion>& labels, const Episode& episode,
-                          Planner& planner, const ReplayParams& params = {});
+                          Planner& planner, const ReplayParams& params = {},
+                          const PedestrianTracks* perceived = nullptr);
 
 /// The omniscient reference of the benchmark (`emonav bench nav --bound`): how soon a disc robot
 /// of params.robot.radius that knows the recorded future, moves at up to params.robot.max_speed in

@@ -183,16 +183,19 @@ def run(
     progress: bool = True,
     navigator: NavigatorParams | None = None,
     with_bound: bool = False,
+    perceived: Scene | None = None,
 ) -> tuple[dict[str, Any], dict[str, list[tuple[dict[str, Any], np.ndarray]]]]:
     """Runs the planners; returns (the JSON report, per-planner per-episode results).
     `labels` are the evaluation labels (default: evaluation_labels(scene)); `navigator` the GVO
     planners' parameters (replay.run_planner); `with_bound`: also the omniscient reference
-    (bound(), report key "bound"; holonomic robots only)."""
+    (bound(), report key "bound"; holonomic robots only); `perceived`: a tracker's tracks of
+    the same crowd (same clock): the planners see only them, judged against `scene`."""
     base = baseline or planners[0]
     if base not in planners:
         raise ValueError(f"baseline {base!r} is not among the planners {planners}")
     labels = labels if labels is not None else evaluation_labels(scene)
     tracks = tracks_of(scene)
+    seen = tracks_of(perceived) if perceived is not None else None
     # The reference first: a configuration it does not cover is refused before any work.
     times = bound(scene, episodes, labels, robot=robot, tracks=tracks) if with_bound else None
     results: dict[str, list[tuple[dict[str, Any], np.ndarray]]] = {}
@@ -209,8 +212,9 @@ def run(
         out = []
         for ep in episodes:  # one C++ call per episode, for the progress bar
             out += run_planner(
-                scene, [ep], name, labels, robot=robot, tracks=tracks, navigator=navigator
-            )
+                scene, [ep], name, labels, robot=robot, tracks=tracks, navigator=navigator,
+                perceived=seen,
+            )  # fmt: skip
             bar.update(1)
         results[name] = out
         seconds[name] = time.perf_counter() - t0
