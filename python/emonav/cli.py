@@ -4,6 +4,14 @@ emonav demo [--out DIR] [--scene NAME] [--episodes N] [--planners a,b] [--seed K
             [--synthetic]
 emonav bench perf [--json FILE] [--sizes 100,1000] [--steps N] [--repeats R]
 emonav bench predict --scene S [--json FILE] [--plots DIR] [--limit N] [--ablations]
+emonav bench nav --scene S [--planners a,b] [--episodes N] [--bound] [--perceive video|FILE] …
+emonav bench enkf [--seeds 0,1] [--json FILE]
+emonav bench track --data DIR [--detector NAME] [--homography H] [--json FILE]
+emonav estimate --scene S [--json FILE] [--plots DIR]
+emonav track SOURCE --out tracks.txt [--homography H] [--detector NAME] [--ground CSV]
+             [--overlay overlay.mp4] [--emotions]
+emonav calibrate (--points CSV | --mot gt.txt | --h H.txt) --out calibration.json
+emonav face …
 emonav --version
 """
 
@@ -235,6 +243,15 @@ def _cmd_bench_nav(args: argparse.Namespace) -> int:
     if unknown:
         raise ValueError(f"unknown planner {unknown[0]!r}: known planners are {', '.join(known)}")
     scene = load_scene(args.scene)
+    perceived, perception_note = None, {}
+    if args.perceive:
+        if args.pedestrians == "reactive":
+            raise ValueError(
+                "--perceive tracks a recording: it cannot run with reactive pedestrians"
+            )
+        from emonav.perception.cli import perceive
+
+        scene, perceived, perception_note = perceive(scene, args.perceive, args.detector)
     if args.episodes_file and Path(args.episodes_file).exists():
         name, episodes = replay.load_episodes(args.episodes_file)
         if name != scene.name:
@@ -255,20 +272,29 @@ def _cmd_bench_nav(args: argparse.Namespace) -> int:
         print("GVO planners with " + ", ".join(f"{k}={v}" for k, v in overrides.items()))
     labels = nav.evaluation_labels(scene)
     robot = replay.RobotConfig(model=args.robot, pedestrians=args.pedestrians)
-    report, results = nav.run(
-        scene,
-        episodes,
-        args.planners,
-        baseline=args.baseline,
-        labels=labels,
-        robot=robot,
-        navigator=navigator,
-        with_bound=args.bound,
-    )
+
+    def run_all(perceived: Any = None) -> tuple[dict[str, Any], Any]:
+        return nav.run(
+            scene, episodes, args.planners, baseline=args.baseline, labels=labels, robot=robot,
+            navigator=navigator, with_bound=args.bound, perceived=perceived,
+        )  # fmt: skip
+
+    report, results = run_all()
     report["robot"] = args.robot
     report["pedestrians"] = args.pedestrians
     report["overrides"] = overrides
     print(nav.format_table(report))
+    if perceived is not None:
+        from emonav.perception.in_the_loop import format_side_by_side, side_by_side
+
+        print(f"\nthe same planners seeing only the tracker's {perceived.num_pedestrians} tracks:")
+        seen, _ = run_all(perceived)
+        print(nav.format_table(seen))
+        table = side_by_side(report, seen)
+        print("\nwhat perception costs (ground truth → tracker's view):")
+        print(format_side_by_side(table))
+        report = {"truth": report, "perceived": seen, "side_by_side": table,
+                  "perception": perception_note}  # fmt: skip
     if args.json:
         print(f"wrote {io.write_json(args.json, report)}")
     if args.plots:
@@ -423,6 +449,16 @@ def build_parser() -> argparse.ArgumentParser:
         help="also the omniscient reference: the earliest intrusion-free arrival of a robot that "
         "knows the future (holonomic, replayed pedestrians; about 0.25 s an episode)",
     )
+    bnav.add_argument(
+        "--perceive",
+        metavar="video|FILE",
+        help="the planners see only a tracker's output — of the scene's own video (video), or "
+        "a tracks file (MOT format, world columns) — judged against the ground truth, beside "
+        "the same planners seeing the ground truth",
+    )
+    bnav.add_argument(
+        "--detector", default="fused", help="with --perceive video: the detector (default fused)"
+    )
     bnav.set_defaults(func=_cmd_bench_nav)
     bpred = bench_sub.add_parser(
         "predict",
@@ -448,6 +484,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--seeds", type=_seeds, default=tuple(range(30)), help="crowd seeds (default 0–29)"
     )
     validation.set_defaults(func=_cmd_bench_enkf)
+    from emonav.perception.cli import register as register_perception
+
+    register_perception(sub, bench_sub)
     return parser
 
 
