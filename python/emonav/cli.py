@@ -31,6 +31,18 @@ from emonav._argtypes import positive_int
 def _cmd_demo(args: argparse.Namespace) -> int:
     from emonav import demo
 
+    if args.video is not None:
+        from emonav.perception import video_demo
+
+        written = video_demo.main(
+            Path(args.out), args.video, homography_path=args.homography,
+            episodes=args.episodes if args.episodes_given else 10,
+            planners=args.planners, seed=args.seed, detector=args.detector, gif=not args.no_gif,
+        )  # fmt: skip
+        print("\nwrote:")
+        for path in written:
+            print(f"  {path}")
+        return 0
     written = demo.main(
         Path(args.out),
         scene=args.scene,
@@ -358,7 +370,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     demo.add_argument("--out", default="out", help="output folder (default: out)")
     demo.add_argument("--scene", default="hotel", help="recorded scene (default: hotel)")
-    demo.add_argument("--episodes", type=positive_int, default=20, help="episodes (default 20)")
+    demo.add_argument(
+        "--episodes", type=positive_int, help="episodes (default 20; 10 with --video)"
+    )
     demo.add_argument(
         "--planners",
         type=_names,
@@ -370,6 +384,13 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument(
         "--synthetic", action="store_true", help="use the synthetic ORCA crowd even with data"
     )
+    demo.add_argument(
+        "--video",
+        help="a video or MOT sequence folder (e.g. ../shared/data/video/PETS09-S2L1): the robots "
+        "cross the tracked crowd, drawn over the real frames",
+    )
+    demo.add_argument("--homography", type=Path, help="with --video: image → ground calibration")
+    demo.add_argument("--detector", default="fused", help="with --video: the detector")
     demo.set_defaults(func=_cmd_demo)
 
     est = sub.add_parser(
@@ -495,6 +516,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if argv[:1] == ["face"]:  # its own parser, with PyTorch loaded only now
         return _face_main(argv[1:])
     args = build_parser().parse_args(argv)
+    if args.command == "demo":
+        args.episodes_given = args.episodes is not None
+        args.episodes = args.episodes if args.episodes is not None else 20
     try:
         return int(args.func(args))
     except (ValueError, FileNotFoundError) as exc:  # bad input: a message, not a traceback

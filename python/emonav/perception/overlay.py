@@ -74,14 +74,22 @@ class Overlay:
         ring = centre + radius * np.stack([np.cos(a), np.sin(a)], axis=1)
         return np.asarray(self.homography.to_image(ring)).round().astype(np.int32)
 
-    def draw(self, image: np.ndarray, t: float, frame: Any) -> np.ndarray:
+    def draw(
+        self, image: np.ndarray, t: float, frame: Any, labels: dict[int, str] | None = None
+    ) -> np.ndarray:
+        """`image` with `frame`'s tracks drawn (anything with ids (K,), boxes (K, 4) and
+        positions (K, 2)); `labels` (id → label) replaces the running estimator's."""
         out = image.copy() if image.ndim == 3 else cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
         ids = np.asarray(frame.ids, dtype=np.int64)
         boxes = np.asarray(frame.boxes, dtype=float).reshape(-1, 4)
         ground = np.asarray(frame.positions, dtype=float).reshape(-1, 2)
-        labels: dict[int, str | None] = {}
-        if self.emotions is not None and len(ids):
+        given = labels is not None
+        if labels is not None:
+            labels = {int(i): labels.get(int(i), "neutral") for i in ids}
+        elif self.emotions is not None and len(ids):
             labels = self.emotions.update(t, ids, ground)
+        labels = labels or {}
+        coloured = self.emotions is not None or given
         layer = out.copy()
         for i, p in zip(ids, ground, strict=True):
             lab = labels.get(int(i))
@@ -90,9 +98,7 @@ class Overlay:
         cv2.addWeighted(layer, 0.3, out, 0.7, 0, dst=out)
         for i, box, p in zip(ids, boxes, ground, strict=True):
             lab = labels.get(int(i))
-            colour = (
-                (LABEL_BGR[lab] if lab else UNCONVERGED_BGR) if self.emotions else _id_colour(i)
-            )
+            colour = (LABEL_BGR[lab] if lab else UNCONVERGED_BGR) if coloured else _id_colour(i)
             x, y, w, h = box
             trail = self._trails.setdefault(int(i), deque())
             trail.append((t, x + w / 2, y + h))
@@ -110,15 +116,15 @@ class Overlay:
                         colour, 1, cv2.LINE_AA)  # fmt: skip
         for gone in [k for k, tr in self._trails.items() if tr[-1][0] < t - TRAIL_SECONDS]:
             del self._trails[gone]
-        self._corner(out, t, len(ids))
+        self._corner(out, t, len(ids), coloured)
         return out
 
-    def _corner(self, out: np.ndarray, t: float, people: int) -> None:
+    def _corner(self, out: np.ndarray, t: float, people: int, legend: bool) -> None:
         lines = [f"t = {t:6.2f} s   {people} tracked"]
-        cv2.rectangle(out, (0, 0), (260, 22 + (18 if self.emotions else 0)), (0, 0, 0), -1)
+        cv2.rectangle(out, (0, 0), (330, 22 + (18 if legend else 0)), (0, 0, 0), -1)
         cv2.putText(out, lines[0], (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1,
                     cv2.LINE_AA)  # fmt: skip
-        if self.emotions:
+        if legend:
             x = 6
             for name, colour in (*LABEL_BGR.items(), ("estimating", UNCONVERGED_BGR)):
                 cv2.circle(out, (x + 5, 31), 5, colour, -1)
