@@ -103,6 +103,11 @@ def _cmd_bench_perf(args: argparse.Namespace) -> int:
     planning_figures, obstacles_note = planning.planning_figures(args.repeats)
     figures.update(planning_figures)
     progress(f"planning: done ({obstacles_note})")
+    from emonav.bench import track
+
+    track_figures, track_note = track.perf_figures(args.repeats)
+    figures.update(track_figures)
+    progress(f"perception: done ({track_note})")
     try:
         from emonav.face.bench import face_ms_per_face_b16
     except ImportError as exc:
