@@ -20,21 +20,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.collections import PolyCollection
-from matplotlib.colors import to_rgba
-from matplotlib.lines import Line2D
-from matplotlib.patches import Polygon
-from PIL import Image
 
-from emonav import io, replay
+from emonav import figures, io, replay
 from emonav._validate import FloatArray
 from emonav.bench import nav
-from emonav.bench.nav import PLANNER_COLOURS
 from emonav.datasets import Scene, load_scene
-from emonav.estimate import EMOTION_COLOURS
-from emonav.navigation import COMFORT_DISTANCE
 from emonav.orca import AgentParams, Crowd
 
 DEFAULT_SCENE = "hotel"
@@ -52,7 +43,6 @@ TABLE_KEYS = (
     "min_distance_m",
     "braked_episodes",
 )
-GIF_FRAMES = 80  # at most; a longer episode skips steps
 
 
 @dataclass(frozen=True)
@@ -215,108 +205,6 @@ def showcase_episode(report: dict[str, Any], planners: Sequence[str]) -> int:
     return int(np.argmax(gain)) if max(gain) > 0 else 0
 
 
-def animate_episode(
-    scene: Scene,
-    episode: replay.Episode,
-    trajectories: dict[str, FloatArray],
-    labels: dict[int, str],
-    path: Path,
-    *,
-    robot_radius: float = 0.3,
-    dt: float = 0.1,
-) -> Path:
-    """A GIF of one episode: each robot (body and path so far, one colour per planner), the
-    pedestrians coloured by evaluation label with their comfort discs (edged black while a
-    robot's body is inside), the start as a dot and the goal as a star. `trajectories`: per
-    planner, (T, 3) rows [t, x, y]."""
-    circle = np.stack(
-        [np.cos(np.linspace(0, 2 * np.pi, 25)), np.sin(np.linspace(0, 2 * np.pi, 25))], 1
-    )
-    fig, ax = plt.subplots(figsize=(7.6, 5.0), dpi=80)
-    fig.subplots_adjust(left=0.06, right=0.76, top=0.93, bottom=0.06)
-    view = nav._background(ax, scene)
-    ax.plot(*view(np.array(episode.start))[0], "ko", ms=5)
-    ax.plot(*view(np.array(episode.goal))[0], "k*", ms=12)
-    discs = PolyCollection([], zorder=2)
-    ax.add_collection(discs)
-    peds = ax.scatter([], [], s=18, ec="black", lw=0.5, zorder=3)
-    names = list(trajectories)
-    trails = {
-        n: ax.plot([], [], "-", color=PLANNER_COLOURS[i % 6], lw=1.5)[0]
-        for i, n in enumerate(names)
-    }
-    bodies = {
-        n: Polygon(view(circle * robot_radius), fc=PLANNER_COLOURS[i % 6], ec="white", zorder=4)
-        for i, n in enumerate(names)
-    }
-    for body in bodies.values():
-        ax.add_patch(body)
-    handles = [
-        Line2D([], [], color=PLANNER_COLOURS[i % 6], lw=3, label=n) for i, n in enumerate(names)
-    ]
-    handles += [
-        Line2D([], [], marker="o", ls="", color=c, label=f"{e} (cd {COMFORT_DISTANCE[e]:.2f} m)")
-        for e, c in EMOTION_COLOURS.items()
-    ]
-    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
-    stamp = ax.set_title("")
-    tracks = replay.tracks_of(scene)
-    n_steps = max(len(t) for t in trajectories.values())
-    every = max(1, math.ceil(n_steps / GIF_FRAMES))
-
-    def update(frame: int) -> None:
-        k = min(frame * every, n_steps - 1)
-        ids, xy = tracks.at(episode.start_time + k * dt)
-        robots = {n: trajectories[n][min(k, len(trajectories[n]) - 1), 1:3] for n in names}
-        verts, faces, edges, widths = [], [], [], []
-        for pid, p in zip(ids, xy, strict=True):
-            label = labels.get(int(pid), "neutral")
-            cd = COMFORT_DISTANCE[label]
-            inside = any(np.hypot(*(r - p)) - robot_radius < cd for r in robots.values())
-            verts.append(view(p + cd * circle))
-            colour = EMOTION_COLOURS[label]
-            faces.append(to_rgba(colour, 0.3))
-            edges.append("black" if inside else to_rgba(colour, 0.9))
-            widths.append(2.0 if inside else 1.0)
-        discs.set_verts(verts)
-        discs.set_facecolor(faces)
-        discs.set_edgecolor(edges)
-        discs.set_linewidth(widths)
-        peds.set_offsets(view(xy) if len(xy) else np.zeros((0, 2)))
-        peds.set_facecolor([to_rgba(EMOTION_COLOURS[labels.get(int(i), "neutral")]) for i in ids])
-        for n in names:
-            j = min(k, len(trajectories[n]) - 1)
-            trail = view(trajectories[n][: j + 1, 1:3])
-            trails[n].set_data(trail[:, 0], trail[:, 1])
-            bodies[n].set_xy(view(robots[n] + robot_radius * circle))
-        stamp.set_text(f"{scene.name}: t = {k * dt:.1f} s")
-
-    # Blitting: the scene, axes and legend are drawn once; each frame redraws only what moves.
-    moving = [discs, peds, stamp, *trails.values(), *bodies.values()]
-    for artist in moving:
-        artist.set_animated(True)
-    canvas = fig.canvas
-    canvas.draw()
-    background = canvas.copy_from_bbox(fig.bbox)  # type: ignore[attr-defined]
-    frames = []
-    for frame in range(math.ceil(n_steps / every)):
-        update(frame)
-        canvas.restore_region(background)  # type: ignore[attr-defined]
-        for artist in moving:
-            ax.draw_artist(artist)
-        rgb = Image.fromarray(np.asarray(canvas.buffer_rgba())).convert("RGB")  # type: ignore[attr-defined]
-        frames.append(rgb.quantize(colors=128, method=Image.Quantize.MEDIANCUT))
-    try:
-        return io.write_with(
-            path,
-            lambda tmp: frames[0].save(
-                tmp, format="GIF", save_all=True, append_images=frames[1:], duration=125, loop=0
-            ),
-        )
-    finally:
-        plt.close(fig)
-
-
 def main(
     out: Path,
     *,
@@ -358,7 +246,7 @@ def main(
         shown = [n for n in planners if n in ("gvo", "proxemic")] or planners[:2]
         print(f"animating episode {k} ({', '.join(shown)})", file=sys.stderr, flush=True)
         written.append(
-            animate_episode(
+            figures.animate_episode(
                 s,
                 eps[k],
                 {n: results[n][k][1] for n in shown},

@@ -16,6 +16,7 @@ from emonav import io, plots
 from emonav._validate import FloatArray
 from emonav.datasets import Scene
 from emonav.enkf import EnkfParams, Estimates, one_step_errors
+from emonav.figures import EMOTION_COLOURS
 from emonav.tem import EMOTIONS, TEM, label
 
 #: Table I of the IROS paper: (min, max, mean, variance) of each parameter.
@@ -24,7 +25,6 @@ PAPER_TABLE_I: dict[str, tuple[float, float, float, float]] = {
     "radius": (0.30, 0.92, 0.61, 0.05),
     "speed": (0.93, 2.33, 1.39, 0.11),
 }
-EMOTION_COLOURS = {"happy": "#f2b705", "angry": "#d62728", "sad": "#1f77b4", "neutral": "0.5"}
 
 
 @dataclass(frozen=True)

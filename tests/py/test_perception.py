@@ -71,22 +71,16 @@ def test_walkers_are_tracked_with_stable_ids_through_a_crossing(sequence: Path) 
     # After the background model has settled, every walker keeps one id from first to last.
     late = tracks.frame > 10
     assert np.unique(tracks.ped_id[late]).size == len(WALKERS)
+    truth = {(int(r[0]), int(r[1])): r[7:9] for r in gt}  # (frame, walker) → ground position
     for pid in np.unique(tracks.ped_id[late]):
-        rows = late & (tracks.ped_id == pid)
+        rows = np.flatnonzero(late & (tracks.ped_id == pid))
         # The id follows one walker: its ground positions are that walker's to 0.25 m.
-        frames = tracks.frame[rows]
-        best = min(
-            np.median(
-                [
-                    np.hypot(*(tracks.position[rows][j] - gt[(gt[:, 0] == f) & (gt[:, 1] == w)][0, 7:9]))
-                    if ((gt[:, 0] == f) & (gt[:, 1] == w)).any()
-                    else np.inf
-                    for j, f in enumerate(frames)
-                ]
-            )
+        errors = [
+            np.median([np.hypot(*(tracks.position[j] - truth.get((int(tracks.frame[j]), w),
+                                                                 np.inf))) for j in rows])
             for w in range(1, len(WALKERS) + 1)
-        )
-        assert best < 0.25
+        ]  # fmt: skip
+        assert min(errors) < 0.25
     # Ground velocities: the first walker walks at (2, 0) m/s.
     assert tracks.has_ground
     fast = late & (np.abs(tracks.velocity[:, 0]) > 1.0)
@@ -111,7 +105,8 @@ def test_track_writes_mot_rows_ground_csv_and_an_overlay(sequence: Path, tmp_pat
     assert main(["calibrate", "--mot", str(sequence / "gt" / "gt.txt"), "--out", str(calib)]) == 0
     out, ground, overlay = tmp_path / "t.txt", tmp_path / "g.csv", tmp_path / "o.gif"
     args = ["track", str(sequence), "--homography", str(calib), "--detector", "mog2",
-            "--out", str(out), "--ground", str(ground), "--overlay", str(overlay), "--emotions"]  # fmt: skip
+            "--out", str(out), "--ground", str(ground), "--overlay", str(overlay),
+            "--emotions"]  # fmt: skip
     assert main(args) == 0
     rows = np.loadtxt(out, delimiter=",", ndmin=2)
     assert rows.shape[1] == 10
@@ -139,7 +134,8 @@ def test_bench_track_reports_every_metric_the_issue_names(sequence: Path, tmp_pa
                  "--json", str(js)]) == 0  # fmt: skip
     m = json.loads(js.read_text())
     assert set(m) >= {"sequence", "frames", "mota", "idf1", "hota", "id_switches",
-                      "false_positives", "misses", "ground_error_median_m", "ms_per_frame"}  # fmt: skip
+                      "false_positives", "misses", "ground_error_median_m",
+                      "ms_per_frame"}  # fmt: skip
     assert m["frames"] == FRAMES
     assert m["mota"] > 0.7 and m["idf1"] > 0.7
     assert m["ground_error_median_m"] < 0.15
@@ -179,7 +175,7 @@ def test_comfort_discs_are_drawn_where_the_ground_circle_projects() -> None:
     # sad: cd = 1.1271 m = 45.1 px at 40 px/m; the ground point (7, 5) is pixel (320, 240).
     ring = np.asarray(h.to_image(np.array([[7.0 + 1.1271, 5.0]])))[0]
     assert np.allclose(ring, [320 + 45.084, 240], atol=1e-6)
-    u, v = int(round(ring[0])), int(round(ring[1]))
+    u, v = round(ring[0]), round(ring[1])
     assert out[v, u].any()  # the disc's edge is drawn there
     assert not out[240, 320 + 60].any()  # and nothing beyond it
 

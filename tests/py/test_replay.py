@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from emonav import _core, cli, replay
+from emonav import _core, cli, figures, replay
 from emonav.bench import nav
 from emonav.datasets import load_scene
 
@@ -161,7 +161,7 @@ def test_animation_of_an_episode(tmp_path: Path) -> None:
     scene = load_scene("zara01")
     episodes = replay.generate_episodes(scene, 1, seed=0)
     traj = np.array([[0.0, *episodes[0].start], [0.1, *episodes[0].start]])
-    path = nav._animate(scene, episodes[0], {"still": traj}, {}, tmp_path / "a.gif")
+    path = figures.animate_episode(scene, episodes[0], {"still": traj}, {}, tmp_path / "a.gif")
     assert path.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
 
 

@@ -10,20 +10,17 @@ from __future__ import annotations
 
 import sys
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.animation import FuncAnimation, PillowWriter
-from matplotlib.axes import Axes
 from tqdm import tqdm
 
-from emonav import _core, io, plots
+from emonav import _core, plots
 from emonav.datasets import Scene
-from emonav.estimate import EMOTION_COLOURS
 from emonav.estimate import run as estimate_scene
+from emonav.figures import EMOTION_COLOURS, animate_episode, robot_colour, scene_background
 from emonav.navigation import NavigatorParams
 from emonav.replay import (
     Episode,
@@ -35,7 +32,6 @@ from emonav.replay import (
     walls_of,
 )
 
-PLANNER_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
 SUMMARY_KEYS = (
     "success_rate",
     "collisions",
@@ -292,22 +288,6 @@ def format_table(report: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def _background(ax: Axes, scene: Scene) -> Callable[[np.ndarray], np.ndarray]:
-    """Draws the scene's reference image (in pixels, through the homography) or, without one,
-    the obstacles and where people walk (in metres); returns the map from world points (N, 2)
-    to the axes' coordinates."""
-    image = scene.reference_image
-    if image is not None and image.exists() and scene.homography is not None:
-        ax.imshow(plt.imread(str(image)), cmap="gray")
-        ax.set_axis_off()
-        return lambda xy: scene.world_to_pixel(np.atleast_2d(xy))
-    plots.draw_obstacles(ax, walls_of(scene))
-    pos = scene.positions
-    ax.plot(pos[:, 0], pos[:, 1], ",", color="0.75")
-    ax.set_aspect("equal")
-    return lambda xy: np.atleast_2d(xy)
-
-
 def write_plots(
     scene: Scene,
     episodes: list[Episode],
@@ -323,14 +303,14 @@ def write_plots(
     names = list(results)
     for k, ep in enumerate(episodes):
         fig, ax = plt.subplots(figsize=(6, 5))
-        view = _background(ax, scene)
+        view = scene_background(ax, scene)
         for c, name in enumerate(names):
             m, traj = results[name][k]
             path = view(traj[:, 1:3])
             ax.plot(
                 path[:, 0],
                 path[:, 1],
-                color=PLANNER_COLOURS[c % 6],
+                color=robot_colour(c),
                 lw=1.5,
                 label=f"{name} ({'ok' if m['success'] else 'failed'}, {m['time_s']:.1f} s)",
             )
@@ -345,13 +325,13 @@ def write_plots(
     for key in SUMMARY_KEYS:
         fig, ax = plt.subplots(figsize=(5, 3.5))
         values = [report["planners"][n][key] for n in names]
-        ax.bar(names, values, color=[PLANNER_COLOURS[i % 6] for i in range(len(names))])
+        ax.bar(names, values, color=[robot_colour(i) for i in range(len(names))])
         ax.set_title(f"{scene.name}: {key} ({len(episodes)} episodes)")
         fig.tight_layout()
         written.append(plots.save_figure(fig, folder / f"nav_{scene.name}_{key}.png"))
     if gif and episodes:
         written.append(
-            _animate(
+            animate_episode(
                 scene,
                 episodes[0],
                 {n: results[n][0][1] for n in names},
@@ -360,44 +340,6 @@ def write_plots(
             )
         )
     return written
-
-
-def _animate(
-    scene: Scene, ep: Episode, trajs: dict[str, np.ndarray], labels: dict[int, str], path: Path
-) -> Path:
-    fig, ax = plt.subplots(figsize=(6, 5))
-    view = _background(ax, scene)
-    ax.plot(*view(np.array(ep.goal))[0], "k*", ms=12)
-    tracks = tracks_of(scene)
-    peds = ax.scatter([], [], s=30)
-    robots = {
-        n: ax.plot([], [], "o-", color=PLANNER_COLOURS[i % 6], ms=3, lw=1, label=n)[0]
-        for i, n in enumerate(trajs)
-    }
-    ax.legend(fontsize=7, loc="upper right")
-    stamp = ax.set_title("")
-    n_frames = max(len(t) for t in trajs.values())
-    every = max(1, n_frames // 120)
-
-    def update(frame: int) -> list[Any]:
-        k = min(frame * every, n_frames - 1)
-        t = ep.start_time + k * 0.1
-        ids, xy = tracks.at(t)
-        if len(xy):
-            peds.set_offsets(view(xy))
-            peds.set_color([EMOTION_COLOURS[labels.get(int(i), "neutral")] for i in ids])
-        for n, traj in trajs.items():
-            j = min(k, len(traj) - 1)
-            path = view(traj[: j + 1, 1:3])
-            robots[n].set_data(path[:, 0], path[:, 1])
-        stamp.set_text(f"{scene.name}: t = {k * 0.1:.1f} s")
-        return [peds, stamp, *robots.values()]
-
-    anim = FuncAnimation(fig, update, frames=n_frames // every + 1, blit=False)
-    try:
-        return io.write_with(path, lambda tmp: anim.save(tmp, writer=PillowWriter(fps=10), dpi=70))
-    finally:
-        plt.close(fig)
 
 
 def replay_steps_per_s(repeats: int = 5) -> float:
