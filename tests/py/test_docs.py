@@ -25,7 +25,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 DOC_FILES = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
-FENCE = re.compile(r"^```(\S*)(.*)$")
+FENCE = re.compile(r"^( *)```(\S*)(.*)$")  # indented fences (in a list item) count too
 NEEDS_DATA = re.compile(r"load_scene|find_data_root|EMONAV_DATA")
 SKIP_MARKERS = {"no-run"}
 
@@ -49,11 +49,12 @@ def blocks(path: Path) -> list[Block]:
         if m is None:
             i += 1
             continue
-        start, language, flags = i, m.group(1).lower(), frozenset(m.group(2).split())
+        start, indent = i, len(m.group(1))
+        language, flags = m.group(2).lower(), frozenset(m.group(3).split())
         i += 1
         body: list[str] = []
-        while i < len(lines) and not lines[i].startswith("```"):
-            body.append(lines[i])
+        while i < len(lines) and not lines[i].strip().startswith("```"):
+            body.append(lines[i][indent:] if lines[i][:indent].isspace() else lines[i])
             i += 1
         assert i < len(lines), f"{path.name}:{start + 1}: code block never closed"
         found.append(Block(path, start + 1, language, flags, "\n".join(body) + "\n"))
