@@ -13,6 +13,7 @@ command table must name sub-commands and options that the CLI's parser knows.
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import re
 import shlex
@@ -94,7 +95,7 @@ def test_python_blocks_run_in_order(
         where = f"{_name(path)}:{block.line}"
         started = time.perf_counter()
         try:
-            exec(compile(block.code, where, "exec"), namespace)  # noqa: S102
+            exec(compile(block.code, where, "exec"), namespace)
         except Exception as exc:
             raise AssertionError(f"the python block at {where} fails: {exc!r}") from exc
         took = time.perf_counter() - started
@@ -104,6 +105,7 @@ def test_python_blocks_run_in_order(
 # -- commands ------------------------------------------------------------------------------------
 
 
+@functools.cache
 def _parser() -> argparse.ArgumentParser:
     from emonav.cli import build_parser
 
@@ -113,9 +115,15 @@ def _parser() -> argparse.ArgumentParser:
 def _face_parser() -> argparse.ArgumentParser:
     """`emonav face …` has its own parser (it loads PyTorch only when asked for)."""
     try:
-        from emonav.face.cli import register
+        return _face_parser_cached()
     except ImportError as exc:
         pytest.skip(f"the face channel does not import: {exc}")
+
+
+@functools.cache
+def _face_parser_cached() -> argparse.ArgumentParser:
+    from emonav.face.cli import register
+
     parser = argparse.ArgumentParser(prog="emonav")
     register(parser.add_subparsers(dest="command", required=True))
     return parser
