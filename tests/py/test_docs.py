@@ -74,6 +74,19 @@ def test_the_docs_have_python_blocks() -> None:
     assert ROOT / "README.md" in PY_FILES
 
 
+def test_the_readme_is_read_in_ten_minutes() -> None:
+    lines = (ROOT / "README.md").read_text(encoding="utf-8").count("\n")
+    assert lines <= 300, f"README.md has {lines} lines: move detail into docs/"
+
+
+@pytest.mark.parametrize("path", DOC_FILES, ids=_name)
+def test_block_markers_are_known(path: Path) -> None:
+    for block in blocks(path):
+        if block.language == "python":
+            unknown = block.flags - SKIP_MARKERS
+            assert not unknown, f"{_name(path)}:{block.line}: unknown marker {sorted(unknown)}"
+
+
 @pytest.mark.parametrize("path", PY_FILES, ids=_name)
 def test_python_blocks_run_in_order(
     path: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
@@ -88,7 +101,8 @@ def test_python_blocks_run_in_order(
             find_data_root()
         except FileNotFoundError as exc:
             pytest.skip(f"{_name(path)} loads scenes and the shared data folder is absent: {exc}")
-    os.environ.setdefault("MPLBACKEND", "Agg")
+    if "MPLBACKEND" not in os.environ:
+        monkeypatch.setenv("MPLBACKEND", "Agg")  # no window for a block that plots
     monkeypatch.chdir(tmp_path)  # whatever a block writes lands here
     namespace: dict[str, object] = {"__name__": "__docs__"}
     for block in runnable:
