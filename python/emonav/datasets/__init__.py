@@ -1,4 +1,5 @@
-"""Real crowds: loaders for the ETH/UCY, Social-GAN and MOTChallenge annotations.
+"""Real crowds: loaders for the ETH/UCY, Social-GAN and MOTChallenge annotations, and for a
+tracker's MOTChallenge output (:mod:`.tracks`).
 
 Every loader returns a :class:`Scene`: columnar arrays ``t`` [s], ``ped_id``, ``x``, ``y`` [m,
 world frame] sorted by time then id, the annotation interval ``time_step``, the static map,
@@ -31,6 +32,7 @@ from emonav.datasets.opentraj import (
 from emonav.datasets.registry import KNOWN_SCENES, detect_format, find_data_root, load_scene
 from emonav.datasets.scene import Scene, SceneObstacles
 from emonav.datasets.sgan import load_sgan
+from emonav.datasets.tracks import load_tracks
 from emonav.datasets.ucy import Spline, load_vsp, read_vsp
 
 __all__ = [
@@ -47,6 +49,7 @@ __all__ = [
     "load_opentraj",
     "load_scene",
     "load_sgan",
+    "load_tracks",
     "load_vsp",
     "read_destinations",
     "read_groups",

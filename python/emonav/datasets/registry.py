@@ -11,6 +11,7 @@ from emonav.datasets.mot import load_mot
 from emonav.datasets.opentraj import load_opentraj
 from emonav.datasets.scene import Scene
 from emonav.datasets.sgan import load_sgan
+from emonav.datasets.tracks import load_tracks
 from emonav.datasets.ucy import load_vsp
 
 #: The repository root when emonav runs from its checkout (``python/emonav/datasets/`` → root).
@@ -28,11 +29,13 @@ KNOWN_SCENES: dict[str, tuple[str, str]] = {
     "pets09": ("mot", "video/PETS09-S2L1"),
 }
 
-_LOADERS: dict[str, Callable[[Path, str | None], Scene]] = {
-    "opentraj": lambda p, name: load_opentraj(p, name=name),
-    "vsp": lambda p, name: load_vsp(p, name=name),
-    "sgan": lambda p, name: load_sgan(p, name=name),
-    "mot": lambda p, name: load_mot(p, name=name),
+#: Format → loader(path, name, fps); fps None: the format's own (file, seqinfo.ini or default).
+_LOADERS: dict[str, Callable[[Path, str | None, float | None], Scene]] = {
+    "opentraj": lambda p, name, fps: load_opentraj(p, fps=fps, name=name),
+    "vsp": lambda p, name, fps: load_vsp(p, name=name, **({} if fps is None else {"fps": fps})),
+    "sgan": lambda p, name, fps: load_sgan(p, fps=fps, name=name),
+    "mot": lambda p, name, fps: load_mot(p, fps=fps, name=name),
+    "tracks": lambda p, name, fps: load_tracks(p, fps=fps, name=name),
 }
 
 
@@ -67,8 +70,10 @@ def find_data_root(data_root: str | Path | None = None) -> Path:
 
 
 def detect_format(path: str | Path) -> str:
-    """``"opentraj"``, ``"vsp"``, ``"sgan"`` or ``"mot"``: by the folder's files, the file's
-    name, else by the number of fields on the file's first line (8, 4, or 10 with commas)."""
+    """``"opentraj"``, ``"vsp"``, ``"sgan"``, ``"mot"`` (ground truth) or ``"tracks"`` (a
+    tracker's MOTChallenge output): by the folder's files, the file's name, else by the number
+    of fields on the file's first line (8, 4, or 10 or 7 with commas). A MOTChallenge file is
+    ground truth when named ``gt.txt`` or inside a ``gt/`` folder, else a tracker's output."""
     p = Path(path)
     if p.is_dir():
         for fmt, inside in (
@@ -86,30 +91,36 @@ def detect_format(path: str | Path) -> str:
     for number, text in enumerate(read_lines(p), start=1):
         if not text.strip():
             continue
-        if len(text.split(",")) == 10:
-            return "mot"
+        commas = len(text.split(","))
+        if commas in (10, 7):
+            ground_truth = p.name == "gt.txt" or p.parent.name == "gt"
+            return "mot" if commas == 10 and ground_truth else "tracks"
         fields = len(text.split())
         if fields in (8, 4):
             return "opentraj" if fields == 8 else "sgan"
         raise ValueError(
             f"{where(p, number)}: unknown format: {fields} fields (obsmat has 8, Social-GAN 4, "
-            "MOT ground truth 10 comma-separated)"
+            "MOT ground truth and tracks 10 comma-separated)"
         )
     raise ValueError(f"{p}: empty")
 
 
-def load_scene(name_or_path: str | Path, *, data_root: str | Path | None = None) -> Scene:
+def load_scene(
+    name_or_path: str | Path, *, data_root: str | Path | None = None, fps: float | None = None
+) -> Scene:
     """A scene by known name (see KNOWN_SCENES: ``eth``, ``hotel``, ``zara01``,
     ``zara01-vsp``, ``eth-sgan``, ``hotel-sgan``, ``zara01-sgan``, ``pets09``) under the data
     folder (:func:`find_data_root`), or from a file or folder in any supported format
-    (:func:`detect_format`); a relative path is tried from the working directory, then from the
-    data folder."""
+    (:func:`detect_format`), a tracker's output (``emonav track --out tracks.txt``,
+    :func:`~emonav.datasets.tracks.load_tracks`) included; a relative path is tried from the
+    working directory, then from the data folder. `fps` overrides the video frame rate the
+    format would otherwise take (needed for tracks with no ``seqinfo.ini`` beside them)."""
     if isinstance(name_or_path, str) and name_or_path in KNOWN_SCENES:
         fmt, rel = KNOWN_SCENES[name_or_path]
         path = find_data_root(data_root) / rel
         if not path.exists():
             raise FileNotFoundError(f"scene {name_or_path!r}: {path} does not exist")
-        return _LOADERS[fmt](path, name_or_path)
+        return _LOADERS[fmt](path, name_or_path, fps)
     path = Path(name_or_path).expanduser()
     if not path.exists() and not path.is_absolute():
         try:
@@ -122,4 +133,4 @@ def load_scene(name_or_path: str | Path, *, data_root: str | Path | None = None)
             f"{str(name_or_path)!r} is neither a known scene ({', '.join(KNOWN_SCENES)}) nor an "
             "existing file or folder"
         )
-    return _LOADERS[detect_format(path)](path, None)
+    return _LOADERS[detect_format(path)](path, None, fps)
