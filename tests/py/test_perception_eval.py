@@ -45,8 +45,8 @@ def walkers(frames: int = 10, people: int = 3) -> MotBoxes:
     f, i = np.meshgrid(np.arange(1, frames + 1), np.arange(people), indexing="ij")
     f, i = f.ravel(), i.ravel()
     boxes = np.column_stack([100.0 * i + 5.0 * f, 50.0 + 30 * i + 3.0 * f, 40 + 0 * f, 80 + 0 * f])
-    gt = MotBoxes(frame=f, ids=i + 1, boxes=boxes)
-    return MotBoxes(frame=f, ids=i + 1, boxes=boxes, world=_project(H_GI, gt.bottom_centres()))
+    gt = MotBoxes.from_arrays(f, i + 1, boxes)
+    return MotBoxes.from_arrays(f, i + 1, boxes, world=_project(H_GI, gt.bottom_centres()))
 
 
 def as_tracks(gt: MotBoxes, **change: Any) -> MotBoxes:
@@ -54,14 +54,13 @@ def as_tracks(gt: MotBoxes, **change: Any) -> MotBoxes:
     fields: dict[str, Any] = {"frame": gt.frame, "ids": gt.ids, "boxes": gt.boxes}
     fields["world"] = gt.world
     fields.update(change)
-    return MotBoxes(**fields)
+    return MotBoxes.from_arrays(**fields)
 
 
 def with_ignored(gt: MotBoxes, rows: Any) -> MotBoxes:
-    assert gt.ignore is not None
     ignore = gt.ignore.copy()
     ignore[rows] = True
-    return MotBoxes(frame=gt.frame, ids=gt.ids, boxes=gt.boxes, world=gt.world, ignore=ignore)
+    return MotBoxes.from_arrays(gt.frame, gt.ids, gt.boxes, world=gt.world, ignore=ignore)
 
 
 # --- the metrics on cases with known answers ------------------------------------------------
@@ -136,7 +135,7 @@ def test_mot16_classes_other_than_pedestrian_are_ignored(tmp_path: Path) -> None
     path = tmp_path / "gt.txt"
     path.write_text("1,1,0,0,10,20,1,1,1.0\n1,2,50,0,10,20,1,7,0.5\n1,3,90,0,10,20,0,1,0.2\n")
     gt = read_gt(path)
-    assert gt.ignore is not None and gt.ignore.tolist() == [False, True, True]
+    assert gt.ignore.tolist() == [False, True, True]
     m = evaluate_tracks(gt, as_tracks(gt))
     assert (m.gt_boxes, m.false_positives, m.misses, m.mota) == (1, 0, 0, 1.0)
 
@@ -233,8 +232,7 @@ def test_no_tracks_scores_every_box_a_miss() -> None:
 
 def test_ground_error_from_world_columns_or_a_homography() -> None:
     gt = walkers()
-    world = gt.world.copy() if gt.world is not None else None
-    assert world is not None
+    world = gt.world.copy()
     world[:, 0] += 0.3  # every track 30 cm off in x
     m = evaluate_tracks(gt, as_tracks(gt, world=world))
     assert m.ground_error_median_m == pytest.approx(0.3)
@@ -287,13 +285,13 @@ def test_tracks_and_ground_truth_files_round_trip(tmp_path: Path) -> None:
     first = (tmp_path / "tracks.txt").read_text().splitlines()[0].split(",")
     assert len(first) == 10 and first[-1] == "-1"
     back_gt = read_gt(write_gt(tmp_path / "gt.txt", gt))
-    assert back_gt.ignore is not None and np.flatnonzero(back_gt.ignore).tolist() == [2, 5]
+    assert np.flatnonzero(back_gt.ignore).tolist() == [2, 5]
     np.testing.assert_allclose(back_gt.world, gt.world, rtol=1e-9)
     no_world = read_tracks(write_tracks(tmp_path / "t2.txt", as_tracks(gt, world=None)))
-    assert no_world.world is not None and np.isnan(no_world.world).all()
+    assert np.isnan(no_world.world).all()
     assert ",-1,-1,-1" in (tmp_path / "t2.txt").read_text().splitlines()[0]
-    mot16 = MotBoxes(
-        frame=[1, 1], ids=[1, 2], boxes=np.ones((2, 4)), classes=[1, 7], visibility=[1, 0.5]
+    mot16 = MotBoxes.from_arrays(
+        [1, 1], [1, 2], np.ones((2, 4)), classes=[1, 7], visibility=[1, 0.5]
     )
     back16 = read_gt(write_gt(tmp_path / "gt16.txt", mot16))
     assert back16.classes is not None and back16.classes.tolist() == [1, 7]
@@ -372,7 +370,6 @@ def test_load_scene_reads_a_trackers_output(tmp_path: Path) -> None:
     assert s.t.min() == pytest.approx(0.4)  # frame 3 at (3 − 1) / 5 s: the video's clock
     ids, xy = s.frame(0.4)
     assert ids.tolist() == [1, 2, 3]
-    assert gt.world is not None
     np.testing.assert_allclose(xy, gt.world[(gt.frame == 3)])
     assert s.homography is not None  # fitted to the boxes' bottom centres
     np.testing.assert_allclose(s.homography / s.homography[2, 2], H_GI / H_GI[2, 2], atol=1e-6)
@@ -431,7 +428,7 @@ def pets(data: Path) -> Path:
 
 def test_pets09_ground_truth_against_itself(pets: Path) -> None:
     gt = read_gt(pets)
-    assert gt.ignore is not None and (len(gt), int(gt.ignore.sum())) == (4650, 174)
+    assert (len(gt), int(gt.ignore.sum())) == (4650, 174)
     m = evaluate_sequence(pets, as_tracks(gt))
     assert (m.first_frame, m.last_frame) == (1, 400)  # the frames with images
     assert (m.mota, m.idf1, m.hota, m.id_switches, m.false_positives, m.misses) == (
@@ -457,9 +454,7 @@ def test_pets09_jittered_and_dropped_boxes(pets: Path) -> None:
     m = evaluate_tracks(gt, tracks, frames=(1, 400), homography=homography)
     seconds = time.perf_counter() - start
     assert 0.8 < m.mota < 1.0 and m.false_positives == 0 and m.misses > 0
-    assert m.frames == 400 and m.gt_boxes == int(
-        ((gt.frame <= 400) & ~np.asarray(gt.ignore)).sum()
-    )
+    assert m.frames == 400 and m.gt_boxes == int(((gt.frame <= 400) & ~gt.ignore).sum())
     assert m.hota < 1.0 and m.idf1 < 1.0
     # Bottom centres through the fitted homography: the annotation's own 2.6 cm median, plus
     # the jitter (1 px is 3–8 cm on the ground here).

@@ -32,7 +32,7 @@ KNOWN_SCENES: dict[str, tuple[str, str]] = {
 #: Format → loader(path, name, fps); fps None: the format's own (file, seqinfo.ini or default).
 _LOADERS: dict[str, Callable[[Path, str | None, float | None], Scene]] = {
     "opentraj": lambda p, name, fps: load_opentraj(p, fps=fps, name=name),
-    "vsp": lambda p, name, fps: load_vsp(p, name=name, **({} if fps is None else {"fps": fps})),
+    "vsp": lambda p, name, fps: load_vsp(p, name=name, fps=25.0 if fps is None else fps),
     "sgan": lambda p, name, fps: load_sgan(p, fps=fps, name=name),
     "mot": lambda p, name, fps: load_mot(p, fps=fps, name=name),
     "tracks": lambda p, name, fps: load_tracks(p, fps=fps, name=name),

@@ -38,6 +38,7 @@ from emonav.perception.mot_io import MotBoxes, read_gt, read_tracks
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
+BoolArray = NDArray[np.bool_]
 
 #: The keys of :meth:`TrackMetrics.to_json` (``emonav bench track --json``), in order.
 JSON_KEYS = (
@@ -161,7 +162,8 @@ def box_iou(a: Any, b: Any) -> FloatArray:
     hi = np.minimum(a[:, None, :2] + a[:, None, 2:], b[None, :, :2] + b[None, :, 2:])
     inter = np.prod(np.clip(hi - lo, 0.0, None), axis=2)
     union = (a[:, 2] * a[:, 3])[:, None] + (b[:, 2] * b[:, 3])[None, :] - inter
-    return np.divide(inter, union, out=np.zeros_like(inter), where=union > 0)
+    iou: FloatArray = np.divide(inter, union, out=np.zeros_like(inter), where=union > 0)
+    return iou
 
 
 @dataclass(frozen=True)
@@ -180,7 +182,6 @@ def _preprocess(
     gt: MotBoxes, tracks: MotBoxes, first: int, last: int, threshold: float
 ) -> list[_Frame]:
     """Per frame: TrackEval's MOTChallenge preprocessing (see the module docstring)."""
-    assert gt.ignore is not None
     g_at, t_at = gt.frame_slices(), tracks.frame_slices()
     empty = slice(0, 0)
     out = []
@@ -274,27 +275,26 @@ def _ground_error(
 ) -> tuple[FloatArray, str]:
     """(P,) ground distances [m] of the matched pairs that have both positions, and where the
     tracks' positions came from."""
-    assert gt.world is not None and tracks.world is not None
     pairs = events[events.Type.isin(["MATCH", "SWITCH"])]
     frame = pairs.index.get_level_values("FrameId").to_numpy(dtype=np.int64)
     g_row = _rows_of(gt, frame, pairs.OId.to_numpy(dtype=np.int64))
     t_row = _rows_of(tracks, frame, pairs.HId.to_numpy(dtype=np.int64))
     track_xy = tracks.world[t_row]
-    from_tracks = np.isfinite(track_xy).all(axis=1)
-    projected = np.zeros(len(t_row), dtype=bool)
+    from_tracks: BoolArray = np.isfinite(track_xy[:, 0]) & np.isfinite(track_xy[:, 1])
+    projected: BoolArray = np.zeros(len(t_row), dtype=bool)
     if homography is not None and not from_tracks.all():
-        need = ~from_tracks
+        projected = ~from_tracks
         track_xy = track_xy.copy()
-        track_xy[need] = apply_homography(homography, tracks.bottom_centres()[t_row[need]])
-        projected = need
+        track_xy[projected] = apply_homography(
+            homography, tracks.bottom_centres()[t_row[projected]]
+        )
     gt_xy = gt.world[g_row]
     ok = np.isfinite(gt_xy).all(axis=1) & np.isfinite(track_xy).all(axis=1)
     used_tracks, used_h = bool((ok & from_tracks).any()), bool((ok & projected).any())
-    source = {(True, False): "tracks", (False, True): "homography", (True, True): "tracks+homography"}
-    return (
-        np.hypot(*(track_xy[ok] - gt_xy[ok]).T),
-        source.get((used_tracks, used_h), "none"),
+    source = {(True, False): "tracks", (False, True): "homography"}.get(
+        (used_tracks, used_h), "tracks+homography" if used_tracks else "none"
     )
+    return np.hypot(*(track_xy[ok] - gt_xy[ok]).T), source
 
 
 def _rows_of(boxes: MotBoxes, frame: IntArray, ids: IntArray) -> IntArray:
@@ -309,9 +309,7 @@ def _rows_of(boxes: MotBoxes, frame: IntArray, ids: IntArray) -> IntArray:
     return rows.astype(np.int64)
 
 
-def _frame_range(
-    frames: tuple[int, int] | None, gt: MotBoxes, tracks: MotBoxes
-) -> tuple[int, int]:
+def _frame_range(frames: tuple[int, int] | None, gt: MotBoxes, tracks: MotBoxes) -> tuple[int, int]:
     if frames is None:
         both = np.concatenate([gt.frame, tracks.frame])
         if both.size == 0:
@@ -361,7 +359,6 @@ def evaluate_tracks(
     hota = _hota(pre, gt_boxes, track_boxes)
     ground, source = _ground_error(events, gt_boxes, track_boxes, h)
     in_range = gt_boxes.in_frames(first, last)
-    assert in_range.ignore is not None
     if sequence is None:
         sequence = _sequence_name(gt_boxes.path)
 

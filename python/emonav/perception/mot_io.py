@@ -44,9 +44,20 @@ def _column(values: Any, name: str, n: int, dtype: Any) -> Any:
     return a
 
 
+def _table(values: Any, name: str, n: int, width: int) -> FloatArray:
+    a = np.array(values, dtype=float)
+    a = a.reshape(0, width) if n == 0 and a.size == 0 else a
+    if a.shape != (n, width):
+        raise ValueError(f"{name} must have shape ({n}, {width}), got {a.shape}")
+    return a
+
+
 @dataclass(frozen=True, eq=False)
 class MotBoxes:
     """The boxes of one MOTChallenge file, sorted by frame, then id (arrays read-only).
+
+    Build from arrays with :meth:`from_arrays` (which fills the optional columns), or read a
+    file with :func:`read_gt` / :func:`read_tracks`.
 
     Attributes
     ----------
@@ -62,55 +73,76 @@ class MotBoxes:
         ``(x, y)`` of columns 8–9; NaN where the file has ``-1, -1`` or no such columns.
     ignore : (N,) bool
         Ground-truth boxes that are not evaluated (flag 0, or a MOT16+ class other than 1).
+    line : (N,) int64
+        The line of each row in `path` (0 for boxes built in memory).
     classes, visibility : (N,) int64 / float64, or None
         The MOT16+ ground truth's class and visibility columns (None for other files).
     path : Path or None
         The file read (None for boxes built in memory).
-    line : (N,) int64
-        The line of each row in `path` (0 for boxes built in memory).
     """
 
     frame: IntArray
     ids: IntArray
     boxes: FloatArray
-    conf: FloatArray | None = None
-    world: FloatArray | None = None
-    ignore: BoolArray | None = None
+    conf: FloatArray
+    world: FloatArray
+    ignore: BoolArray
+    line: IntArray = field(repr=False)
     classes: IntArray | None = None
     visibility: FloatArray | None = None
     path: Path | None = None
-    line: IntArray | None = field(default=None, repr=False)
+
+    @classmethod
+    def from_arrays(
+        cls,
+        frame: Any,
+        ids: Any,
+        boxes: Any,
+        *,
+        conf: Any = None,
+        world: Any = None,
+        ignore: Any = None,
+        line: Any = None,
+        classes: Any = None,
+        visibility: Any = None,
+        path: Path | None = None,
+    ) -> MotBoxes:
+        """Boxes from (N,) frames, (N,) ids and (N, 4) boxes; `conf` defaults to 1, `world` to
+        NaN (none), `ignore` to False, `line` to 0."""
+        n = len(np.asarray(frame).reshape(-1))
+        return cls(
+            frame=frame,
+            ids=ids,
+            boxes=boxes,
+            conf=np.ones(n) if conf is None else conf,
+            world=np.full((n, 2), np.nan) if world is None else world,
+            ignore=np.zeros(n, dtype=bool) if ignore is None else ignore,
+            line=np.zeros(n, dtype=np.int64) if line is None else line,
+            classes=classes,
+            visibility=visibility,
+            path=path,
+        )
 
     def __post_init__(self) -> None:
         frame = np.asarray(self.frame)
-        n = frame.shape[0] if frame.ndim == 1 else -1
-        if n < 0:
+        if frame.ndim != 1:
             raise ValueError(f"frame must have shape (N,), got {frame.shape}")
+        n = frame.shape[0]
         cols: dict[str, Any] = {
             "frame": _column(frame, "frame", n, np.int64),
             "ids": _column(self.ids, "ids", n, np.int64),
-            "conf": _column(np.ones(n) if self.conf is None else self.conf, "conf", n, float),
-            "ignore": _column(
-                np.zeros(n, bool) if self.ignore is None else self.ignore, "ignore", n, bool
-            ),
-            "line": _column(
-                np.zeros(n, np.int64) if self.line is None else self.line, "line", n, np.int64
-            ),
+            "boxes": _table(self.boxes, "boxes", n, 4),
+            "conf": _column(self.conf, "conf", n, float),
+            "world": _table(self.world, "world", n, 2),
+            "ignore": _column(self.ignore, "ignore", n, bool),
+            "line": _column(self.line, "line", n, np.int64),
         }
-        boxes = np.array(self.boxes, dtype=float).reshape(-1, 4) if n == 0 else self.boxes
-        boxes = np.array(boxes, dtype=float)
-        if boxes.shape != (n, 4):
-            raise ValueError(f"boxes must have shape ({n}, 4), got {boxes.shape}")
-        world = np.full((n, 2), np.nan) if self.world is None else self.world
-        world = np.array(world, dtype=float).reshape(n, 2) if n == 0 else np.array(world, float)
-        if world.shape != (n, 2):
-            raise ValueError(f"world must have shape ({n}, 2), got {world.shape}")
-        cols["boxes"], cols["world"] = boxes, world
         if (self.classes is None) != (self.visibility is None):
             raise ValueError("classes and visibility are given together or not at all")
-        if self.classes is not None and self.visibility is not None:
+        if self.classes is not None:
             cols["classes"] = _column(self.classes, "classes", n, np.int64)
             cols["visibility"] = _column(self.visibility, "visibility", n, float)
+        boxes = cols["boxes"]
         bad = ~np.isfinite(boxes).all(axis=1) | (boxes[:, 2] < 0) | (boxes[:, 3] < 0)
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
@@ -139,12 +171,6 @@ class MotBoxes:
     def __len__(self) -> int:
         return len(self.frame)
 
-    @property
-    def has_world(self) -> bool:
-        """Whether every row has a world position."""
-        assert self.world is not None
-        return bool(len(self) > 0 and np.isfinite(self.world).all())
-
     def bottom_centres(self) -> FloatArray:
         """(N, 2) float64, pixels: the middle of each box's lower edge (where the feet are)."""
         b = self.boxes
@@ -153,20 +179,17 @@ class MotBoxes:
     def select(self, mask: Any) -> MotBoxes:
         """The rows where the (N,) boolean `mask` holds (or the rows of an index array)."""
 
-        def pick(a: Any) -> Any:
-            return None if a is None else a[mask]
-
         return MotBoxes(
             frame=self.frame[mask],
             ids=self.ids[mask],
             boxes=self.boxes[mask],
-            conf=pick(self.conf),
-            world=pick(self.world),
-            ignore=pick(self.ignore),
-            classes=pick(self.classes),
-            visibility=pick(self.visibility),
+            conf=self.conf[mask],
+            world=self.world[mask],
+            ignore=self.ignore[mask],
+            line=self.line[mask],
+            classes=None if self.classes is None else self.classes[mask],
+            visibility=None if self.visibility is None else self.visibility[mask],
             path=self.path,
-            line=pick(self.line),
         )
 
     def in_frames(self, first: int, last: int) -> MotBoxes:
@@ -226,15 +249,17 @@ def read_gt(path: str | Path) -> MotBoxes:
     bad = (flag != 0) & (flag != 1)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"{where(p, int(lines[i]))}: flag (column 7) must be 0 or 1, got {flag[i]}")
+        raise ValueError(
+            f"{where(p, int(lines[i]))}: flag (column 7) must be 0 or 1, got {flag[i]:g}"
+        )
     frame = integer_column(p, table[:, 0], lines, "frame")
     ids = integer_column(p, table[:, 1], lines, "id")
     if table.shape[1] == 9:
         classes = integer_column(p, table[:, 7], lines, "class")
-        return MotBoxes(
-            frame=frame,
-            ids=ids,
-            boxes=table[:, 2:6],
+        return MotBoxes.from_arrays(
+            frame,
+            ids,
+            table[:, 2:6],
             conf=flag,
             ignore=(flag == 0) | (classes != PEDESTRIAN_CLASS),
             classes=classes,
@@ -242,10 +267,10 @@ def read_gt(path: str | Path) -> MotBoxes:
             path=p,
             line=lines,
         )
-    return MotBoxes(
-        frame=frame,
-        ids=ids,
-        boxes=table[:, 2:6],
+    return MotBoxes.from_arrays(
+        frame,
+        ids,
+        table[:, 2:6],
         conf=flag,
         world=_world(table),
         ignore=flag == 0,
@@ -261,10 +286,10 @@ def read_tracks(path: str | Path) -> MotBoxes:
     if not p.is_file():
         raise FileNotFoundError(f"{p}: no such tracks file")
     table, lines = _read(p, (10, 7), "tracks", empty_ok=True)
-    return MotBoxes(
-        frame=integer_column(p, table[:, 0], lines, "frame"),
-        ids=integer_column(p, table[:, 1], lines, "id"),
-        boxes=table[:, 2:6],
+    return MotBoxes.from_arrays(
+        integer_column(p, table[:, 0], lines, "frame"),
+        integer_column(p, table[:, 1], lines, "id"),
+        table[:, 2:6],
         conf=table[:, 6],
         world=_world(table) if table.shape[1] == 10 else None,
         path=p,
@@ -278,7 +303,6 @@ def _number(v: float) -> str:
 
 def _format_row(boxes: MotBoxes, i: int, *, gt: bool) -> str:
     """One line of `boxes` (row `i`), without the newline."""
-    assert boxes.conf is not None and boxes.world is not None and boxes.ignore is not None
     head = [str(boxes.frame[i]), str(boxes.ids[i]), *(_number(v) for v in boxes.boxes[i])]
     if gt and boxes.classes is not None and boxes.visibility is not None:
         flag = "0" if boxes.ignore[i] else "1"
