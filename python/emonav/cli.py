@@ -4,6 +4,14 @@ emonav demo [--out DIR] [--scene NAME] [--episodes N] [--planners a,b] [--seed K
             [--synthetic]
 emonav bench perf [--json FILE] [--sizes 100,1000] [--steps N] [--repeats R]
 emonav bench predict --scene S [--json FILE] [--plots DIR] [--limit N] [--ablations]
+emonav bench nav --scene S [--planners a,b] [--episodes N] [--bound] [--perceive video|FILE] …
+emonav bench enkf [--seeds 0,1] [--json FILE]
+emonav bench track --data DIR [--detector NAME] [--homography H] [--json FILE]
+emonav estimate --scene S [--json FILE] [--plots DIR]
+emonav track SOURCE --out tracks.txt [--homography H] [--detector NAME] [--ground CSV]
+             [--overlay overlay.mp4] [--emotions]
+emonav calibrate (--points CSV | --mot gt.txt | --h H.txt) --out calibration.json
+emonav face …
 emonav --version
 """
 
@@ -23,6 +31,18 @@ from emonav._argtypes import positive_int
 def _cmd_demo(args: argparse.Namespace) -> int:
     from emonav import demo
 
+    if args.video is not None:
+        from emonav.perception import video_demo
+
+        written = video_demo.main(
+            Path(args.out), args.video, homography_path=args.homography,
+            episodes=args.episodes if args.episodes_given else 10,
+            planners=args.planners, seed=args.seed, detector=args.detector, gif=not args.no_gif,
+        )  # fmt: skip
+        print("\nwrote:")
+        for path in written:
+            print(f"  {path}")
+        return 0
     written = demo.main(
         Path(args.out),
         scene=args.scene,
@@ -83,6 +103,11 @@ def _cmd_bench_perf(args: argparse.Namespace) -> int:
     planning_figures, obstacles_note = planning.planning_figures(args.repeats)
     figures.update(planning_figures)
     progress(f"planning: done ({obstacles_note})")
+    from emonav.bench import track
+
+    track_figures, track_note = track.perf_figures(args.repeats)
+    figures.update(track_figures)
+    progress(f"perception: done ({track_note})")
     try:
         from emonav.face.bench import face_ms_per_face_b16
     except ImportError as exc:
@@ -235,6 +260,15 @@ def _cmd_bench_nav(args: argparse.Namespace) -> int:
     if unknown:
         raise ValueError(f"unknown planner {unknown[0]!r}: known planners are {', '.join(known)}")
     scene = load_scene(args.scene)
+    perceived, perception_note = None, {}
+    if args.perceive:
+        if args.pedestrians == "reactive":
+            raise ValueError(
+                "--perceive tracks a recording: it cannot run with reactive pedestrians"
+            )
+        from emonav.perception.cli import perceive
+
+        scene, perceived, perception_note = perceive(scene, args.perceive, args.detector)
     if args.episodes_file and Path(args.episodes_file).exists():
         name, episodes = replay.load_episodes(args.episodes_file)
         if name != scene.name:
@@ -255,20 +289,29 @@ def _cmd_bench_nav(args: argparse.Namespace) -> int:
         print("GVO planners with " + ", ".join(f"{k}={v}" for k, v in overrides.items()))
     labels = nav.evaluation_labels(scene)
     robot = replay.RobotConfig(model=args.robot, pedestrians=args.pedestrians)
-    report, results = nav.run(
-        scene,
-        episodes,
-        args.planners,
-        baseline=args.baseline,
-        labels=labels,
-        robot=robot,
-        navigator=navigator,
-        with_bound=args.bound,
-    )
+
+    def run_all(perceived: Any = None) -> tuple[dict[str, Any], Any]:
+        return nav.run(
+            scene, episodes, args.planners, baseline=args.baseline, labels=labels, robot=robot,
+            navigator=navigator, with_bound=args.bound, perceived=perceived,
+        )  # fmt: skip
+
+    report, results = run_all()
     report["robot"] = args.robot
     report["pedestrians"] = args.pedestrians
     report["overrides"] = overrides
     print(nav.format_table(report))
+    if perceived is not None:
+        from emonav.perception.in_the_loop import format_side_by_side, side_by_side
+
+        print(f"\nthe same planners seeing only the tracker's {perceived.num_pedestrians} tracks:")
+        seen, _ = run_all(perceived)
+        print(nav.format_table(seen))
+        table = side_by_side(report, seen)
+        print("\nwhat perception costs (ground truth → tracker's view):")
+        print(format_side_by_side(table))
+        report = {"truth": report, "perceived": seen, "side_by_side": table,
+                  "perception": perception_note}  # fmt: skip
     if args.json:
         print(f"wrote {io.write_json(args.json, report)}")
     if args.plots:
@@ -332,7 +375,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     demo.add_argument("--out", default="out", help="output folder (default: out)")
     demo.add_argument("--scene", default="hotel", help="recorded scene (default: hotel)")
-    demo.add_argument("--episodes", type=positive_int, default=20, help="episodes (default 20)")
+    demo.add_argument(
+        "--episodes", type=positive_int, help="episodes (default 20; 10 with --video)"
+    )
     demo.add_argument(
         "--planners",
         type=_names,
@@ -344,6 +389,13 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument(
         "--synthetic", action="store_true", help="use the synthetic ORCA crowd even with data"
     )
+    demo.add_argument(
+        "--video",
+        help="a video or MOT sequence folder (e.g. ../shared/data/video/PETS09-S2L1): the robots "
+        "cross the tracked crowd, drawn over the real frames",
+    )
+    demo.add_argument("--homography", type=Path, help="with --video: image → ground calibration")
+    demo.add_argument("--detector", default="fused", help="with --video: the detector")
     demo.set_defaults(func=_cmd_demo)
 
     est = sub.add_parser(
@@ -423,6 +475,16 @@ def build_parser() -> argparse.ArgumentParser:
         help="also the omniscient reference: the earliest intrusion-free arrival of a robot that "
         "knows the future (holonomic, replayed pedestrians; about 0.25 s an episode)",
     )
+    bnav.add_argument(
+        "--perceive",
+        metavar="video|FILE",
+        help="the planners see only a tracker's output — of the scene's own video (video), or "
+        "a tracks file (MOT format, world columns) — judged against the ground truth, beside "
+        "the same planners seeing the ground truth",
+    )
+    bnav.add_argument(
+        "--detector", default="fused", help="with --perceive video: the detector (default fused)"
+    )
     bnav.set_defaults(func=_cmd_bench_nav)
     bpred = bench_sub.add_parser(
         "predict",
@@ -448,6 +510,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--seeds", type=_seeds, default=tuple(range(30)), help="crowd seeds (default 0–29)"
     )
     validation.set_defaults(func=_cmd_bench_enkf)
+    from emonav.perception.cli import register as register_perception
+
+    register_perception(sub, bench_sub)
     return parser
 
 
@@ -456,6 +521,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if argv[:1] == ["face"]:  # its own parser, with PyTorch loaded only now
         return _face_main(argv[1:])
     args = build_parser().parse_args(argv)
+    if args.command == "demo":
+        args.episodes_given = args.episodes is not None
+        args.episodes = args.episodes if args.episodes is not None else 20
     try:
         return int(args.func(args))
     except (ValueError, FileNotFoundError) as exc:  # bad input: a message, not a traceback
