@@ -273,6 +273,38 @@ def test_to_json_has_exactly_the_bench_keys() -> None:
     assert json.loads(json.dumps(m.to_dict(), allow_nan=False))["ground_source"] == "tracks"
 
 
+def test_a_trackers_in_memory_output_is_evaluated_like_its_file(tmp_path: Path) -> None:
+    from emonav.perception.pipeline import Tracks
+    from emonav.perception.pipeline import write_tracks as write_pipeline_tracks
+
+    gt = walkers()
+    keep = np.arange(len(gt)) % 7 != 3
+    tracks = Tracks(
+        name="walkers",
+        fps=5.0,
+        frames=10,
+        frame=gt.frame[keep],
+        t=(gt.frame[keep] - 1) / 5.0,
+        ped_id=gt.ids[keep],
+        boxes=gt.boxes[keep],
+        score=np.full(int(keep.sum()), 0.9),
+        position=gt.world[keep],
+        velocity=np.zeros((int(keep.sum()), 2)),
+        has_ground=True,
+        ms_per_frame=12.5,
+    )
+    m = evaluate_tracks(gt, tracks, frames=(1, 10), sequence="walkers", ms_per_frame=12.5)
+    assert (m.misses, m.false_positives, m.ms_per_frame) == (4, 0, 12.5)
+    assert m.ground_error_median_m == pytest.approx(0.0, abs=1e-12)
+    path = write_pipeline_tracks(tmp_path / "tracks.txt", tracks)
+    from_file = evaluate_tracks(gt, path, frames=(1, 10), sequence="walkers", ms_per_frame=12.5)
+    assert from_file.ground_error_median_m == pytest.approx(0.0, abs=1e-4)  # 4 decimals
+    assert from_file.to_json() | {"ground_error_median_m": 0.0} == m.to_json()
+    text = m.format()
+    assert text.startswith("walkers frames 1–10 (10): MOTA 0.867  IDF1 0.")
+    assert "misses 4 of 30 boxes (3 people)" in text and "12.5 ms per frame" in text
+
+
 # --- MOTChallenge files ---------------------------------------------------------------------
 
 

@@ -34,7 +34,7 @@ from scipy.optimize import linear_sum_assignment
 
 from emonav.datasets.homography import apply_homography, as_homography
 from emonav.datasets.mot import read_seqinfo
-from emonav.perception.mot_io import MotBoxes, read_gt, read_tracks
+from emonav.perception.mot_io import MotBoxes, TrackerOutput, as_boxes, read_gt
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -145,6 +145,34 @@ class TrackMetrics:
     def to_dict(self) -> dict[str, Any]:
         """Every field (NaN written as null)."""
         return {key: _json_value(value) for key, value in asdict(self).items()}
+
+    def format(self) -> str:
+        """A few lines for a person: the scores, the counts, the ground error, the speed."""
+        name = f"{self.sequence} " if self.sequence else ""
+        lines = [
+            f"{name}frames {self.first_frame}–{self.last_frame} ({self.frames}): "
+            f"MOTA {self.mota:.3f}  IDF1 {self.idf1:.3f}  HOTA {self.hota:.3f} "
+            f"(DetA {self.deta:.3f}, AssA {self.assa:.3f})",
+            f"  ID switches {self.id_switches}, false positives {self.false_positives}, misses "
+            f"{self.misses} of {self.gt_boxes} boxes ({self.gt_ids} people); precision "
+            f"{self.precision:.3f}, recall {self.recall:.3f}, MOTP (IoU) {self.motp_iou:.3f}",
+        ]
+        if self.ground_error_median_m is None:
+            lines.append(f"  ground error: none (positions: {self.ground_source})")
+        else:
+            lines.append(
+                f"  ground error median {self.ground_error_median_m:.3f} m (mean "
+                f"{self.ground_error_mean_m:.3f}, 95th percentile {self.ground_error_p95_m:.3f}; "
+                f"{self.ground_pairs} matched pairs, positions from the {self.ground_source})"
+            )
+        if self.ignored_gt_boxes:
+            lines.append(
+                f"  not evaluated: {self.ignored_gt_boxes} ignored ground-truth boxes, "
+                f"{self.removed_track_boxes} tracker boxes on them"
+            )
+        if self.ms_per_frame is not None:
+            lines.append(f"  {self.ms_per_frame:.1f} ms per frame")
+        return "\n".join(lines)
 
 
 def _json_value(value: Any) -> Any:
@@ -323,20 +351,24 @@ def _frame_range(frames: tuple[int, int] | None, gt: MotBoxes, tracks: MotBoxes)
 
 def evaluate_tracks(
     gt: MotBoxes | str | Path,
-    tracks: MotBoxes | str | Path,
+    tracks: MotBoxes | TrackerOutput | str | Path,
     *,
     frames: tuple[int, int] | None = None,
     homography: Any = None,
     iou_threshold: float = 0.5,
     sequence: str | None = None,
+    ms_per_frame: float | None = None,
 ) -> TrackMetrics:
     """Scores `tracks` against the ground truth `gt` (boxes, or the paths of their files).
 
     Parameters
     ----------
-    gt, tracks : MotBoxes or path
-        Ground truth (:func:`~emonav.perception.mot_io.read_gt`) and a tracker's output
-        (:func:`~emonav.perception.mot_io.read_tracks`).
+    gt : MotBoxes or path
+        Ground truth (:func:`~emonav.perception.mot_io.read_gt`: a ``gt.txt`` or a sequence
+        folder).
+    tracks : MotBoxes, TrackerOutput or path
+        A tracker's output: boxes, a tracks file (:func:`~emonav.perception.mot_io.read_tracks`)
+        or the tracker's in-memory rows (:class:`TrackerOutput`).
     frames : (first, last) or None
         Frames to evaluate, both included, 1-based; None: from the first to the last frame
         that holds a ground-truth or tracker box. Frames in the range with no box count.
@@ -347,9 +379,11 @@ def evaluate_tracks(
         Least IoU of a match (CLEAR MOT, identity, ignore regions). HOTA does not use it.
     sequence : str or None
         Name in the result; None: the ground truth's sequence folder (or ``""``).
+    ms_per_frame : float or None
+        The tracker's time per frame [ms], passed through to the result.
     """
     gt_boxes = gt if isinstance(gt, MotBoxes) else read_gt(gt)
-    track_boxes = tracks if isinstance(tracks, MotBoxes) else read_tracks(tracks)
+    track_boxes = as_boxes(tracks)
     if not 0.0 < iou_threshold <= 1.0:
         raise ValueError(f"iou_threshold must be in (0, 1], got {iou_threshold}")
     h = None if homography is None else as_homography(homography)
@@ -401,6 +435,7 @@ def evaluate_tracks(
         ground_error_p95_m=error(0.95),
         ground_pairs=int(ground.size),
         ground_source=source,
+        ms_per_frame=None if ms_per_frame is None else float(ms_per_frame),
     )
 
 
@@ -436,11 +471,12 @@ def sequence_frames(folder: str | Path) -> tuple[int, int] | None:
 
 def evaluate_sequence(
     folder: str | Path,
-    tracks: MotBoxes | str | Path,
+    tracks: MotBoxes | TrackerOutput | str | Path,
     *,
     frames: tuple[int, int] | None = None,
     homography: Any = None,
     iou_threshold: float = 0.5,
+    ms_per_frame: float | None = None,
 ) -> TrackMetrics:
     """:func:`evaluate_tracks` on a MOTChallenge sequence folder (``gt/gt.txt``,
     ``seqinfo.ini``, ``img1/`` or a video). `frames` None: the frames the folder has images for
@@ -456,4 +492,5 @@ def evaluate_sequence(
         homography=homography,
         iou_threshold=iou_threshold,
         sequence=info.get("name", p.name),
+        ms_per_frame=ms_per_frame,
     )

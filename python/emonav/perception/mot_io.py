@@ -20,7 +20,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -205,6 +205,34 @@ class MotBoxes:
         return {int(f): slice(int(s), int(e)) for f, s, e in zip(frames, starts, ends, strict=True)}
 
 
+class TrackerOutput(Protocol):
+    """What is read from a tracker's in-memory output (e.g.
+    :class:`emonav.perception.pipeline.Tracks`): (R,) frame (1-based), (R,) ped_id, (R, 4) boxes
+    [left, top, width, height] px, (R,) score, (R, 2) position [m] (NaN where none)."""
+
+    @property
+    def frame(self) -> Any: ...
+    @property
+    def ped_id(self) -> Any: ...
+    @property
+    def boxes(self) -> Any: ...
+    @property
+    def score(self) -> Any: ...
+    @property
+    def position(self) -> Any: ...
+
+
+def as_boxes(tracks: MotBoxes | TrackerOutput | str | Path) -> MotBoxes:
+    """Tracks as :class:`MotBoxes`: read from a file, or taken from a tracker's output."""
+    if isinstance(tracks, MotBoxes):
+        return tracks
+    if isinstance(tracks, (str, Path)):
+        return read_tracks(tracks)
+    return MotBoxes.from_arrays(
+        tracks.frame, tracks.ped_id, tracks.boxes, conf=tracks.score, world=tracks.position
+    )
+
+
 def _read(
     path: Path, allowed: tuple[int, ...], what: str, *, empty_ok: bool
 ) -> tuple[FloatArray, IntArray]:
@@ -327,10 +355,10 @@ def _lines(boxes: MotBoxes, *, gt: bool) -> Iterator[str]:
         yield _format_row(boxes, i, gt=gt) + "\n"
 
 
-def write_tracks(path: str | Path, boxes: MotBoxes) -> Path:
-    """Writes `boxes` as a tracker's output (10 columns, world ``-1, -1`` where NaN, z -1),
+def write_tracks(path: str | Path, tracks: MotBoxes | TrackerOutput) -> Path:
+    """Writes `tracks` as a tracker's output (10 columns, world ``-1, -1`` where NaN, z -1),
     atomically: a failure leaves no file (and an older `path` as it was). Returns the path."""
-    return _write(path, boxes, gt=False)
+    return _write(path, as_boxes(tracks), gt=False)
 
 
 def write_gt(path: str | Path, boxes: MotBoxes) -> Path:
