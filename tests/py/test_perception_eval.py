@@ -174,18 +174,7 @@ def test_motmetrics_and_trackeval_agree_on_clear_and_identity() -> None:
     tracks = as_tracks(gt, boxes=boxes, ids=ids).select(keep)
     m = evaluate_tracks(gt, tracks)
     frames = evaluate._preprocess(gt, tracks, 1, 40, 0.5)
-    gt_ids, n_gt = evaluate._relabel([gt.ids[f.gt_rows] for f in frames])
-    tr_ids, n_tr = evaluate._relabel([tracks.ids[f.track_rows] for f in frames])
-    data = {
-        "num_timesteps": len(frames),
-        "num_gt_ids": n_gt,
-        "num_tracker_ids": n_tr,
-        "num_gt_dets": sum(len(f.gt_rows) for f in frames),
-        "num_tracker_dets": sum(len(f.track_rows) for f in frames),
-        "gt_ids": gt_ids,
-        "tracker_ids": tr_ids,
-        "similarity_scores": [f.iou for f in frames],
-    }
+    data = evaluate._trackeval_data(frames, gt, tracks)
     clear = CLEAR().eval_sequence(data)
     ident = Identity().eval_sequence(data)
     assert 0 < m.mota < 1 and m.id_switches > 0 and m.misses > 0 and m.false_positives > 0

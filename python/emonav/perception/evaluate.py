@@ -9,7 +9,8 @@
 - Ignored ground truth (flag 0, or a MOT16+ class other than pedestrian) follows TrackEval's
   MOTChallenge preprocessing (``MotChallenge2DBox.get_preprocessed_seq_data``), applied once
   for both libraries: per frame, tracker boxes are matched to *all* ground-truth boxes by the
-  Hungarian algorithm on IoU (pairs below the threshold zeroed), tracker boxes matched to an
+  Hungarian algorithm on IoU (pairs below `iou_threshold` zeroed; TrackEval: 0.5, the
+  default), tracker boxes matched to an
   ignored box are removed, then the ignored boxes are removed. So an ignored box is no miss and
   a tracker box on it no false positive. (TrackEval removes matched tracker boxes only for its
   distractor classes and not at all for MOT15, where a box on a flag-0 person counts as a false
@@ -278,13 +279,13 @@ def _relabel(ids: list[IntArray]) -> tuple[list[IntArray], int]:
     return [np.searchsorted(unique, i).astype(int) for i in ids], len(unique)
 
 
-def _hota(frames: list[_Frame], gt: MotBoxes, tracks: MotBoxes) -> dict[str, float]:
-    """TrackEval's HOTA on the preprocessed frames: each field's mean over α."""
-    from trackeval.metrics import HOTA
-
+def _trackeval_data(frames: list[_Frame], gt: MotBoxes, tracks: MotBoxes) -> dict[str, Any]:
+    """The preprocessed frames in the layout of TrackEval's ``eval_sequence`` (what its
+    ``get_preprocessed_seq_data`` returns): per frame the ids, relabelled 0 … K − 1, and the
+    (G, H) IoU similarities; the counts of ids and boxes."""
     gt_ids, num_gt_ids = _relabel([gt.ids[fr.gt_rows] for fr in frames])
     tr_ids, num_tr_ids = _relabel([tracks.ids[fr.track_rows] for fr in frames])
-    data = {
+    return {
         "num_timesteps": len(frames),
         "num_gt_ids": num_gt_ids,
         "num_tracker_ids": num_tr_ids,
@@ -294,7 +295,13 @@ def _hota(frames: list[_Frame], gt: MotBoxes, tracks: MotBoxes) -> dict[str, flo
         "tracker_ids": tr_ids,
         "similarity_scores": [fr.iou for fr in frames],
     }
-    res = HOTA().eval_sequence(data)
+
+
+def _hota(frames: list[_Frame], gt: MotBoxes, tracks: MotBoxes) -> dict[str, float]:
+    """TrackEval's HOTA on the preprocessed frames: each field's mean over α."""
+    from trackeval.metrics import HOTA
+
+    res = HOTA().eval_sequence(_trackeval_data(frames, gt, tracks))
     return {k: float(np.mean(res[k])) for k in ("HOTA", "DetA", "AssA", "LocA")}
 
 
