@@ -14,13 +14,11 @@ import numpy as np
 from tqdm import tqdm
 
 from emonav import _core, io
+from emonav.perception import mot_io
 from emonav.perception.source import SourceSpec, resolve_source
 
 FloatArray = np.ndarray[Any, np.dtype[np.float64]]
 IntArray = np.ndarray[Any, np.dtype[np.int64]]
-
-#: MOTChallenge's column order for a tracker's output (frame is 1-based).
-MOT_HEADER = "frame,id,bb_left,bb_top,bb_w,bb_h,conf,x_world,y_world,z"
 
 
 @dataclass(frozen=True)
@@ -50,17 +48,6 @@ class Tracks:
     @property
     def num_tracks(self) -> int:
         return int(np.unique(self.ped_id).size)
-
-    def mot_text(self) -> str:
-        """The MOTChallenge text (no header line, as the format has none)."""
-        xy = self.position if self.has_ground else np.full_like(self.position, -1.0)
-        lines = [
-            f"{f},{i},{b[0]:.2f},{b[1]:.2f},{b[2]:.2f},{b[3]:.2f},{s:.4f},{p[0]:.4f},{p[1]:.4f},-1"
-            for f, i, b, s, p in zip(
-                self.frame, self.ped_id, self.boxes, self.score, xy, strict=True
-            )
-        ]
-        return "\n".join(lines) + ("\n" if lines else "")
 
     def ground_text(self) -> str:
         """CSV of the ground-plane tracks: ``t,id,x,y,vx,vy`` (s, m, m/s), with a header."""
@@ -125,7 +112,10 @@ def track(
                file=sys.stderr)  # fmt: skip
     try:
         while max_frames is None or n < max_frames:
-            got = frames.read()
+            try:
+                got = frames.read()
+            except RuntimeError as exc:  # a corrupt frame, or one of another size
+                raise ValueError(str(exc)) from None
             if got is None:
                 break
             index, t, image = got
@@ -176,8 +166,8 @@ def track(
 
 
 def write_tracks(path: str | Path, tracks: Tracks) -> Path:
-    """The MOTChallenge file, atomically."""
-    return io.write_text(path, tracks.mot_text())
+    """The MOTChallenge file (mot_io.write_tracks), atomically."""
+    return mot_io.write_tracks(path, tracks)
 
 
 def write_ground(path: str | Path, tracks: Tracks) -> Path:
