@@ -1,10 +1,248 @@
 // Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
+// Assignment, camera calibration and tracking (assignment.hpp, camera.hpp, tracking.hpp).
+#include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <pybind11/typing.h>
 
-namespace py = pybind11;
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "arrays.hpp"
+#include "emonav/assignment.hpp"
+#include "emonav/camera.hpp"
+#include "emonav/tracking.hpp"
 
 namespace emonav::bindings {
 
-void bind_tracking(py::module_& /*m*/) {}
+namespace {
+
+// Tracks as a struct of arrays over K tracks, built in C++.
+struct TrackFrame {
+  py::array_t<long> ids;                  // (K,)
+  py::array_t<double> boxes;              // (K, 4) x, y, w, h [px]
+  py::array_t<double> scores;             // (K,)
+  py::array_t<double> positions;          // (K, 2)
+  py::array_t<double> velocities;         // (K, 2)
+  py::array_t<long> hits;                 // (K,)
+  py::array_t<double> time_since_update;  // (K,)
+  py::array_t<bool> confirmed;            // (K,)
+};
+
+TrackFrame track_frame(const std::vector<TrackState>& ts) {
+  const auto k = static_cast<py::ssize_t>(ts.size());
+  TrackFrame f{py::array_t<long>(k),
+               py::array_t<double>({k, py::ssize_t{4}}),
+               py::array_t<double>(k),
+               to_array(ts.size(), [&](std::size_t i) { return ts[i].position; }),
+               to_array(ts.size(), [&](std::size_t i) { return ts[i].velocity; }),
+               py::array_t<long>(k),
+               py::array_t<double>(k),
+               py::array_t<bool>(k)};
+  auto b = f.boxes.mutable_unchecked<2>();
+  for (py::ssize_t i = 0; i < k; ++i) {
+    const TrackState& s = ts[static_cast<std::size_t>(i)];
+    f.ids.mutable_at(i) = s.id;
+    b(i, 0) = s.box.x;
+    b(i, 1) = s.box.y;
+    b(i, 2) = s.box.w;
+    b(i, 3) = s.box.h;
+    f.scores.mutable_at(i) = s.box.score;
+    f.hits.mutable_at(i) = s.hits;
+    f.time_since_update.mutable_at(i) = s.time_since_update;
+    f.confirmed.mutable_at(i) = s.confirmed;
+  }
+  return f;
+}
+
+// (N, 5) [x, y, w, h, score] → detections (values are checked by the tracker, naming the row).
+std::vector<Detection> detections_of(const DoubleArray& a) {
+  EMONAV_CHECK(a.ndim() == 2 && a.shape(1) == 5,
+               "detections must have shape (N, 5) [x, y, w, h, score], got " << shape_of(a));
+  auto r = a.unchecked<2>();
+  std::vector<Detection> out(static_cast<std::size_t>(a.shape(0)));
+  for (py::ssize_t i = 0; i < a.shape(0); ++i)
+    out[static_cast<std::size_t>(i)] = {r(i, 0), r(i, 1), r(i, 2), r(i, 3), r(i, 4)};
+  return out;
+}
+
+std::array<double, 9> matrix_of(const DoubleArray& a) {
+  EMONAV_CHECK(a.ndim() == 2 && a.shape(0) == 3 && a.shape(1) == 3,
+               "homography must have shape (3, 3), got " << shape_of(a));
+  std::array<double, 9> h{};
+  std::copy(a.data(), a.data() + 9, h.begin());
+  return h;
+}
+
+py::array_t<double> matrix_array(const std::array<double, 9>& h) {
+  py::array_t<double> out({py::ssize_t{3}, py::ssize_t{3}});
+  std::copy(h.begin(), h.end(), out.mutable_data());
+  return out;
+}
+
+// Row-major (R, C) cost → (rows, cols) index arrays of the matched pairs, by row (scipy's form).
+py::tuple matching(const Assignment& a) {
+  std::vector<long> rows, cols;
+  for (std::size_t i = 0; i < a.row_to_col.size(); ++i)
+    if (a.row_to_col[i] >= 0) {
+      rows.push_back(static_cast<long>(i));
+      cols.push_back(a.row_to_col[i]);
+    }
+  return py::make_tuple(py::array_t<long>(static_cast<py::ssize_t>(rows.size()), rows.data()),
+                        py::array_t<long>(static_cast<py::ssize_t>(cols.size()), cols.data()));
+}
+
+std::vector<double> cost_of(const DoubleArray& cost, int& rows, int& cols) {
+  EMONAV_CHECK(cost.ndim() == 2, "cost must have shape (R, C), got " << shape_of(cost));
+  rows = static_cast<int>(cost.shape(0));
+  cols = static_cast<int>(cost.shape(1));
+  return std::vector<double>(cost.data(), cost.data() + cost.size());
+}
+
+}  // namespace
+
+void bind_tracking(py::module_& m) {
+  // ---- assignment ----
+  m.def(
+      "solve_assignment",
+      [](const DoubleArray& cost) {
+        int rows = 0, cols = 0;
+        const std::vector<double> c = cost_of(cost, rows, cols);
+        return matching(solve_assignment(c, rows, cols));
+      },
+      py::arg("cost"),
+      "Minimum-cost assignment of an (R, C) cost matrix (+inf: forbidden) → (rows, cols) int64 "
+      "index arrays, by row, like scipy.optimize.linear_sum_assignment.");
+  m.def(
+      "solve_assignment_limited",
+      [](const DoubleArray& cost, double max_cost) {
+        int rows = 0, cols = 0;
+        const std::vector<double> c = cost_of(cost, rows, cols);
+        return matching(solve_assignment_limited(c, rows, cols, max_cost));
+      },
+      py::arg("cost"), py::arg("max_cost"),
+      "Minimum-cost partial matching: pairs costing >= max_cost are never matched; minimises "
+      "the sum of (cost - max_cost) over the pairs → (rows, cols) int64 arrays.");
+
+  // ---- camera ----
+  py::class_<Homography>(m, "Homography", "Image → ground homography (see camera.hpp).")
+      .def(py::init<>())
+      .def(py::init([](const DoubleArray& h) { return Homography(matrix_of(h)); }),
+           py::arg("matrix"))
+      .def_property_readonly("matrix", [](const Homography& h) { return matrix_array(h.matrix()); })
+      .def(
+          "to_ground",
+          [](const Homography& h, const DoubleArray& px) {
+            const auto p = points(px, "pixels");
+            return to_array(p.size(), [&](std::size_t i) { return h.to_ground(p[i]); });
+          },
+          py::arg("pixels"), "(N, 2) pixels (u, v) → (N, 2) ground points [m].")
+      .def(
+          "to_image",
+          [](const Homography& h, const DoubleArray& g) {
+            const auto p = points(g, "ground");
+            return to_array(p.size(), [&](std::size_t i) { return h.to_image(p[i]); });
+          },
+          py::arg("ground"), "(N, 2) ground points [m] → (N, 2) pixels (u, v).")
+      .def("inverse", &Homography::inverse);
+
+  py::enum_<CalibrationMethod>(m, "CalibrationMethod")
+      .value("least_squares", CalibrationMethod::least_squares)
+      .value("ransac", CalibrationMethod::ransac);
+  py::enum_<PixelOrder>(m, "PixelOrder")
+      .value("uv", PixelOrder::uv)
+      .value("row_col", PixelOrder::row_col);
+
+  py::class_<CalibrationParams>(m, "CalibrationParams", "Parameters of calibrate (camera.hpp).")
+      .def(py::init<>())
+      .def_readwrite("method", &CalibrationParams::method)
+      .def_readwrite("ransac_threshold_m", &CalibrationParams::ransac_threshold_m)
+      .def_readwrite("ransac_iterations", &CalibrationParams::ransac_iterations)
+      .def_readwrite("ransac_confidence", &CalibrationParams::ransac_confidence)
+      .def("validate", &CalibrationParams::validate);
+
+  py::class_<CalibrationResult>(m, "CalibrationResult", "A fitted homography and its errors.")
+      .def(py::init<>())
+      .def_readwrite("homography", &CalibrationResult::homography)
+      .def_readwrite("rms_error_m", &CalibrationResult::rms_error_m)
+      .def_readwrite("median_error_m", &CalibrationResult::median_error_m)
+      .def_readwrite("max_error_m", &CalibrationResult::max_error_m)
+      .def_readwrite("rms_error_px", &CalibrationResult::rms_error_px)
+      .def_readwrite("points", &CalibrationResult::points)
+      .def_readwrite("inliers", &CalibrationResult::inliers);
+
+  m.def(
+      "calibrate",
+      [](const DoubleArray& image_px, const DoubleArray& ground_m, const CalibrationParams& p) {
+        const auto img = points(image_px, "image_px");
+        const auto gnd = points(ground_m, "ground_m", static_cast<py::ssize_t>(img.size()));
+        return calibrate(img, gnd, p);
+      },
+      py::arg("image_px"), py::arg("ground_m"), py::arg("params"));
+  m.def("save_calibration", &save_calibration, py::arg("json_path"), py::arg("result"));
+  m.def("load_calibration", &load_calibration, py::arg("path"), py::arg("order") = PixelOrder::uv);
+
+  // ---- tracking ----
+  py::class_<TrackerParams>(m, "TrackerParams", "Tracker parameters (see tracking.hpp).")
+      .def(py::init<>())
+      .def_readwrite("high_score", &TrackerParams::high_score)
+      .def_readwrite("low_score", &TrackerParams::low_score)
+      .def_readwrite("new_track_score", &TrackerParams::new_track_score)
+      .def_readwrite("match_iou_high", &TrackerParams::match_iou_high)
+      .def_readwrite("match_iou_low", &TrackerParams::match_iou_low)
+      .def_readwrite("match_iou_tentative", &TrackerParams::match_iou_tentative)
+      .def_readwrite("fuse_score", &TrackerParams::fuse_score)
+      .def_readwrite("duplicate_iou", &TrackerParams::duplicate_iou)
+      .def_readwrite("min_hits", &TrackerParams::min_hits)
+      .def_readwrite("max_coast", &TrackerParams::max_coast)
+      .def_readwrite("std_weight_position", &TrackerParams::std_weight_position)
+      .def_readwrite("std_weight_velocity", &TrackerParams::std_weight_velocity)
+      .def_readwrite("noise_frame_interval", &TrackerParams::noise_frame_interval)
+      .def_readwrite("ground_accel_psd", &TrackerParams::ground_accel_psd)
+      .def_readwrite("ground_init_speed_sigma", &TrackerParams::ground_init_speed_sigma)
+      .def("validate", &TrackerParams::validate);
+
+  py::class_<TrackFrame>(m, "TrackFrame", "Tracks as arrays over K tracks, in id order.")
+      .def_readonly("ids", &TrackFrame::ids, "(K,) int64 track ids")
+      .def_readonly("boxes", &TrackFrame::boxes, "(K, 4) float64 filtered boxes x, y, w, h [px]")
+      .def_readonly("scores", &TrackFrame::scores, "(K,) score of each last matched detection")
+      .def_readonly("positions", &TrackFrame::positions,
+                    "(K, 2) ground positions [m] (bottom-centre pixels without a homography)")
+      .def_readonly("velocities", &TrackFrame::velocities,
+                    "(K, 2) ground velocities [m/s] ([px/s] without a homography)")
+      .def_readonly("hits", &TrackFrame::hits, "(K,) int64 detections matched so far")
+      .def_readonly("time_since_update", &TrackFrame::time_since_update,
+                    "(K,) seconds since each track's last detection")
+      .def_readonly("confirmed", &TrackFrame::confirmed, "(K,) bool")
+      .def("__len__", [](const TrackFrame& f) { return f.ids.size(); });
+
+  py::class_<Tracker>(m, "Tracker", "ByteTrack-style tracker with ground-plane filters.")
+      .def(py::init([](const TrackerParams& p, const std::optional<Homography>& h) {
+             return Tracker(p, h);
+           }),
+           py::arg("params"), py::arg("homography") = py::none())
+      .def(
+          "update",
+          [](Tracker& tr, double t, const DoubleArray& dets) {
+            const std::vector<Detection> d = detections_of(dets);
+            std::vector<TrackState> out;
+            {
+              py::gil_scoped_release release;
+              out = tr.update(t, d);
+            }
+            return track_frame(out);
+          },
+          py::arg("t"), py::arg("detections"),
+          "One frame at time t [s]: detections (N, 5) [x, y, w, h, score] → the confirmed "
+          "tracks matched this frame.")
+      .def(
+          "tracks", [](const Tracker& tr) { return track_frame(tr.tracks()); },
+          "Every live track (tentative and coasting included).")
+      .def("reset", &Tracker::reset)
+      .def_property_readonly("params", &Tracker::params)
+      .def_property_readonly("homography", &Tracker::homography);
+}
 
 }  // namespace emonav::bindings

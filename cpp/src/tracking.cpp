@@ -1,2 +1,378 @@
 // Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
 #include "emonav/tracking.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include "emonav/assignment.hpp"
+#include "emonav/error.hpp"
+
+namespace emonav {
+
+namespace {
+
+using Vec8 = Eigen::Matrix<double, 8, 1>;
+using Mat8 = Eigen::Matrix<double, 8, 8, Eigen::RowMajor>;
+using Vec4 = Eigen::Matrix<double, 4, 1>;
+using Mat4 = Eigen::Matrix<double, 4, 4, Eigen::RowMajor>;
+using Mat2 = Eigen::Matrix<double, 2, 2, Eigen::RowMajor>;
+using Mat48 = Eigen::Matrix<double, 4, 8, Eigen::RowMajor>;
+
+Vec4 measurement_of(const Detection& d) { return {d.x + d.w / 2, d.y + d.h / 2, d.w / d.h, d.h}; }
+
+void check_fraction(double v, const char* what, bool allow_zero) {
+  EMONAV_CHECK(std::isfinite(v) && (allow_zero ? v >= 0 : v > 0) && v <= 1,
+               what << " must be in " << (allow_zero ? "[0, 1]" : "(0, 1]") << ", got " << v);
+}
+
+// Image pixel noise of a detection's bottom centre, (wp h)² per axis, through the homography's
+// Jacobian J: R = J diag(σ², σ²) Jᵀ = σ² J Jᵀ.
+std::array<double, 4> ground_noise(const Homography& H, const Detection& d, double wp) {
+  const std::array<double, 4> j = H.jacobian(d.bottom_centre());
+  const double s2 = (wp * d.h) * (wp * d.h);
+  const double a = j[0] * j[0] + j[1] * j[1], b = j[0] * j[2] + j[1] * j[3],
+               c = j[2] * j[2] + j[3] * j[3];
+  return {s2 * a, s2 * b, s2 * b, s2 * c};
+}
+
+}  // namespace
+
+// ---- parameters
+// ----------------------------------------------------------------------------------
+
+void TrackerParams::validate() const {
+  check_fraction(high_score, "high_score", true);
+  EMONAV_CHECK(std::isfinite(low_score) && low_score >= 0 && low_score <= high_score,
+               "low_score must be in [0, high_score = " << high_score << "], got " << low_score);
+  check_fraction(new_track_score, "new_track_score", true);
+  check_fraction(match_iou_high, "match_iou_high", false);
+  check_fraction(match_iou_low, "match_iou_low", false);
+  check_fraction(match_iou_tentative, "match_iou_tentative", false);
+  check_fraction(duplicate_iou, "duplicate_iou", false);
+  EMONAV_CHECK(min_hits >= 1, "min_hits must be >= 1, got " << min_hits);
+  check_non_negative(max_coast, "max_coast");
+  check_positive(std_weight_position, "std_weight_position");
+  check_positive(std_weight_velocity, "std_weight_velocity");
+  check_positive(noise_frame_interval, "noise_frame_interval");
+  check_positive(ground_accel_psd, "ground_accel_psd");
+  check_positive(ground_init_speed_sigma, "ground_init_speed_sigma");
+}
+
+double iou(const Detection& a, const Detection& b) {
+  const double iw = std::min(a.x + a.w, b.x + b.w) - std::max(a.x, b.x);
+  const double ih = std::min(a.y + a.h, b.y + b.h) - std::max(a.y, b.y);
+  if (iw <= 0 || ih <= 0) return 0;
+  const double inter = iw * ih;
+  return inter / (a.w * a.h + b.w * b.h - inter);
+}
+
+// ---- the box filter (ByteTrack's KalmanFilter, velocities per second) -------------------------
+
+BoxFilter::BoxFilter(const Detection& first, const TrackerParams& params)
+    : wp_(params.std_weight_position),
+      wv_(params.std_weight_velocity),
+      t_ref_(params.noise_frame_interval) {
+  const Vec4 z = measurement_of(first);
+  Eigen::Map<Vec8> m(mean_.data());
+  m << z, Vec4::Zero();
+  const double h = z[3], sp = 2 * wp_ * h, sv = 10 * wv_ * h / t_ref_;
+  Vec8 sd;
+  sd << sp, sp, 1e-2, sp, sv, sv, 1e-5 / t_ref_, sv;
+  Eigen::Map<Mat8>(cov_.data()) = sd.array().square().matrix().asDiagonal();
+}
+
+void BoxFilter::predict(double dt, bool freeze_height) {
+  Eigen::Map<Vec8> m(mean_.data());
+  Eigen::Map<Mat8> P(cov_.data());
+  if (freeze_height) m[7] = 0;
+  const double h = m[3], sp = wp_ * h, sv = wv_ * h / t_ref_, k = dt / t_ref_;
+  Vec8 sd;
+  sd << sp, sp, 1e-2, sp, sv, sv, 1e-5 / t_ref_, sv;
+  Mat8 F = Mat8::Identity();
+  F.topRightCorner<4, 4>().diagonal().setConstant(dt);
+  m = F * m;
+  P = F * P * F.transpose();
+  P.diagonal() += k * sd.array().square().matrix();
+}
+
+void BoxFilter::update(const Detection& d) {
+  Eigen::Map<Vec8> m(mean_.data());
+  Eigen::Map<Mat8> P(cov_.data());
+  const double h = m[3], sp = wp_ * h;
+  Vec4 r;
+  r << sp * sp, sp * sp, 1e-2, sp * sp;
+  // H = [I 0]: S = P₁₁ + R, K = P[:, :4] S⁻¹.
+  const Mat4 S = P.topLeftCorner<4, 4>() + Mat4(r.asDiagonal());
+  const Eigen::LLT<Mat4> llt(S);
+  const Mat48 PHt_T = P.topRows<4>();  // (P Hᵀ)ᵀ = H P, P symmetric
+  const Eigen::Matrix<double, 8, 4> K = llt.solve(PHt_T).transpose();
+  m += K * (measurement_of(d) - m.head<4>());
+  P -= K * S * K.transpose();
+}
+
+Detection BoxFilter::box() const {
+  const double h = mean_[3], w = mean_[2] * h;
+  return {mean_[0] - w / 2, mean_[1] - h / 2, w, h, 0.0};
+}
+
+// ---- the ground filter
+// ---------------------------------------------------------------------------
+
+GroundFilter::GroundFilter(const Vec2& z, const std::array<double, 4>& R, double q,
+                           double init_speed_sigma)
+    : last_z_(z), last_R_(R), q_(q) {
+  mean_ = {z.x, z.y, 0, 0};
+  Eigen::Map<Mat4> P(cov_.data());
+  P.setZero();
+  P.topLeftCorner<2, 2>() = Eigen::Map<const Mat2>(R.data());
+  P.bottomRightCorner<2, 2>() = Mat2::Identity() * init_speed_sigma * init_speed_sigma;
+}
+
+void GroundFilter::predict(double dt) {
+  Eigen::Map<Vec4> m(mean_.data());
+  Eigen::Map<Mat4> P(cov_.data());
+  Mat4 F = Mat4::Identity();
+  F(0, 2) = F(1, 3) = dt;
+  m = F * m;
+  P = F * P * F.transpose();
+  // Continuous white acceleration (Bar-Shalom et al. 2001, §6.2.2), per axis.
+  const double q11 = q_ * dt * dt * dt / 3, q12 = q_ * dt * dt / 2, q22 = q_ * dt;
+  for (int a = 0; a < 2; ++a) {
+    P(a, a) += q11;
+    P(a, a + 2) += q12;
+    P(a + 2, a) += q12;
+    P(a + 2, a + 2) += q22;
+  }
+}
+
+void GroundFilter::update(const Vec2& z, const std::array<double, 4>& R, double dt_since_last) {
+  Eigen::Map<Vec4> m(mean_.data());
+  Eigen::Map<Mat4> P(cov_.data());
+  const Eigen::Map<const Mat2> Rm(R.data());
+  if (measurements_ == 1 && dt_since_last > 0) {
+    // Two-point start: position z, velocity (z − z₁)/dt, with the covariance of that difference.
+    const Mat2 R1 = Eigen::Map<const Mat2>(last_R_.data());
+    m << z.x, z.y, (z.x - last_z_.x) / dt_since_last, (z.y - last_z_.y) / dt_since_last;
+    P.topLeftCorner<2, 2>() = Rm;
+    P.topRightCorner<2, 2>() = Rm / dt_since_last;
+    P.bottomLeftCorner<2, 2>() = Rm / dt_since_last;
+    P.bottomRightCorner<2, 2>() = (R1 + Rm) / (dt_since_last * dt_since_last);
+  } else {
+    const Mat2 S = P.topLeftCorner<2, 2>() + Rm;
+    const Eigen::Matrix<double, 4, 2> K = P.leftCols<2>() * S.inverse();
+    m += K * (Eigen::Vector2d(z.x, z.y) - m.head<2>());
+    P -= K * S * K.transpose();
+  }
+  last_z_ = z;
+  last_R_ = R;
+  ++measurements_;
+}
+
+// ---- the tracker
+// ---------------------------------------------------------------------------------
+
+Tracker::Tracker(const TrackerParams& params, std::optional<Homography> homography)
+    : params_(params), homography_(std::move(homography)) {
+  params_.validate();
+}
+
+void Tracker::reset() {
+  tracks_.clear();
+  states_.clear();
+  last_t_.reset();
+  next_id_ = 1;
+}
+
+bool Tracker::ground_measurement(const Detection& d, Vec2& z, std::array<double, 4>& R) const {
+  if (!homography_) return false;
+  try {
+    z = homography_->to_ground(d.bottom_centre());
+    R = ground_noise(*homography_, d, params_.std_weight_position);
+    return true;
+  } catch (const invalid_argument&) {
+    return false;  // the bottom centre lies on the horizon line (a false detection in the sky)
+  }
+}
+
+void Tracker::start_track(const Detection& d, double t) {
+  Track tr{next_id_++, BoxFilter(d, params_), std::nullopt, d.score, 1,
+           t,          params_.min_hits <= 1, true};
+  Vec2 z;
+  std::array<double, 4> R{};
+  if (ground_measurement(d, z, R))
+    tr.ground.emplace(z, R, params_.ground_accel_psd, params_.ground_init_speed_sigma);
+  tracks_.push_back(std::move(tr));
+}
+
+void Tracker::match_detection(Track& track, const Detection& d, double t) {
+  track.box.update(d);
+  track.score = d.score;
+  ++track.hits;
+  Vec2 z;
+  std::array<double, 4> R{};
+  if (ground_measurement(d, z, R)) {
+    if (track.ground)
+      track.ground->update(z, R, t - track.last_update);
+    else
+      track.ground.emplace(z, R, params_.ground_accel_psd, params_.ground_init_speed_sigma);
+  }
+  track.last_update = t;
+  track.tracked = true;
+  if (track.hits >= params_.min_hits) track.confirmed = true;
+}
+
+Vec2 Tracker::ground_position(const Track& track) const {
+  if (homography_ && track.ground) return track.ground->position();
+  const auto& m = track.box.mean();
+  return {m[0], m[1] + m[3] / 2};
+}
+
+Vec2 Tracker::ground_velocity(const Track& track) const {
+  if (homography_ && track.ground) return track.ground->velocity();
+  if (homography_) return {0, 0};
+  const auto& m = track.box.mean();
+  return {m[4], m[5] + m[7] / 2};
+}
+
+TrackState Tracker::state_of(const Track& track, double t) const {
+  TrackState s;
+  s.id = track.id;
+  s.box = track.box.box();
+  s.box.score = track.score;
+  s.position = ground_position(track);
+  s.velocity = ground_velocity(track);
+  s.hits = track.hits;
+  s.time_since_update = t - track.last_update;
+  s.confirmed = track.confirmed;
+  return s;
+}
+
+std::vector<TrackState> Tracker::update(double t, const std::vector<Detection>& detections) {
+  EMONAV_CHECK(std::isfinite(t), "tracker: time must be finite, got " << t);
+  EMONAV_CHECK(!last_t_ || t > *last_t_,
+               "tracker: time must increase strictly: got t = " << t << " after t = " << *last_t_);
+  for (std::size_t i = 0; i < detections.size(); ++i) {
+    const Detection& d = detections[i];
+    EMONAV_CHECK(std::isfinite(d.x) && std::isfinite(d.y) && std::isfinite(d.w) &&
+                     std::isfinite(d.h) && std::isfinite(d.score),
+                 "tracker: detection " << i << " is not finite: (" << d.x << ", " << d.y << ", "
+                                       << d.w << ", " << d.h << ", score " << d.score << ")");
+    EMONAV_CHECK(d.w > 0 && d.h > 0,
+                 "tracker: detection " << i << " has an empty box: w = " << d.w << ", h = " << d.h);
+    EMONAV_CHECK(d.score >= 0 && d.score <= 1,
+                 "tracker: detection " << i << " has a score outside [0, 1]: " << d.score);
+  }
+  const double dt = last_t_ ? t - *last_t_ : 0.0;
+  last_t_ = t;
+
+  // (1) Predict.
+  for (Track& tr : tracks_) {
+    tr.box.predict(dt, !tr.tracked);
+    if (tr.ground) tr.ground->predict(dt);
+  }
+
+  // Detections by score: high enter stage 1 (and 4, 5), low stage 2 only, the rest none.
+  std::vector<int> high, low;
+  for (std::size_t i = 0; i < detections.size(); ++i) {
+    const double s = detections[i].score;
+    if (s >= params_.high_score)
+      high.push_back(static_cast<int>(i));
+    else if (s >= params_.low_score)
+      low.push_back(static_cast<int>(i));
+  }
+  std::vector<char> det_used(detections.size(), 0);
+  std::vector<char> track_matched(tracks_.size(), 0);
+  std::vector<Detection> predicted(tracks_.size());
+  for (std::size_t k = 0; k < tracks_.size(); ++k) predicted[k] = tracks_[k].box.box();
+
+  // Matches tracks `rows` to detections `cols` by 1 − IoU (·score when fused), gated at
+  // min_similarity, each pair's cost against leaving both unmatched (ByteTrack's lapjv cost_limit).
+  std::vector<double> cost;
+  const auto associate = [&](const std::vector<int>& rows, const std::vector<int>& cols,
+                             double min_similarity, bool fuse) {
+    std::vector<int> left;
+    if (rows.empty()) return left;
+    cost.assign(rows.size() * cols.size(), 1.0);
+    for (std::size_t r = 0; r < rows.size(); ++r)
+      for (std::size_t c = 0; c < cols.size(); ++c) {
+        const Detection& d = detections[cols[c]];
+        const double sim = iou(predicted[rows[r]], d) * (fuse ? d.score : 1.0);
+        cost[r * cols.size() + c] = 1.0 - sim;
+      }
+    const Assignment a = solve_assignment_limited(
+        cost, static_cast<int>(rows.size()), static_cast<int>(cols.size()), 1.0 - min_similarity);
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+      const int c = a.row_to_col[r];
+      if (c < 0) {
+        left.push_back(rows[r]);
+        continue;
+      }
+      match_detection(tracks_[rows[r]], detections[cols[c]], t);
+      track_matched[rows[r]] = 1;
+      det_used[cols[c]] = 1;
+    }
+    return left;
+  };
+  const auto unused = [&](const std::vector<int>& dets) {
+    std::vector<int> out;
+    for (int i : dets)
+      if (!det_used[i]) out.push_back(i);
+    return out;
+  };
+
+  // (2) Confirmed tracks, tracked or coasting, against the high-score detections.
+  std::vector<int> confirmed, tentative;
+  for (std::size_t k = 0; k < tracks_.size(); ++k)
+    (tracks_[k].confirmed ? confirmed : tentative).push_back(static_cast<int>(k));
+  const std::vector<int> left1 =
+      associate(confirmed, high, params_.match_iou_high, params_.fuse_score);
+
+  // (3) Those still unmatched that were tracked last frame, against the low-score detections.
+  std::vector<int> was_tracked;
+  for (int k : left1)
+    if (tracks_[k].tracked) was_tracked.push_back(k);
+  for (int k : associate(was_tracked, low, params_.match_iou_low, false))
+    tracks_[k].tracked = false;  // now coasting
+
+  // (4) Tentative tracks against the high-score detections left; (5) births from the rest.
+  const std::vector<int> high_left = unused(high);
+  const std::vector<int> left4 =
+      associate(tentative, high_left, params_.match_iou_tentative, params_.fuse_score);
+  std::vector<char> remove(tracks_.size(), 0);
+  for (int k : left4) remove[k] = 1;  // a tentative track that misses a frame ends
+  for (int i : unused(high_left)) {
+    const Detection& d = detections[i];
+    if (d.score < params_.new_track_score) continue;
+    start_track(d, t);
+    remove.push_back(0);
+  }
+
+  // (6) Confirmed tracks coasting too long end; of a tracked and a coasting track on one person,
+  // the younger (fewer hits) ends (ByteTrack's remove_duplicate_stracks).
+  for (std::size_t k = 0; k < tracks_.size(); ++k)
+    if (t - tracks_[k].last_update > params_.max_coast) remove[k] = 1;
+  for (std::size_t a = 0; a < tracks_.size(); ++a) {
+    if (remove[a] || tracks_[a].last_update != t) continue;
+    for (std::size_t b = 0; b < tracks_.size(); ++b) {
+      if (remove[b] || tracks_[b].last_update == t || !tracks_[b].confirmed) continue;
+      if (iou(tracks_[a].box.box(), tracks_[b].box.box()) <= params_.duplicate_iou) continue;
+      remove[tracks_[a].hits < tracks_[b].hits ? a : b] = 1;
+    }
+  }
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < tracks_.size(); ++k)
+    if (!remove[k]) tracks_[kept++] = std::move(tracks_[k]);
+  tracks_.erase(tracks_.begin() + static_cast<std::ptrdiff_t>(kept), tracks_.end());
+
+  states_.clear();
+  std::vector<TrackState> out;
+  for (const Track& tr : tracks_) {
+    states_.push_back(state_of(tr, t));
+    if (tr.confirmed && tr.last_update == t) out.push_back(states_.back());
+  }
+  return out;
+}
+
+}  // namespace emonav

@@ -2,3 +2,262 @@
 #include "emonav/tracking.hpp"
 
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "emonav/error.hpp"
+
+namespace emonav {
+namespace {
+
+// A person's box [px] at time t: centre (cx + vx t, cy + vy t), fixed size.
+Detection walker(double t, double cx, double cy, double vx, double vy, double w = 40,
+                 double h = 100, double score = 0.9) {
+  return {cx + vx * t - w / 2, cy + vy * t - h / 2, w, h, score};
+}
+
+std::vector<long> ids_of(const std::vector<TrackState>& ts) {
+  std::vector<long> ids;
+  for (const TrackState& s : ts) ids.push_back(s.id);
+  return ids;
+}
+
+template <class F>
+std::string error_of(F f) {
+  try {
+    f();
+  } catch (const invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// ---- filters -----------------------------------------------------------------------------------
+
+TEST(BoxFilter, PredictAndUpdateMatchHandComputedValues) {
+  const TrackerParams p;  // wp = 1/20, wv = 1/160, frame 1/30 s
+  BoxFilter f({90, 50, 20, 100, 0.9}, p);
+  // Start: (cx, cy, a, h) = (100, 100, 0.2, 100); stds 2 wp h = 10 px, 10 wv h / (1/30) = 187.5
+  // px/s.
+  EXPECT_EQ(f.mean()[0], 100);
+  EXPECT_EQ(f.mean()[2], 0.2);
+  EXPECT_DOUBLE_EQ(f.covariance()[0], 100);
+  EXPECT_DOUBLE_EQ(f.covariance()[4 * 8 + 4], 187.5 * 187.5);
+  // One frame of 1/30 s: P_xx = 100 + dt² 187.5² + (wp h)² = 100 + 39.0625 + 25,
+  // P_x,vx = dt 187.5² = 1171.875, P_vxvx = 187.5² + (wv h / (1/30))² = 35156.25 + 351.5625.
+  const double dt = 1.0 / 30;
+  f.predict(dt);
+  EXPECT_DOUBLE_EQ(f.covariance()[0], 164.0625);
+  EXPECT_DOUBLE_EQ(f.covariance()[4], 1171.875);
+  EXPECT_DOUBLE_EQ(f.covariance()[4 * 8 + 4], 35507.8125);
+  EXPECT_DOUBLE_EQ(f.covariance()[1], 0);
+  // Update with cx = 103 (R_xx = (wp h)² = 25): gain K = P[:, x] / (P_xx + 25).
+  f.update({93, 50, 20, 100, 0.8});
+  const double s = 164.0625 + 25;
+  EXPECT_NEAR(f.mean()[0], 100 + 3 * 164.0625 / s, 1e-12);
+  EXPECT_NEAR(f.mean()[4], 3 * 1171.875 / s, 1e-12);
+  EXPECT_NEAR(f.mean()[1], 100, 1e-12);
+  EXPECT_NEAR(f.covariance()[0], 164.0625 * 25 / s, 1e-10);
+  EXPECT_NEAR(f.covariance()[4], 1171.875 * 25 / s, 1e-10);
+  EXPECT_NEAR(f.covariance()[4 * 8 + 4], 35507.8125 - 1171.875 * 1171.875 / s, 1e-8);
+  // Two frames' time at once: the process variance doubles (a random walk), dt² P_vv grows.
+  BoxFilter g({90, 50, 20, 100, 0.9}, p);
+  g.predict(2 * dt);
+  EXPECT_DOUBLE_EQ(g.covariance()[0], 100 + 4 * dt * dt * 187.5 * 187.5 + 2 * 25);
+  const Detection b = g.box();
+  EXPECT_DOUBLE_EQ(b.x, 90);
+  EXPECT_DOUBLE_EQ(b.w, 20);
+}
+
+TEST(GroundFilter, TwoPointStartThenExactConstantVelocity) {
+  const std::array<double, 4> R = {0.01, 0, 0, 0.01};
+  GroundFilter f({1, 2}, R, 0.25, 1.5);
+  EXPECT_EQ(f.velocity(), (Vec2{0, 0}));
+  f.predict(0.5);
+  // P_xx = R + dt² σv² + q dt³ / 3; P_x,vx = dt σv² + q dt² / 2.
+  EXPECT_DOUBLE_EQ(f.covariance()[0], 0.01 + 0.25 * 2.25 + 0.25 * 0.125 / 3);
+  EXPECT_DOUBLE_EQ(f.covariance()[2], 0.5 * 2.25 + 0.25 * 0.25 / 2);
+  f.update({1.5, 2.25}, R, 0.5);
+  EXPECT_DOUBLE_EQ(f.velocity().x, 1.0);
+  EXPECT_DOUBLE_EQ(f.velocity().y, 0.5);
+  EXPECT_DOUBLE_EQ(f.covariance()[3 * 4 + 3], 0.02 / 0.25);
+  for (int k = 0; k < 5; ++k) {
+    f.predict(0.5);
+    f.update({2.0 + 0.5 * k, 2.5 + 0.25 * k}, R, 0.5);
+  }
+  EXPECT_DOUBLE_EQ(f.position().x, 4.0);
+  EXPECT_DOUBLE_EQ(f.velocity().x, 1.0);
+  EXPECT_DOUBLE_EQ(f.velocity().y, 0.5);
+}
+
+TEST(Iou, BoxesOverlapAsExpected) {
+  EXPECT_DOUBLE_EQ(iou({0, 0, 10, 10, 1}, {5, 0, 10, 10, 1}), 50.0 / 150.0);
+  EXPECT_EQ(iou({0, 0, 10, 10, 1}, {20, 0, 10, 10, 1}), 0);
+  EXPECT_DOUBLE_EQ(iou({0, 0, 10, 10, 1}, {0, 0, 10, 10, 0.1}), 1);
+}
+
+// ---- tracker scenes ----------------------------------------------------------------------------
+
+TEST(Tracker, TwoPeopleCrossingKeepTheirIds) {
+  Tracker tracker;
+  const double dt = 0.1;
+  long a_id = 0, b_id = 0;
+  for (int k = 0; k < 60; ++k) {
+    const double t = k * dt;
+    // A walks right, B left, B a little lower (nearer the camera, taller); they cross at t = 3 s.
+    const std::vector<Detection> dets = {walker(t, 100, 200, 100, 0),
+                                         walker(t, 700, 215, -100, 0, 44, 110)};
+    const std::vector<TrackState> out = tracker.update(t, dets);
+    if (k == 0) {
+      EXPECT_TRUE(out.empty());  // min_hits = 2
+      continue;
+    }
+    ASSERT_EQ(out.size(), 2u) << "t = " << t;
+    // A's box is 100 px tall, B's 110: the filtered height tells them apart.
+    for (const TrackState& s : out) {
+      const bool is_a = s.box.h < 105;
+      long& id = is_a ? a_id : b_id;
+      if (id == 0) id = s.id;
+      EXPECT_EQ(s.id, id) << "t = " << t;
+    }
+  }
+  EXPECT_EQ(a_id, 1);
+  EXPECT_EQ(b_id, 2);
+}
+
+TEST(Tracker, ShortOcclusionKeepsTheIdLongerOneEndsTheTrack) {
+  TrackerParams p;
+  p.max_coast = 1.0;
+  Tracker tracker(p);
+  const double dt = 0.1;
+  int k = 0;
+  for (; k < 20; ++k) tracker.update(k * dt, {walker(k * dt, 100, 200, 60, 10)});
+  for (; k < 27; ++k) {  // 0.7 s without detections
+    EXPECT_TRUE(tracker.update(k * dt, {}).empty());
+    ASSERT_EQ(tracker.tracks().size(), 1u);
+    EXPECT_NEAR(tracker.tracks()[0].time_since_update, (k - 19) * dt, 1e-9);
+  }
+  for (; k < 40; ++k) {
+    const std::vector<TrackState> out = tracker.update(k * dt, {walker(k * dt, 100, 200, 60, 10)});
+    EXPECT_EQ(ids_of(out), (std::vector<long>{1})) << "frame " << k;
+  }
+  for (; k < 55; ++k) tracker.update(k * dt, {});  // 1.5 s: the track ends
+  EXPECT_TRUE(tracker.tracks().empty());
+  tracker.update(k * dt, {walker(k * dt, 100, 200, 60, 10)});
+  const std::vector<TrackState> out =
+      tracker.update((k + 1) * dt, {walker((k + 1) * dt, 100, 200, 60, 10)});
+  EXPECT_EQ(ids_of(out), (std::vector<long>{2}));  // a new id, 1 is never reused
+  tracker.reset();
+  EXPECT_TRUE(tracker.tracks().empty());
+  tracker.update(0, {walker(0, 100, 200, 0, 0)});
+  EXPECT_EQ(tracker.tracks()[0].id, 1);  // after reset, ids start again
+}
+
+TEST(Tracker, MaxCoastIsInSecondsNotFrames) {
+  // The same 0.7 s gap at 30 fps (21 frames) keeps the id as it does at 10 fps (7 frames).
+  Tracker tracker;
+  const double dt = 1.0 / 30;
+  int k = 0;
+  for (; k < 30; ++k) tracker.update(k * dt, {walker(k * dt, 100, 200, 60, 0)});
+  for (; k < 51; ++k) tracker.update(k * dt, {});
+  EXPECT_EQ(ids_of(tracker.update(k * dt, {walker(k * dt, 100, 200, 60, 0)})),
+            (std::vector<long>{1}));
+}
+
+TEST(Tracker, BirthOnlyAfterMinHitsConsecutive) {
+  TrackerParams p;
+  p.min_hits = 3;
+  Tracker tracker(p);
+  EXPECT_TRUE(tracker.update(0.0, {walker(0.0, 100, 200, 50, 0)}).empty());
+  EXPECT_TRUE(tracker.update(0.1, {walker(0.1, 100, 200, 50, 0)}).empty());
+  EXPECT_EQ(tracker.tracks().size(), 1u);
+  EXPECT_FALSE(tracker.tracks()[0].confirmed);
+  EXPECT_EQ(tracker.tracks()[0].hits, 2);
+  tracker.update(0.2, {});  // a miss before confirmation ends the tentative track
+  EXPECT_TRUE(tracker.tracks().empty());
+  for (int k = 3; k < 5; ++k)
+    EXPECT_TRUE(tracker.update(k * 0.1, {walker(k * 0.1, 100, 200, 50, 0)}).empty());
+  const std::vector<TrackState> out = tracker.update(0.5, {walker(0.5, 100, 200, 50, 0)});
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].id, 2);
+  EXPECT_TRUE(out[0].confirmed);
+  EXPECT_EQ(out[0].hits, 3);
+}
+
+TEST(Tracker, LowScoreDetectionsContinueButNeverStart) {
+  Tracker tracker;
+  for (int k = 0; k < 5; ++k) tracker.update(k * 0.1, {walker(k * 0.1, 100, 200, 50, 0)});
+  for (int k = 5; k < 15; ++k) {
+    const auto out =
+        tracker.update(k * 0.1, {walker(k * 0.1, 100, 200, 50, 0, 40, 100, 0.3),
+                                 walker(k * 0.1, 500, 200, 0, 0, 40, 100, 0.3)});  // a stranger
+    EXPECT_EQ(ids_of(out), (std::vector<long>{1})) << "frame " << k;
+    EXPECT_EQ(out[0].box.score, 0.3);
+  }
+  EXPECT_EQ(tracker.tracks().size(), 1u);  // the low-score stranger never became a track
+  // Below low_score a detection is ignored altogether: the track coasts.
+  EXPECT_TRUE(tracker.update(1.5, {walker(1.5, 100, 200, 50, 0, 40, 100, 0.05)}).empty());
+}
+
+TEST(Tracker, GroundPositionAndVelocityExactForAConstantVelocityWalker) {
+  const Homography H({0.02, 0.004, -5.0, -0.001, 0.05, -8.0, 0.0001, 0.002, 1.0});
+  Tracker tracker({}, H);
+  const Vec2 p0{0.5, 1.0}, v{0.6, 0.25};  // m, m/s
+  double t = 0;
+  const double steps[] = {0.1, 0.15, 0.1, 0.2, 0.1, 0.12, 0.1, 0.1};  // a varying frame rate
+  for (int k = 0; k <= 8; ++k) {
+    const Vec2 g = p0 + v * t;
+    const Vec2 foot = H.to_image(g);
+    const std::vector<Detection> dets = {{foot.x - 20, foot.y - 100, 40, 100, 0.9}};
+    const std::vector<TrackState> out = tracker.update(t, dets);
+    if (k >= 1) {
+      ASSERT_EQ(out.size(), 1u) << "frame " << k;
+      EXPECT_NEAR(out[0].position.x, g.x, 1e-9);
+      EXPECT_NEAR(out[0].position.y, g.y, 1e-9);
+      EXPECT_NEAR(out[0].velocity.x, v.x, 1e-9);
+      EXPECT_NEAR(out[0].velocity.y, v.y, 1e-9);
+    }
+    if (k < 8) t += steps[k];
+  }
+  // Coasting, the ground filter predicts on at the same velocity.
+  tracker.update(t + 0.5, {});
+  const TrackState& s = tracker.tracks()[0];
+  EXPECT_NEAR(s.position.x, p0.x + v.x * (t + 0.5), 1e-9);
+  EXPECT_NEAR(s.time_since_update, 0.5, 1e-12);
+}
+
+TEST(Tracker, WithoutHomographyPositionIsTheBottomCentrePixel) {
+  Tracker tracker;
+  tracker.update(0.0, {{100, 50, 40, 100, 0.9}});
+  const auto out = tracker.update(0.1, {{100, 50, 40, 100, 0.9}});
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_NEAR(out[0].position.x, 120, 1e-9);
+  EXPECT_NEAR(out[0].position.y, 150, 1e-9);
+}
+
+TEST(Tracker, BadInputThrowsNamingTheProblem) {
+  Tracker tracker;
+  tracker.update(1.0, {});
+  std::string msg = error_of([&] { tracker.update(1.0, {}); });
+  EXPECT_NE(msg.find("t = 1 after t = 1"), std::string::npos) << msg;
+  msg = error_of([&] { tracker.update(0.5, {}); });
+  EXPECT_NE(msg.find("t = 0.5 after t = 1"), std::string::npos) << msg;
+  msg = error_of([&] { tracker.update(2.0, {{0, 0, 10, 10, 0.9}, {0, std::nan(""), 10, 10, 1}}); });
+  EXPECT_NE(msg.find("detection 1 is not finite"), std::string::npos) << msg;
+  msg = error_of([&] { tracker.update(2.0, {{0, 0, 0, 10, 0.9}}); });
+  EXPECT_NE(msg.find("detection 0 has an empty box"), std::string::npos) << msg;
+  msg = error_of([&] { tracker.update(2.0, {{0, 0, 10, 10, 1.5}}); });
+  EXPECT_NE(msg.find("outside [0, 1]: 1.5"), std::string::npos) << msg;
+  TrackerParams p;
+  p.max_coast = -1;
+  EXPECT_NE(error_of([&] { Tracker bad(p); }).find("max_coast must be >= 0, got -1"),
+            std::string::npos);
+  p = TrackerParams();
+  p.low_score = 0.7;
+  EXPECT_NE(error_of([&] { Tracker bad(p); }).find("low_score"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace emonav

@@ -3,7 +3,10 @@
 /// @file
 /// The whole emonav C++ API: include this, link the `emonav::emonav` CMake target.
 
+#include "emonav/assignment.hpp"
+#include "emonav/camera.hpp"
 #include "emonav/collision.hpp"
+#include "emonav/detection_types.hpp"
 #include "emonav/emotion.hpp"
 #include "emonav/enkf.hpp"
 #include "emonav/error.hpp"
@@ -18,5 +21,6 @@
 #include "emonav/proxemics.hpp"
 #include "emonav/replay.hpp"
 #include "emonav/robot.hpp"
+#include "emonav/tracking.hpp"
 #include "emonav/vec2.hpp"
 #include "emonav/version.hpp"

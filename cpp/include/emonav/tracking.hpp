@@ -1,4 +1,177 @@
 // Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
 #pragma once
 /// @file
-/// (placeholder: being written)
+/// Multi-person tracking by detection: ByteTrack's two-stage association (Zhang et al., "ByteTrack:
+/// multi-object tracking by associating every detection box", ECCV 2022) over a constant-velocity
+/// Kalman filter of each box in the image, and a second constant-velocity Kalman filter per track
+/// on the ground plane, fed with the box's bottom centre through the camera's homography.
+///
+/// One update, in order: (1) predict every track to t; (2) match confirmed tracks (tracked and
+/// coasting) to the high-score detections by score-weighted IoU; (3) match the tracks still
+/// unmatched that were tracked last frame to the low-score detections by IoU; (4) match tentative
+/// tracks to the high-score detections left; (5) start tentative tracks from the high-score
+/// detections left above new_track_score; (6) end tentative tracks that missed, confirmed ones
+/// coasting longer than max_coast, and the younger of two tracks that cover the same person.
+/// Times are seconds; the filters step by the elapsed time, so any (even varying) frame rate works.
+
+#include <array>
+#include <optional>
+#include <vector>
+
+#include "emonav/camera.hpp"
+#include "emonav/detection_types.hpp"
+#include "emonav/vec2.hpp"
+
+namespace emonav {
+
+/// Parameters of the tracker. Defaults are ByteTrack's (MOT17 settings), with its frame counts
+/// turned into seconds at MOT17's 30 fps.
+struct TrackerParams {
+  double high_score = 0.5;  ///< detections scoring ≥ this enter the first stage, in [0, 1]
+  double low_score = 0.1;   ///< detections in [low_score, high_score) enter the second, [0, high]
+  double new_track_score = 0.6;  ///< a left-over high detection starts a track when ≥ this, [0, 1]
+  double match_iou_high = 0.2;  ///< stage 1 (and 4) gate: least IoU·score (IoU without fuse_score)
+                                ///< of a predicted box and a high detection, (0, 1]
+  double match_iou_low = 0.5;   ///< stage 2 gate: least IoU with a low-score detection, (0, 1]
+  double match_iou_tentative =
+      0.3;                      ///< stage 4 gate: least IoU·score for a tentative track, (0, 1]
+  bool fuse_score = true;       ///< weight the IoU of stages 1 and 4 by the detection's score
+  double duplicate_iou = 0.85;  ///< a tracked and a coasting track overlapping by more than this
+                                ///< IoU are one person: the younger is dropped, (0, 1]
+  int min_hits = 2;             ///< consecutive detections that confirm a track, ≥ 1
+  double max_coast = 1.0;       ///< a confirmed track without detections ends after this [s], ≥ 0
+  double std_weight_position = 1.0 / 20;   ///< box position noise per frame / box height, > 0
+  double std_weight_velocity = 1.0 / 160;  ///< box velocity noise per frame / box height, > 0
+  double noise_frame_interval = 1.0 / 30;  ///< the frame [s] of the two weights above (MOT17's);
+                                           ///< process variance grows as elapsed time / this, > 0
+  double ground_accel_psd = 0.25;  ///< ground filter's white-acceleration density [m²/s³], > 0
+  double ground_init_speed_sigma =
+      1.5;  ///< ground velocity std of a one-detection track [m/s], > 0
+
+  /// Throws invalid_argument quoting the first field out of range.
+  void validate() const;
+};
+
+/// One track as the tracker reports it.
+struct TrackState {
+  long id = 0;    ///< stable id, 1, 2, … in order of birth, never reused
+  Detection box;  ///< the filtered box [px] at the last update's time; score: the last
+                  ///< matched detection's
+  Vec2 position;  ///< ground-plane position [m] (ground filter); without a homography the
+                  ///< filtered box's bottom-centre pixel [px]
+  Vec2 velocity;  ///< ground-plane velocity [m/s]; without a homography that pixel's [px/s]
+  int hits = 0;   ///< detections matched so far
+  double time_since_update = 0;  ///< seconds since the last matched detection (0: this frame)
+  bool confirmed = false;        ///< min_hits consecutive detections reached
+};
+
+/// Intersection over union of two boxes (0 when either is empty).
+double iou(const Detection& a, const Detection& b);
+
+/// Constant-velocity Kalman filter of a box, ByteTrack's: state (cx, cy, a, h) — centre [px],
+/// aspect w/h, height [px] — and their rates per second; measurement (cx, cy, a, h). Noise stds
+/// are fractions of the height: measurement (wp h, wp h, 0.1, wp h), process per
+/// noise_frame_interval (wp h, wp h, 0.01, wp h; wv h, wv h, 1e-5, wv h per frame), the process
+/// variance scaled by dt / noise_frame_interval (a random walk in continuous time).
+class BoxFilter {
+ public:
+  /// Starts at `first` with zero velocity and ByteTrack's initial stds (2 wp h; 10 wv h per frame).
+  BoxFilter(const Detection& first, const TrackerParams& params);
+  /// Moves the state dt ≥ 0 seconds ahead. `freeze_height` zeroes the height rate first (what
+  /// ByteTrack does for coasting tracks, so their box does not grow or shrink unchecked).
+  void predict(double dt, bool freeze_height = false);
+  /// Kalman update with detection `d`.
+  void update(const Detection& d);
+  /// The state as a box (score 0).
+  Detection box() const;
+  /// (cx, cy, a, h, vcx, vcy, va, vh); velocities per second.
+  const std::array<double, 8>& mean() const { return mean_; }
+  /// Row-major 8 × 8 covariance of mean().
+  const std::array<double, 64>& covariance() const { return cov_; }
+
+ private:
+  std::array<double, 8> mean_{};
+  std::array<double, 64> cov_{};
+  double wp_, wv_, t_ref_;
+};
+
+/// Constant-velocity Kalman filter on the ground plane: state (x, y, vx, vy) [m, m/s], measured
+/// position z with covariance R. Process noise: continuous white acceleration of density q
+/// (Q = q [dt³/3, dt²/2; dt²/2, dt] per axis). The first measurement sets the position (velocity
+/// 0, std init_speed_sigma); the second re-initialises from the two (two-point differencing), so
+/// a constant-velocity walker measured exactly is tracked exactly from the second frame on.
+class GroundFilter {
+ public:
+  GroundFilter(const Vec2& z, const std::array<double, 4>& R, double q, double init_speed_sigma);
+  /// Moves the state dt ≥ 0 seconds ahead.
+  void predict(double dt);
+  /// Update with position z [m] and its row-major 2 × 2 covariance R [m²], measured dt_since_last
+  /// seconds after the previous measurement (used by the two-point start).
+  void update(const Vec2& z, const std::array<double, 4>& R, double dt_since_last);
+  Vec2 position() const { return {mean_[0], mean_[1]}; }
+  Vec2 velocity() const { return {mean_[2], mean_[3]}; }
+  /// (x, y, vx, vy).
+  const std::array<double, 4>& mean() const { return mean_; }
+  /// Row-major 4 × 4 covariance of mean().
+  const std::array<double, 16>& covariance() const { return cov_; }
+
+ private:
+  std::array<double, 4> mean_{};
+  std::array<double, 16> cov_{};
+  Vec2 last_z_;
+  std::array<double, 4> last_R_;
+  double q_;
+  int measurements_ = 1;
+};
+
+/// The tracker. Not thread-safe; cheap to move.
+class Tracker {
+ public:
+  /// `homography` maps image pixels to the ground plane; without one, positions are pixels.
+  explicit Tracker(const TrackerParams& params = {},
+                   std::optional<Homography> homography = std::nullopt);
+
+  /// One frame: the detections at time t [s] (strictly after the previous update's). Returns the
+  /// confirmed tracks matched to a detection this frame (the MOT output), in id order. Throws
+  /// invalid_argument when t does not increase (quoting both times), or when a detection is
+  /// not finite, has w or h ≤ 0, or a score outside [0, 1] (naming its index).
+  std::vector<TrackState> update(double t, const std::vector<Detection>& detections);
+
+  /// Every live track (tentative and coasting ones included) at the last update's time, in id
+  /// order.
+  const std::vector<TrackState>& tracks() const { return states_; }
+
+  /// Forgets every track and the time; ids start again at 1.
+  void reset();
+
+  const TrackerParams& params() const { return params_; }
+  const std::optional<Homography>& homography() const { return homography_; }
+
+ private:
+  struct Track {
+    long id;
+    BoxFilter box;
+    std::optional<GroundFilter> ground;
+    double score;
+    int hits;
+    double last_update;  // time of the last matched detection [s]
+    bool confirmed;
+    bool tracked;  // matched in the previous frame (else coasting)
+  };
+
+  bool ground_measurement(const Detection& d, Vec2& z, std::array<double, 4>& R) const;
+  void start_track(const Detection& d, double t);
+  void match_detection(Track& track, const Detection& d, double t);
+  Vec2 ground_position(const Track& track) const;
+  Vec2 ground_velocity(const Track& track) const;
+  TrackState state_of(const Track& track, double t) const;
+
+  TrackerParams params_;
+  std::optional<Homography> homography_;
+  std::vector<Track> tracks_;
+  std::vector<TrackState> states_;
+  std::optional<double> last_t_;
+  long next_id_ = 1;
+};
+
+}  // namespace emonav
