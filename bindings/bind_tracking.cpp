@@ -5,7 +5,9 @@
 #include <pybind11/stl.h>
 #include <pybind11/typing.h>
 
+#include <algorithm>
 #include <array>
+#include <chrono>
 #include <optional>
 #include <string>
 #include <vector>
@@ -83,7 +85,7 @@ py::array_t<double> matrix_array(const std::array<double, 9>& h) {
 }
 
 // Row-major (R, C) cost → (rows, cols) index arrays of the matched pairs, by row (scipy's form).
-py::tuple matching(const Assignment& a) {
+py::typing::Tuple<py::array_t<long>, py::array_t<long>> matching(const Assignment& a) {
   std::vector<long> rows, cols;
   for (std::size_t i = 0; i < a.row_to_col.size(); ++i)
     if (a.row_to_col[i] >= 0) {
@@ -113,8 +115,9 @@ void bind_tracking(py::module_& m) {
         return matching(solve_assignment(c, rows, cols));
       },
       py::arg("cost"),
-      "Minimum-cost assignment of an (R, C) cost matrix (+inf: forbidden) → (rows, cols) int64 "
-      "index arrays, by row, like scipy.optimize.linear_sum_assignment.");
+      "Minimum-cost assignment of an (R, C) cost matrix (+inf: forbidden).\n\n"
+      "Returns (rows, cols) int64 index arrays, by row, like\n"
+      "scipy.optimize.linear_sum_assignment.");
   m.def(
       "solve_assignment_limited",
       [](const DoubleArray& cost, double max_cost) {
@@ -123,8 +126,9 @@ void bind_tracking(py::module_& m) {
         return matching(solve_assignment_limited(c, rows, cols, max_cost));
       },
       py::arg("cost"), py::arg("max_cost"),
-      "Minimum-cost partial matching: pairs costing >= max_cost are never matched; minimises "
-      "the sum of (cost - max_cost) over the pairs → (rows, cols) int64 arrays.");
+      "Minimum-cost partial matching: pairs costing >= max_cost are never matched.\n\n"
+      "Minimises the sum of (cost - max_cost) over the pairs; returns (rows, cols)\n"
+      "int64 index arrays, by row.");
 
   // ---- camera ----
   py::class_<Homography>(m, "Homography", "Image → ground homography (see camera.hpp).")
@@ -235,14 +239,42 @@ void bind_tracking(py::module_& m) {
             return track_frame(out);
           },
           py::arg("t"), py::arg("detections"),
-          "One frame at time t [s]: detections (N, 5) [x, y, w, h, score] → the confirmed "
-          "tracks matched this frame.")
+          "One frame at time t [s]: detections (N, 5) [x, y, w, h, score].\n\n"
+          "Returns the confirmed tracks matched this frame.")
       .def(
           "tracks", [](const Tracker& tr) { return track_frame(tr.tracks()); },
           "Every live track (tentative and coasting included).")
       .def("reset", &Tracker::reset)
       .def_property_readonly("params", &Tracker::params)
       .def_property_readonly("homography", &Tracker::homography);
+  // Benchmark hook (private): seconds per Tracker::update over `frames` ((N, 5) arrays at times 0,
+  // dt, 2 dt, …), the fastest of `repeats` runs, timed in C++ so that Python's call and array
+  // overheads do not count.
+  m.def(
+      "_time_tracker",
+      [](const TrackerParams& p, const std::optional<Homography>& h,
+         const std::vector<DoubleArray>& frames, double dt, int repeats) {
+        check_positive(dt, "dt");
+        EMONAV_CHECK(repeats >= 1, "repeats must be >= 1, got " << repeats);
+        std::vector<std::vector<Detection>> dets;
+        for (const DoubleArray& f : frames) dets.push_back(detections_of(f));
+        py::gil_scoped_release release;
+        double best = 0;
+        std::size_t sink = 0;
+        for (int r = 0; r < repeats; ++r) {
+          Tracker tracker(p, h);
+          const auto t0 = std::chrono::steady_clock::now();
+          for (std::size_t k = 0; k < dets.size(); ++k)
+            sink += tracker.update(static_cast<double>(k) * dt, dets[k]).size();
+          const double s =
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          best = r == 0 ? s : std::min(best, s);
+        }
+        return best / static_cast<double>(std::max<std::size_t>(dets.size(), 1)) +
+               0.0 * static_cast<double>(sink);
+      },
+      py::arg("params"), py::arg("homography"), py::arg("frames"), py::arg("dt"),
+      py::arg("repeats"));
 }
 
 }  // namespace emonav::bindings

@@ -78,6 +78,8 @@ def _cmd_bench_perf(args: argparse.Namespace) -> int:
     progress("enkf: done")
     figures.update(predict.perf_figure())
     progress("prediction: done")
+    figures.update(perf.tracker_figures(args.repeats))
+    progress("tracker: done")
     figures["replay_steps_per_s"] = nav.replay_steps_per_s(args.repeats)
     progress("replay: done")
     planning_figures, obstacles_note = planning.planning_figures(args.repeats)

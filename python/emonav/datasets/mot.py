@@ -18,6 +18,7 @@ import configparser
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import NDArray
 
 from emonav.datasets._text import read_table, where
 from emonav.datasets._tracks import make_rows, modal_frame_step
@@ -36,6 +37,40 @@ def read_seqinfo(path: str | Path) -> dict[str, str]:
     if not ini.has_section("Sequence"):
         raise ValueError(f"{p}: has no [Sequence] section")
     return dict(ini["Sequence"])
+
+
+def read_gt_table(
+    gt: Path, *, keep_ignored: bool = True
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """The (R, 10) rows of a MOT15 ``gt.txt`` with world columns, and the line of each row.
+
+    A row whose world columns are all -1 is a ValueError naming its line; rows with ``flag`` 0
+    (ignore regions) are dropped unless `keep_ignored`."""
+    table, lines = read_table(gt, 10, sep=",")
+    no_world = (table[:, 7:10] == -1).all(axis=1)
+    if no_world.any():
+        raise ValueError(
+            f"{where(gt, int(lines[int(np.flatnonzero(no_world)[0])]))}: world coordinates are "
+            "-1 (this ground truth has no ground-plane positions)"
+        )
+    if not keep_ignored:
+        table, lines = table[table[:, 6] != 0], lines[table[:, 6] != 0]
+    return table, lines
+
+
+def gt_ground_pairs(
+    path: str | Path, *, keep_ignored: bool = True
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Bottom-centre pixels (R, 2) of the boxes of a MOT15 ground truth (a sequence folder or
+    its ``gt/gt.txt``) and their world positions (R, 2) [m], columns 8–9: the point pairs that
+    fit the camera's image → ground homography."""
+    p = Path(path)
+    gt = p / "gt" / "gt.txt" if p.is_dir() else p
+    if not gt.is_file():
+        raise FileNotFoundError(f"{gt}: no such file (a MOT sequence folder holds gt/gt.txt)")
+    table, _ = read_gt_table(gt, keep_ignored=keep_ignored)
+    bottom = np.column_stack([table[:, 2] + table[:, 4] / 2, table[:, 3] + table[:, 5]])
+    return bottom, np.ascontiguousarray(table[:, 7:9])
 
 
 def load_mot(
@@ -65,15 +100,7 @@ def load_mot(
         fps = float(info["framerate"])
     if not (np.isfinite(fps) and fps > 0):
         raise ValueError(f"fps must be finite and > 0, got {fps}")
-    table, lines = read_table(gt, 10, sep=",")
-    no_world = (table[:, 7:10] == -1).all(axis=1)
-    if no_world.any():
-        raise ValueError(
-            f"{where(gt, int(lines[int(np.flatnonzero(no_world)[0])]))}: world coordinates are "
-            "-1 (this ground truth has no ground-plane positions)"
-        )
-    if not keep_ignored:
-        table, lines = table[table[:, 6] != 0], lines[table[:, 6] != 0]
+    table, lines = read_gt_table(gt, keep_ignored=keep_ignored)
     rows = make_rows(gt, table[:, 0], table[:, 1], table[:, 7], table[:, 8], lines)
     bottom = np.column_stack([table[:, 2] + table[:, 4] / 2, table[:, 3] + table[:, 5]])
     image = (
