@@ -175,22 +175,32 @@ Assignment solve_assignment_limited(const std::vector<double>& cost, int rows, i
   for (int i = 0; i < rows; ++i)
     for (int j = 0; j < cols; ++j)
       if (at(i, j) < max_cost) parent[find(i)] = find(rows + j);
-  std::vector<std::vector<int>> comp_rows(rows + cols), comp_cols(rows + cols);
-  for (int i = 0; i < rows; ++i) comp_rows[find(i)].push_back(i);
-  for (int j = 0; j < cols; ++j) comp_cols[find(rows + j)].push_back(j);
-
+  // Nodes grouped by component root; a group with one row and one column is a single allowed
+  // pair (the common case once gated), larger ones are solved on lap.lapjv's extended matrix.
+  std::vector<std::pair<int, int>> by_root(rows + cols);  // (root, node)
+  for (int k = 0; k < rows + cols; ++k) by_root[k] = {find(k), k};
+  std::sort(by_root.begin(), by_root.end());
+  std::vector<int> cr, cc;
   std::vector<double> ext;
-  for (std::size_t k = 0; k < comp_rows.size(); ++k) {
-    const std::vector<int>& cr = comp_rows[k];
-    const std::vector<int>& cc = comp_cols[k];
+  for (std::size_t g = 0; g < by_root.size();) {
+    cr.clear();
+    cc.clear();
+    const int root = by_root[g].first;
+    for (; g < by_root.size() && by_root[g].first == root; ++g) {
+      const int node = by_root[g].second;
+      if (node < rows)
+        cr.push_back(node);
+      else
+        cc.push_back(node - rows);
+    }
     if (cr.empty() || cc.empty()) continue;  // a lone row or column: nothing to match
-    if (cr.size() == 1 && cc.size() == 1) {  // one allowed pair (the common case when gated)
+    if (cr.size() == 1 && cc.size() == 1) {
       out.row_to_col[cr[0]] = cc[0];
       out.col_to_row[cc[0]] = cr[0];
       continue;
     }
-    // The extended square matrix of lap.lapjv's cost_limit: [[C, L/2], [L/2, 0]] with the
-    // forbidden pairs at +inf. A real pair (c) then competes with leaving both ends unmatched (L).
+    // The extended square matrix [[C, L/2], [L/2, 0]] with the forbidden pairs at +inf: a real
+    // pair (cost c) competes with leaving both of its ends unmatched (L/2 + L/2).
     const int r = static_cast<int>(cr.size()), c = static_cast<int>(cc.size()), n = r + c;
     ext.assign(static_cast<std::size_t>(n) * n, 0.0);
     for (int i = 0; i < n; ++i)

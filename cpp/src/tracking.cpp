@@ -90,10 +90,13 @@ void BoxFilter::predict(double dt, bool freeze_height) {
   const double h = m[3], sp = wp_ * h, sv = wv_ * h / t_ref_, k = dt / t_ref_;
   Vec8 sd;
   sd << sp, sp, 1e-2, sp, sv, sv, 1e-5 / t_ref_, sv;
-  Mat8 F = Mat8::Identity();
-  F.topRightCorner<4, 4>().diagonal().setConstant(dt);
-  m = F * m;
-  P = F * P * F.transpose();
+  // F = [I, dt I; 0, I] blockwise: P₁₁ += dt (P₁₂ + P₂₁) + dt² P₂₂, P₁₂ += dt P₂₂, P₂₁ += dt P₂₂.
+  m.head<4>() += dt * m.tail<4>();
+  const Mat4 P22 = P.bottomRightCorner<4, 4>();
+  P.topLeftCorner<4, 4>() +=
+      dt * (P.topRightCorner<4, 4>() + P.bottomLeftCorner<4, 4>()) + dt * dt * P22;
+  P.topRightCorner<4, 4>() += dt * P22;
+  P.bottomLeftCorner<4, 4>() += dt * P22;
   P.diagonal() += k * sd.array().square().matrix();
 }
 
@@ -353,11 +356,19 @@ std::vector<TrackState> Tracker::update(double t, const std::vector<Detection>& 
   // the younger (fewer hits) ends (ByteTrack's remove_duplicate_stracks).
   for (std::size_t k = 0; k < tracks_.size(); ++k)
     if (t - tracks_[k].last_update > params_.max_coast) remove[k] = 1;
-  for (std::size_t a = 0; a < tracks_.size(); ++a) {
-    if (remove[a] || tracks_[a].last_update != t) continue;
-    for (std::size_t b = 0; b < tracks_.size(); ++b) {
-      if (remove[b] || tracks_[b].last_update == t || !tracks_[b].confirmed) continue;
-      if (iou(tracks_[a].box.box(), tracks_[b].box.box()) <= params_.duplicate_iou) continue;
+  std::vector<std::size_t> fresh, coasting;
+  for (std::size_t k = 0; k < tracks_.size(); ++k) {
+    if (remove[k]) continue;
+    if (tracks_[k].last_update == t)
+      fresh.push_back(k);
+    else if (tracks_[k].confirmed)
+      coasting.push_back(k);
+  }
+  for (std::size_t a : fresh) {
+    const Detection box_a = tracks_[a].box.box();
+    for (std::size_t b : coasting) {
+      if (remove[a]) break;
+      if (remove[b] || iou(box_a, tracks_[b].box.box()) <= params_.duplicate_iou) continue;
       remove[tracks_[a].hits < tracks_[b].hits ? a : b] = 1;
     }
   }
