@@ -197,6 +197,7 @@ void bind_tracking(py::module_& m) {
       .def_readwrite("match_iou_high", &TrackerParams::match_iou_high)
       .def_readwrite("match_iou_low", &TrackerParams::match_iou_low)
       .def_readwrite("match_iou_tentative", &TrackerParams::match_iou_tentative)
+      .def_readwrite("reacquire_gate", &TrackerParams::reacquire_gate)
       .def_readwrite("fuse_score", &TrackerParams::fuse_score)
       .def_readwrite("duplicate_iou", &TrackerParams::duplicate_iou)
       .def_readwrite("min_hits", &TrackerParams::min_hits)

@@ -51,6 +51,7 @@ void TrackerParams::validate() const {
   check_fraction(match_iou_low, "match_iou_low", false);
   check_fraction(match_iou_tentative, "match_iou_tentative", false);
   check_fraction(duplicate_iou, "duplicate_iou", false);
+  check_non_negative(reacquire_gate, "reacquire_gate");
   EMONAV_CHECK(min_hits >= 1, "min_hits must be >= 1, got " << min_hits);
   check_non_negative(max_coast, "max_coast");
   check_positive(std_weight_position, "std_weight_position");
@@ -113,6 +114,17 @@ void BoxFilter::update(const Detection& d) {
   const Eigen::Matrix<double, 8, 4> K = llt.solve(PHt_T).transpose();
   m += K * (measurement_of(d) - m.head<4>());
   P -= K * S * K.transpose();
+}
+
+double BoxFilter::mahalanobis_sq(const Detection& d) const {
+  const Eigen::Map<const Vec8> m(mean_.data());
+  const Eigen::Map<const Mat8> P(cov_.data());
+  const double sp = wp_ * m[3];
+  Vec4 r;
+  r << sp * sp, sp * sp, 1e-2, sp * sp;
+  const Mat4 S = P.topLeftCorner<4, 4>() + Mat4(r.asDiagonal());
+  const Vec4 y = measurement_of(d) - m.head<4>();
+  return y.dot(S.llt().solve(y));
 }
 
 Detection BoxFilter::box() const {
@@ -338,6 +350,28 @@ std::vector<TrackState> Tracker::update(double t, const std::vector<Detection>& 
     if (tracks_[k].tracked) was_tracked.push_back(k);
   for (int k : associate(was_tracked, low, params_.match_iou_low, false))
     tracks_[k].tracked = false;  // now coasting
+  // ... then confirmed tracks still unmatched against the high-score detections left, by the
+  // squared Mahalanobis distance of the box (the filter's own uncertainty sets the reach).
+  std::vector<int> unmatched_confirmed;
+  for (int k : left1)
+    if (tracks_[k].last_update != t) unmatched_confirmed.push_back(k);
+  const std::vector<int> high_left3 = unused(high);
+  if (params_.reacquire_gate > 0 && !unmatched_confirmed.empty() && !high_left3.empty()) {
+    const std::size_t nr = unmatched_confirmed.size(), nc = high_left3.size();
+    cost.assign(nr * nc, 0.0);
+    for (std::size_t r = 0; r < nr; ++r)
+      for (std::size_t c = 0; c < nc; ++c)
+        cost[r * nc + c] =
+            tracks_[unmatched_confirmed[r]].box.mahalanobis_sq(detections[high_left3[c]]);
+    const Assignment a = solve_assignment_limited(cost, static_cast<int>(nr), static_cast<int>(nc),
+                                                  params_.reacquire_gate);
+    for (std::size_t r = 0; r < nr; ++r) {
+      const int c = a.row_to_col[r];
+      if (c < 0) continue;
+      match_detection(tracks_[unmatched_confirmed[r]], detections[high_left3[c]], t);
+      det_used[high_left3[c]] = 1;
+    }
+  }
 
   // (4) Tentative tracks against the high-score detections left; (5) births from the rest.
   const std::vector<int> high_left = unused(high);

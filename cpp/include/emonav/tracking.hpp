@@ -8,7 +8,10 @@
 ///
 /// One update, in order: (1) predict every track to t; (2) match confirmed tracks (tracked and
 /// coasting) to the high-score detections by score-weighted IoU; (3) match the tracks still
-/// unmatched that were tracked last frame to the low-score detections by IoU; (4) match tentative
+/// unmatched that were tracked last frame to the low-score detections by IoU, then coasting
+/// tracks to the high-score detections left by the Mahalanobis distance of their Kalman
+/// prediction (re-acquisition after an occlusion, when the predicted box has drifted off the
+/// person so far that IoU no longer overlaps); (4) match tentative
 /// tracks to the high-score detections left; (5) start tentative tracks from the high-score
 /// detections left above new_track_score; (6) end tentative tracks that missed, confirmed ones
 /// coasting longer than max_coast, and the younger of two tracks that cover the same person.
@@ -34,12 +37,15 @@ struct TrackerParams {
                                 ///< of a predicted box and a high detection, (0, 1]
   double match_iou_low = 0.5;   ///< stage 2 gate: least IoU with a low-score detection, (0, 1]
   double match_iou_tentative =
-      0.3;                      ///< stage 4 gate: least IoU·score for a tentative track, (0, 1]
-  bool fuse_score = true;       ///< weight the IoU of stages 1 and 4 by the detection's score
-  double duplicate_iou = 0.85;  ///< a tracked and a coasting track overlapping by more than this
-                                ///< IoU are one person: the younger is dropped, (0, 1]
-  int min_hits = 2;             ///< consecutive detections that confirm a track, ≥ 1
-  double max_coast = 1.0;       ///< a confirmed track without detections ends after this [s], ≥ 0
+      0.3;                         ///< stage 4 gate: least IoU·score for a tentative track, (0, 1]
+  double reacquire_gate = 9.4877;  ///< stage 3: coasting tracks re-take left-over high detections
+                                   ///< within this squared Mahalanobis distance of their box
+                                   ///< (χ²₄ at 95 %, DeepSORT's gate); 0: no stage 3, ≥ 0
+  bool fuse_score = true;          ///< weight the IoU of stages 1 and 4 by the detection's score
+  double duplicate_iou = 0.85;     ///< a tracked and a coasting track overlapping by more than this
+                                   ///< IoU are one person: the younger is dropped, (0, 1]
+  int min_hits = 2;                ///< consecutive detections that confirm a track, ≥ 1
+  double max_coast = 1.0;  ///< a confirmed track without detections ends after this [s], ≥ 0
   double std_weight_position = 1.0 / 20;   ///< box position noise per frame / box height, > 0
   double std_weight_velocity = 1.0 / 160;  ///< box velocity noise per frame / box height, > 0
   double noise_frame_interval = 1.0 / 30;  ///< the frame [s] of the two weights above (MOT17's);
@@ -84,6 +90,8 @@ class BoxFilter {
   void update(const Detection& d);
   /// The state as a box (score 0).
   Detection box() const;
+  /// Squared Mahalanobis distance of detection `d` from the predicted measurement (4 dof).
+  double mahalanobis_sq(const Detection& d) const;
   /// (cx, cy, a, h, vcx, vcy, va, vh); velocities per second.
   const std::array<double, 8>& mean() const { return mean_; }
   /// Row-major 8 × 8 covariance of mean().
