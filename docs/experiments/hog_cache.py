@@ -15,7 +15,9 @@ import numpy as np
 ap = argparse.ArgumentParser()
 ap.add_argument("--scale", type=float, default=1.0, help="downscale frames first (0.75: another camera)")
 ap.add_argument("--out", default="/tmp/pets09_hog.npz")
-ap.add_argument("--hit", type=float, default=-1.0)
+ap.add_argument("--hit", type=float, default=0.0)
+ap.add_argument("--first", type=int, default=1)
+ap.add_argument("--last", type=int, default=400)
 args = ap.parse_args()
 cv2.setNumThreads(1)
 img_dir = Path("/work/shared/data/video/PETS09-S2L1/img1")
@@ -24,7 +26,7 @@ hog.setSVMDetector(cv2.HOGDescriptor_getDefaultPeopleDetector())
 up = 1.6
 rows = []
 t0 = time.time()
-for f in range(1, 401):
+for f in range(args.first, args.last + 1):
     img = cv2.imread(str(img_dir / f"{f:06d}.jpg"))
     if args.scale != 1.0:
         img = cv2.resize(img, None, fx=args.scale, fy=args.scale, interpolation=cv2.INTER_AREA)
