@@ -155,6 +155,27 @@ TEST(Tracker, ShortOcclusionKeepsTheIdLongerOneEndsTheTrack) {
   EXPECT_EQ(tracker.tracks()[0].id, 1);  // after reset, ids start again
 }
 
+TEST(Tracker, ReacquiresAPersonWhoStoppedWhileOccluded) {
+  // 150 px/s for 2 s, hidden 0.5 s while stopping: the predicted box runs 75 px ahead (no IoU
+  // with the person), but within the filter's Mahalanobis gate. Without stage 3, a new id.
+  for (const double gate : {9.4877, 0.0}) {
+    TrackerParams p;
+    p.reacquire_gate = gate;
+    Tracker tracker(p);
+    double x = 100;
+    std::vector<long> ids;
+    for (int k = 0; k < 30; ++k) {
+      x += k < 20 ? 15 : 0;
+      const bool hidden = k >= 20 && k < 25;
+      const std::vector<TrackState> out =
+          tracker.update(k * 0.1, hidden ? std::vector<Detection>{}
+                                         : std::vector<Detection>{{x - 20, 150, 40, 100, 0.9}});
+      if (k == 29) ids = ids_of(out);
+    }
+    EXPECT_EQ(ids, (std::vector<long>{gate > 0 ? 1 : 2})) << "gate " << gate;
+  }
+}
+
 TEST(Tracker, MaxCoastIsInSecondsNotFrames) {
   // The same 0.7 s gap at 30 fps (21 frames) keeps the id as it does at 10 fps (7 frames).
   Tracker tracker;
