@@ -249,3 +249,12 @@ def test_tracker_params_expose_every_field() -> None:
     assert (p.high_score, p.low_score, p.new_track_score) == (0.5, 0.1, 0.6)
     assert p.max_coast == 1.0 and p.min_hits == 2
     assert p.std_weight_position == 1 / 20 and p.std_weight_velocity == 1 / 160
+
+
+def test_tracker_perf_figure_runs_on_a_deterministic_scene() -> None:
+    from emonav.bench import perf
+
+    a, b = perf.crowd_detections(frames=5), perf.crowd_detections(frames=5)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    assert all(f.shape[1] == 5 and 40 <= len(f) <= 50 for f in a)
+    assert perf.tracker_figures(repeats=1)["tracker_us_per_frame_50"] > 0
