@@ -26,17 +26,28 @@ def _writable(path: Path | None, flag: str) -> None:
 
 def load_homography(path: Path) -> Any:
     """An `_core.Homography` from a calibration JSON or an ``H.txt`` (image → ground)."""
+    from emonav import _core
     from emonav.perception import calibration
 
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such homography file")
-    return calibration.load(path).homography
+    return _core.Homography(calibration.load(path).homography)
+
+
+def describe(cal: Any) -> str:
+    """A calibration's errors in one paragraph."""
+    return (
+        f"image → ground homography from {cal.points} points ({cal.inliers} inliers): ground "
+        f"error rms {cal.rms_error_m:.3f} m, median {cal.median_error_m:.3f} m, max "
+        f"{cal.max_error_m:.3f} m; back in the image rms {cal.rms_error_px:.2f} px"
+    )
 
 
 def _homography_for(args: argparse.Namespace, spec: Any, *, fallback_to_gt: bool) -> Any:
     if args.homography is not None:
         return load_homography(args.homography)
     if fallback_to_gt and spec.gt is not None:
+        from emonav import _core
         from emonav.perception import calibration
 
         result = calibration.calibrate_from_mot(spec.gt)
@@ -44,7 +55,7 @@ def _homography_for(args: argparse.Namespace, spec: Any, *, fallback_to_gt: bool
             f"no --homography: fitted to {spec.gt}'s world columns "
             f"(median error {result.median_error_m:.3f} m over {result.points} boxes)"
         )
-        return result.homography
+        return _core.Homography(result.homography)
     return None
 
 
@@ -101,6 +112,11 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     given = [a for a in (args.points, args.mot, args.h) if a is not None]
     if len(given) != 1:
         raise ValueError("give exactly one of --points FILE, --mot GT, --h H.txt")
+    if args.ransac is not None and not args.ransac > 0:
+        raise ValueError(f"--ransac must be > 0 metres, got {args.ransac}")
+    robust: dict[str, Any] = (
+        {"method": "ransac", "ransac_threshold_m": args.ransac} if args.ransac is not None else {}
+    )
     if args.points is not None:
         if not args.points.is_file():
             raise FileNotFoundError(f"{args.points}: no such file")
@@ -110,15 +126,14 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
             raise ValueError(f"{args.points}: expected rows u,v,x,y ({exc})") from None
         if table.shape[1] != 4:
             raise ValueError(f"{args.points}: expected 4 columns u,v,x,y, got {table.shape[1]}")
-        result = calibration.calibrate_from_points(
-            table[:, :2], table[:, 2:], ransac_threshold=args.ransac
-        )
+        result = calibration.calibrate_from_points(table[:, :2], table[:, 2:], **robust)
     elif args.mot is not None:
-        result = calibration.calibrate_from_mot(args.mot, ransac_threshold=args.ransac)
+        result = calibration.calibrate_from_mot(args.mot, **robust)
     else:
-        result = calibration.load(args.h)
-    print(calibration.describe(result))
-    print(f"wrote {calibration.save(args.out, result)}")
+        result = calibration.load(args.h, pixel_order="row_col" if args.row_col else "uv")
+    print(describe(result))
+    calibration.save(args.out, result)
+    print(f"wrote {args.out}")
     return 0
 
 
@@ -181,6 +196,10 @@ def register(sub: Any, bench_sub: Any) -> None:
     cal.add_argument(
         "--ransac", type=float, help="RANSAC inlier threshold [m] (default: all points)"
     )
+    cal.add_argument(
+        "--row-col", action="store_true",
+        help="with --h: the file maps [row, col, 1] (ETH's H.txt), not [u, v, 1]",
+    )  # fmt: skip
     cal.add_argument("--out", type=_path, required=True, help="calibration JSON")
     cal.set_defaults(func=_cmd_calibrate)
 

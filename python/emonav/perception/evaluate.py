@@ -11,9 +11,9 @@
   for both libraries: per frame, tracker boxes are matched to *all* ground-truth boxes by the
   Hungarian algorithm on IoU (pairs below `iou_threshold` zeroed; TrackEval: 0.5, the default),
   tracker boxes matched to an ignored box are removed, then the ignored boxes are removed. So an
-  ignored box is no miss and a tracker box on it no false positive. (TrackEval removes matched tracker boxes only for its
-  distractor classes and not at all for MOT15, where a box on a flag-0 person counts as a false
-  positive; here every ignored box is a don't-care region.)
+  ignored box is no miss and a tracker box on it no false positive. (TrackEval removes matched
+  tracker boxes only for its distractor classes and not at all for MOT15, where a box on a
+  flag-0 person counts as a false positive; here every ignored box is a don't-care region.)
 - Ground-plane error: for every matched pair (motmetrics MATCH and SWITCH events, the
   correspondences MOTP averages), the distance between the track's ground position and the
   ground truth's world columns. The track's position is its file's world columns, or, for rows

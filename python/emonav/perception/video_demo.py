@@ -132,7 +132,7 @@ def main(
     if homography_path is not None:
         homography = load_homography(homography_path)
     elif spec.gt is not None:
-        homography = calibration.calibrate_from_mot(spec.gt).homography
+        homography = _core.Homography(calibration.calibrate_from_mot(spec.gt).homography)
     else:
         raise ValueError(f"{video}: no ground truth to fit a homography to: give --homography")
     tracks = track(spec, homography=homography, detector=detector, progress=progress)
