@@ -1,4 +1,159 @@
 // Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
 #pragma once
 /// @file
-/// (placeholder: being written)
+/// Person detection in images (DESIGN.md "Perception"): one `Detector` interface returning boxes
+/// with scores, and a registry by name of four detectors:
+/// - "hog": OpenCV's HOG people detector (Dalal & Triggs 2005, the default SVM of
+///   cv::HOGDescriptor), run on an upscaled image over a range of person heights; its 64×128
+///   window is larger than the person in it, so each window is corrected to the body box.
+/// - "mog2": background subtraction for a static camera (cv::BackgroundSubtractorMOG2, Zivkovic
+///   2004), shadows removed, morphology, connected components filtered by size and shape.
+/// - "fused": MOG2 first; HOG only in crops around the foreground blobs (and the last frame's
+///   detections, so people who stand still are not lost when the background absorbs them);
+///   HOG boxes with foreground support score high, those without lower, and foreground blobs
+///   that HOG missed are proposed with a low score (for a tracker's low-score stage).
+/// - "onnx": a user's YOLO-style ONNX model through cv::dnn (letterboxed input, YOLOv5 or
+///   YOLOv8 output layouts, the person class only, NMS, boxes mapped back to the image).
+/// Sizes are relative (fractions of the image height, person height ranges), so that another
+/// camera works without retuning; docs/experiments/detection.md says which data chose each
+/// default. Images are BGR CV_8UC3 or grayscale CV_8UC1 (ONNX: BGR only).
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "emonav/vec2.hpp"
+
+namespace emonav {
+
+/// A person detection: axis-aligned box in image pixels (x right, y down, origin top-left corner
+/// of the image), score in [0, 1] (higher = more certain; each detector documents its mapping).
+struct Detection {
+  double x = 0;      ///< left edge [px]
+  double y = 0;      ///< top edge [px]
+  double w = 0;      ///< width [px], ≥ 0
+  double h = 0;      ///< height [px], ≥ 0
+  double score = 0;  ///< confidence in [0, 1]
+  /// The ground contact point (feet) that a tracker projects to the ground plane.
+  Vec2 bottom_centre() const { return {x + w / 2, y + h}; }
+};
+
+/// Intersection over union of two boxes (0 when either is empty).
+double iou(const Detection& a, const Detection& b);
+
+/// Greedy non-maximum suppression: boxes by decreasing score (ties: input order), each kept
+/// unless its IoU with an already kept box exceeds `iou_threshold`. Returns the kept boxes in
+/// that order.
+std::vector<Detection> non_maximum_suppression(std::vector<Detection> boxes, double iou_threshold);
+
+/// The HOG window → body box correction: the person fills the middle half of the 64×128 window's
+/// width and its middle three quarters of its height (x + 0.25w, 0.5w, y + 0.125h, 0.75h).
+Detection hog_window_to_body(const Detection& window);
+
+/// "hog". Score = 1 / (1 + exp(−score_slope · margin)), margin the SVM's decision value
+/// (foundWeights): 0.5 at the SVM's own boundary.
+struct HogParams {
+  /// Smallest person (body box height) searched for, as a fraction of the image height, (0, 1].
+  /// It sets the upscale: the 128-px window holds a 96-px body at the first level.
+  double min_person_height = 0.104;
+  /// Largest person searched for, as a fraction of the image height, > min_person_height; sets
+  /// the number of pyramid levels.
+  double max_person_height = 0.45;
+  /// Image scale factor before detection; 0: derived from min_person_height (96 / (min · H)).
+  /// In (0, 8] or 0.
+  double upscale = 0;
+  double roi_x = 0;  ///< region of interest, left edge as a fraction of the width, [0, 1)
+  double roi_y = 0;  ///< region of interest, top edge as a fraction of the height, [0, 1)
+  double roi_w = 1;  ///< region of interest width as a fraction of the width, (0, 1 − roi_x]
+  double roi_h = 1;  ///< region of interest height as a fraction of the height, (0, 1 − roi_y]
+  double hit_threshold = 0;  ///< SVM margin a window needs to count, any finite value
+  int win_stride = 8;        ///< window step in upscaled pixels, a multiple of 8 (the cell), ≥ 8
+  int padding = 16;          ///< border added around the image [upscaled px], ≥ 0
+  double scale_step = 1.05;  ///< pyramid scale ratio between levels, (1, 2]
+  double nms_iou = 0.4;      ///< NMS IoU threshold on the body boxes, (0, 1]
+  bool body_box = true;      ///< apply hog_window_to_body (false: raw windows)
+  double score_slope = 2.0;  ///< slope of the margin → score logistic [1/margin], > 0
+  void validate() const;
+};
+
+/// "mog2". Score = the fraction of the blob's bounding box that is foreground.
+struct Mog2Params {
+  int history = 500;            ///< frames the background model remembers, ≥ 1
+  double var_threshold = 16;    ///< squared Mahalanobis distance to count as foreground, > 0
+  double learning_rate = -1;    ///< background update rate in [0, 1], or −1: 1 / min(frame, history)
+  double process_scale = 0.5;   ///< image scale for the subtraction (speed), (0, 1]
+  double open_size = 0.005;     ///< opening kernel, a fraction of the image height, ≥ 0 (0: none)
+  double close_size = 0.015;    ///< closing kernel (joins a body's parts), fraction of height, ≥ 0
+  double min_height = 0.06;     ///< smallest blob height, a fraction of the image height, (0, 1]
+  double max_height = 0.6;      ///< largest blob height, a fraction of the image height, ≥ min
+  double min_aspect = 0.8;      ///< smallest height / width of a blob, > 0
+  double max_aspect = 6.0;      ///< largest height / width of a blob, ≥ min_aspect
+  double min_fill = 0.25;       ///< smallest foreground fraction of a blob's box, [0, 1]
+  void validate() const;
+};
+
+/// "fused": how HOG and foreground combine. Scores: a HOG box with foreground support gets
+/// confirmed_min + (1 − confirmed_min) · s, one without unconfirmed_max · s, a blob that no HOG
+/// box explains proposal_max · fill (s the HOG score, fill the blob's foreground fraction).
+struct FusedParams {
+  /// Margin around each foreground blob in which HOG runs, a fraction of the blob's height, ≥ 0.
+  double roi_margin = 0.35;
+  /// Also run HOG around the last frame's detections scoring ≥ this (standing people fade into
+  /// the background), in [0, 1]; > 1 disables.
+  double keep_score = 0.5;
+  /// Foreground fraction of a HOG body box that confirms it, [0, 1].
+  double support_min = 0.2;
+  double confirmed_min = 0.6;    ///< lowest score of a confirmed HOG box, [0, 1]
+  double unconfirmed_max = 0.5;  ///< highest score of an unconfirmed HOG box, [0, 1]
+  double proposal_max = 0.35;    ///< highest score of a foreground-only proposal, [0, 1]
+  /// A blob is explained by a HOG box covering at least this fraction of the smaller of the two,
+  /// (0, 1].
+  double explained_overlap = 0.4;
+  void validate() const;
+};
+
+/// "onnx": a YOLO-style detector. Output layouts: "yolov5" [1, N, 5 + C] (cx, cy, w, h,
+/// objectness, C class scores; score = objectness · class score), "yolov8" [1, 4 + C, N]
+/// (score = class score), "auto": [1, A, B] is yolov8 when A < B, else yolov5. Box coordinates
+/// are in input pixels of the letterboxed image. Score = the model's score, clipped to [0, 1].
+struct OnnxParams {
+  std::string model;              ///< path of the .onnx file, required
+  int input_width = 640;          ///< network input width [px], ≥ 1
+  int input_height = 640;         ///< network input height [px], ≥ 1
+  std::string layout = "auto";    ///< "auto", "yolov5" or "yolov8"
+  int person_class = 0;           ///< index of "person" among the classes (COCO: 0), ≥ 0
+  double score_threshold = 0.25;  ///< smallest score kept, [0, 1]
+  double nms_iou = 0.45;          ///< NMS IoU threshold, (0, 1]
+  bool swap_rb = true;            ///< feed RGB (BGR → RGB), as YOLO models are trained
+  double pixel_scale = 1.0 / 255; ///< input = pixel · pixel_scale, > 0
+  void validate() const;
+};
+
+/// Parameters of every registry detector (each reads its own part; "fused" reads all three of
+/// hog, mog2 and fused).
+struct DetectorParams {
+  HogParams hog;
+  Mog2Params mog2;
+  FusedParams fused;
+  OnnxParams onnx;
+};
+
+class Detector {
+ public:
+  virtual ~Detector() = default;
+  /// Persons in one image, BGR CV_8UC3 (or grayscale CV_8UC1; "onnx": CV_8UC3 only).
+  virtual std::vector<Detection> detect(const cv::Mat& image_bgr) = 0;
+  /// Forgets state carried between frames (background models, the last frame's detections).
+  virtual void reset() {}
+  virtual std::string name() const = 0;
+};
+
+/// Names known to make_detector(): {"fused", "hog", "mog2", "onnx"}.
+std::vector<std::string> detector_names();
+/// A new detector by name; validates the parameters it reads; throws invalid_argument listing
+/// the known names for an unknown one ("onnx": also for a missing or unreadable model, naming it).
+std::unique_ptr<Detector> make_detector(const std::string& name, const DetectorParams& params = {});
+
+}  // namespace emonav
