@@ -34,7 +34,8 @@ class Row:
     precision_high: float  # detections scoring ≥ 0.5 only (a tracker's first stage)
     recall_high: float
     detections_per_frame: float
-    ms_per_frame: float
+    ms_per_frame: float  # wall clock
+    cpu_ms_per_frame: float  # this thread's CPU time (less disturbed by other loads on the machine)
 
 
 def iou_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -71,11 +72,12 @@ def evaluate(
 ) -> tuple[Row, list[np.ndarray]]:
     detector = _core.make_detector(name, params)
     all_dets: list[np.ndarray] = []
-    elapsed = 0.0
+    elapsed = cpu = 0.0
     for image in frames:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         all_dets.append(detector.detect(image))
         elapsed += time.perf_counter() - t0
+        cpu += time.thread_time() - c0
     totals = np.zeros((2, 3), int)
     for k, dets in enumerate(all_dets):
         rows = gt[gt[:, 0] == k + 1]
@@ -90,7 +92,8 @@ def evaluate(
     p, r = pr(totals[0])
     ph, rh = pr(totals[1])
     n = len(frames)
-    row = Row(name, variant, p, r, ph, rh, sum(len(d) for d in all_dets) / n, 1000 * elapsed / n)
+    per_frame = sum(len(d) for d in all_dets) / n
+    row = Row(name, variant, p, r, ph, rh, per_frame, 1000 * elapsed / n, 1000 * cpu / n)
     return row, all_dets
 
 
@@ -131,11 +134,11 @@ def main(argv: list[str] | None = None) -> int:
 
     rows = [evaluate(name, variant, params, frames, gt)[0] for name, variant, params in runs]
     print(f"PETS09-S2L1 frames 1-{len(frames)}, {args.threads} OpenCV thread(s), IoU >= 0.5")
-    print(f"{'detector':9} {'variant':26} {'P':>6} {'R':>6} {'P>=.5':>6} {'R>=.5':>6} {'det/fr':>7} {'ms/fr':>7}")
+    print(f"{'detector':9} {'variant':26} {'P':>6} {'R':>6} {'P>=.5':>6} {'R>=.5':>6} {'det/fr':>7} {'ms/fr':>7} {'cpu ms':>7}")
     for r in rows:
         print(
             f"{r.detector:9} {r.variant:26} {r.precision:6.3f} {r.recall:6.3f} {r.precision_high:6.3f} "
-            f"{r.recall_high:6.3f} {r.detections_per_frame:7.2f} {r.ms_per_frame:7.1f}"
+            f"{r.recall_high:6.3f} {r.detections_per_frame:7.2f} {r.ms_per_frame:7.1f} {r.cpu_ms_per_frame:7.1f}"
         )
     if args.json:
         args.json.write_text(json.dumps([asdict(r) for r in rows], indent=2) + "\n", encoding="utf-8")

@@ -73,6 +73,8 @@ void bind_detection(py::module_& m) {
       .def_readwrite("padding", &HogParams::padding)
       .def_readwrite("scale_step", &HogParams::scale_step)
       .def_readwrite("nms_iou", &HogParams::nms_iou)
+      .def_readwrite("nms_containment", &HogParams::nms_containment)
+      .def_readwrite("min_windows", &HogParams::min_windows)
       .def_readwrite("body_box", &HogParams::body_box)
       .def_readwrite("score_slope", &HogParams::score_slope)
       .def("validate", &HogParams::validate);

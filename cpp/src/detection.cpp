@@ -49,6 +49,14 @@ cv::Mat to_gray(const cv::Mat& image) {
   return gray;
 }
 
+double overlap_of_smaller(const Detection& a, const Detection& b) {
+  const double iw = std::min(a.x + a.w, b.x + b.w) - std::max(a.x, b.x);
+  const double ih = std::min(a.y + a.h, b.y + b.h) - std::max(a.y, b.y);
+  if (iw <= 0 || ih <= 0) return 0;
+  const double smaller = std::min(a.w * a.h, b.w * b.h);
+  return smaller > 0 ? iw * ih / smaller : 0;
+}
+
 // ---- HOG ----------------------------------------------------------------------------------------
 
 // The HOG part shared by "hog" and "fused": windows in a region of the image, as body boxes in
@@ -99,6 +107,18 @@ class HogCore {
   cv::HOGDescriptor hog_;
 };
 
+// NMS over raw body boxes, keeping those supported by at least min_windows of them.
+std::vector<Detection> hog_nms(const std::vector<Detection>& raw, const HogParams& p) {
+  std::vector<Detection> out;
+  for (const Detection& k : non_maximum_suppression(raw, p.nms_iou, p.nms_containment)) {
+    const auto support = std::count_if(raw.begin(), raw.end(), [&](const Detection& d) {
+      return iou(d, k) > p.nms_iou || (d.x == k.x && d.y == k.y && d.w == k.w && d.h == k.h);
+    });
+    if (support >= p.min_windows) out.push_back(k);
+  }
+  return out;
+}
+
 class HogDetector : public Detector {
  public:
   explicit HogDetector(const HogParams& p) : core_(p) {}
@@ -106,7 +126,7 @@ class HogDetector : public Detector {
     const cv::Mat gray = to_gray(image);
     std::vector<Detection> boxes;
     core_.detect(gray, core_.roi(gray.size()), boxes);
-    return non_maximum_suppression(std::move(boxes), core_.params().nms_iou);
+    return hog_nms(boxes, core_.params());
   }
   std::string name() const override { return "hog"; }
 
@@ -223,14 +243,6 @@ class Mog2Detector : public Detector {
 
 // ---- fused --------------------------------------------------------------------------------------
 
-double overlap_of_smaller(const Detection& a, const Detection& b) {
-  const double iw = std::min(a.x + a.w, b.x + b.w) - std::max(a.x, b.x);
-  const double ih = std::min(a.y + a.h, b.y + b.h) - std::max(a.y, b.y);
-  if (iw <= 0 || ih <= 0) return 0;
-  const double smaller = std::min(a.w * a.h, b.w * b.h);
-  return smaller > 0 ? iw * ih / smaller : 0;
-}
-
 class FusedDetector : public Detector {
  public:
   FusedDetector(const HogParams& h, const Mog2Params& m, const FusedParams& f)
@@ -242,7 +254,7 @@ class FusedDetector : public Detector {
     const std::vector<cv::Rect> regions = search_regions(gray.size());
     std::vector<Detection> boxes;
     for (const cv::Rect& r : regions) hog_.detect(gray, r, boxes);
-    boxes = non_maximum_suppression(std::move(boxes), hog_.params().nms_iou);
+    boxes = hog_nms(boxes, hog_.params());
     std::vector<Detection> out;
     for (Detection d : boxes) {
       d.score = fg_.support(d) >= p_.support_min
@@ -430,15 +442,15 @@ double iou(const Detection& a, const Detection& b) {
   return inter / (a.w * a.h + b.w * b.h - inter);
 }
 
-std::vector<Detection> non_maximum_suppression(std::vector<Detection> boxes,
-                                               double iou_threshold) {
+std::vector<Detection> non_maximum_suppression(std::vector<Detection> boxes, double iou_threshold,
+                                               double containment) {
   std::stable_sort(boxes.begin(), boxes.end(),
                    [](const Detection& a, const Detection& b) { return a.score > b.score; });
   std::vector<Detection> kept;
   for (const Detection& d : boxes) {
     bool suppressed = false;
     for (const Detection& k : kept)
-      if (iou(d, k) > iou_threshold) {
+      if (iou(d, k) > iou_threshold || overlap_of_smaller(d, k) > containment) {
         suppressed = true;
         break;
       }
@@ -476,6 +488,9 @@ void HogParams::validate() const {
                "hog.scale_step must be in (1, 2], got " << scale_step);
   EMONAV_CHECK(finite_in(nms_iou, 0, 1) && nms_iou > 0,
                "hog.nms_iou must be in (0, 1], got " << nms_iou);
+  EMONAV_CHECK(finite_in(nms_containment, 0, 1) && nms_containment > 0,
+               "hog.nms_containment must be in (0, 1], got " << nms_containment);
+  EMONAV_CHECK(min_windows >= 1, "hog.min_windows must be >= 1, got " << min_windows);
   check_positive(score_slope, "hog.score_slope");
 }
 

@@ -49,6 +49,19 @@ TEST(Detection, NmsKeepsTheBestOfEachOverlappingGroup) {
   EXPECT_EQ(non_maximum_suppression(boxes, 0.4).size(), 2u);
 }
 
+TEST(Detection, NmsContainmentDropsNestedBoxes) {
+  // A small box inside a big one: IoU 0.25, but all of the small box is inside the big one.
+  const std::vector<Detection> boxes = {{0, 0, 20, 20, 0.9}, {5, 5, 10, 10, 0.95}};
+  EXPECT_EQ(non_maximum_suppression(boxes, 0.4).size(), 2u);
+  const auto kept = non_maximum_suppression(boxes, 0.4, 0.7);
+  ASSERT_EQ(kept.size(), 1u);
+  EXPECT_DOUBLE_EQ(kept[0].score, 0.95);
+  // Half of the small box inside: kept at containment 0.7, dropped at 0.4.
+  const std::vector<Detection> half = {{0, 0, 20, 20, 0.9}, {15, 5, 10, 10, 0.8}};
+  EXPECT_EQ(non_maximum_suppression(half, 0.4, 0.7).size(), 2u);
+  EXPECT_EQ(non_maximum_suppression(half, 0.4, 0.4).size(), 1u);
+}
+
 TEST(Detection, RegistryKnowsTheFourDetectors) {
   EXPECT_EQ(detector_names(), (std::vector<std::string>{"fused", "hog", "mog2", "onnx"}));
   for (const std::string name : {"fused", "hog", "mog2"}) EXPECT_EQ(make_detector(name)->name(), name);
@@ -184,10 +197,12 @@ TEST(Detection, TheSceneCastsShadowsThatMog2LabelsShadow) {
 }
 
 TEST(Detection, FusedProposesForegroundThatHogMissesWithALowScore) {
-  // Rectangles are not people to HOG: fused proposes them from the foreground alone, scored at
-  // most proposal_max, so that a tracker uses them only to continue tracks.
+  // With HOG silenced (no window reaches the margin), fused proposes the rectangles from the
+  // foreground alone, scored at most proposal_max, so that a tracker uses them only to continue
+  // tracks.
   const SyntheticScene scene;
   DetectorParams p;
+  p.hog.hit_threshold = 1e3;
   auto fused = make_detector("fused", p);
   for (int k = -60; k < 0; ++k) EXPECT_TRUE(fused->detect(scene.frame(k)).empty());
   for (int k = 0; k < 20; ++k) {
@@ -195,7 +210,10 @@ TEST(Detection, FusedProposesForegroundThatHogMissesWithALowScore) {
     if (k < 2) continue;
     for (const cv::Rect& r : SyntheticScene::people(k)) {
       const auto [d, overlap] = best_match(dets, r);
-      EXPECT_GT(overlap, 0.85) << "frame " << k;
+      EXPECT_NEAR(d.x, r.x, 2) << "frame " << k;
+      EXPECT_NEAR(d.y, r.y, 2) << "frame " << k;
+      EXPECT_NEAR(d.w, r.width, 2) << "frame " << k;
+      EXPECT_NEAR(d.h, r.height, 2) << "frame " << k;
       EXPECT_LE(d.score, p.fused.proposal_max);
       EXPECT_GT(d.score, 0.9 * p.fused.proposal_max);
     }

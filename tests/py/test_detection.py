@@ -20,13 +20,13 @@ def constant_yolo_model(path: Path, rows: np.ndarray, out_shape: tuple[int, ...]
     as the bias → Reshape. OpenCV's importer supports each of these nodes."""
     flat = rows.astype(np.float32).reshape(-1)
     k = flat.size
-    weights = helper.make_tensor("W", TensorProto.FLOAT, [3, k], np.zeros(3 * k, np.float32))
+    weights = helper.make_tensor("W", TensorProto.FLOAT, [k, 3], np.zeros(3 * k, np.float32))
     bias = helper.make_tensor("B", TensorProto.FLOAT, [k], flat)
     shape = helper.make_tensor("S", TensorProto.INT64, [len(out_shape)], list(out_shape))
     nodes = [
         helper.make_node("GlobalAveragePool", ["images"], ["pooled"]),
         helper.make_node("Flatten", ["pooled"], ["flat"], axis=1),
-        helper.make_node("Gemm", ["flat", "W", "B"], ["gemm"]),
+        helper.make_node("Gemm", ["flat", "W", "B"], ["gemm"], transB=1),
         helper.make_node("Reshape", ["gemm", "S"], ["output"]),
     ]
     graph = helper.make_graph(
@@ -65,8 +65,9 @@ def onnx_detector(model: Path, **fields: object) -> _core.Detector:
 
 
 def test_onnx_yolov5_decoding_and_letterbox_mapping(tmp_path: Path) -> None:
+    # Eight candidates ([1, 8, 7]: more candidates than columns, so "auto" reads yolov5).
     model = tmp_path / "v5.onnx"
-    constant_yolo_model(model, V5_ROWS, (1, 4, 7), 64)
+    constant_yolo_model(model, np.vstack([V5_ROWS, np.zeros((4, 7))]), (1, 8, 7), 64)
     # A 200×100 image: scale r = 0.32 to 64×32, padded by 16 rows above and below.
     image = np.zeros((100, 200, 3), np.uint8)
     dets = onnx_detector(model).detect(image)
@@ -74,8 +75,12 @@ def test_onnx_yolov5_decoding_and_letterbox_mapping(tmp_path: Path) -> None:
     expected = np.array([[75, 37.5, 50, 25, 0.72], [137.5, 50, 25, 50, 0.5]])
     assert dets.shape == (2, 5) and dets.dtype == np.float64
     np.testing.assert_allclose(dets, expected, rtol=1e-5)
-    # A forced layout reads the same output the same way.
-    np.testing.assert_allclose(onnx_detector(model, layout="yolov5").detect(image), expected, rtol=1e-5)
+    # Four candidates ([1, 4, 7]) would read as yolov8 under "auto": the layout parameter says.
+    few = tmp_path / "v5_few.onnx"
+    constant_yolo_model(few, V5_ROWS, (1, 4, 7), 64)
+    np.testing.assert_allclose(onnx_detector(few, layout="yolov5").detect(image), expected, rtol=1e-5)
+    with pytest.raises(ValueError, match=r"output \[1, 4, 7\] read as yolov8 has 0 classes"):
+        onnx_detector(few).detect(image)
 
 
 def test_onnx_yolov8_layout_and_horizontal_padding(tmp_path: Path) -> None:
@@ -98,7 +103,7 @@ def test_onnx_person_class_out_of_range_and_bad_models(tmp_path: Path) -> None:
     model = tmp_path / "v5.onnx"
     constant_yolo_model(model, V5_ROWS, (1, 4, 7), 64)
     with pytest.raises(ValueError, match="has 2 classes, person_class is 2"):
-        onnx_detector(model, person_class=2).detect(np.zeros((64, 64, 3), np.uint8))
+        onnx_detector(model, person_class=2, layout="yolov5").detect(np.zeros((64, 64, 3), np.uint8))
     corrupt = tmp_path / "corrupt.onnx"
     corrupt.write_bytes(b"this is not an onnx model")
     with pytest.raises(ValueError, match=f"onnx model '{corrupt}' could not be loaded"):

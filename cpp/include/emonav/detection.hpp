@@ -44,9 +44,11 @@ struct Detection {
 double iou(const Detection& a, const Detection& b);
 
 /// Greedy non-maximum suppression: boxes by decreasing score (ties: input order), each kept
-/// unless its IoU with an already kept box exceeds `iou_threshold`. Returns the kept boxes in
-/// that order.
-std::vector<Detection> non_maximum_suppression(std::vector<Detection> boxes, double iou_threshold);
+/// unless, with an already kept box, its IoU exceeds `iou_threshold` or their intersection
+/// exceeds `containment` of the smaller box's area (a box nested in another; 1: never). Returns
+/// the kept boxes in that order.
+std::vector<Detection> non_maximum_suppression(std::vector<Detection> boxes, double iou_threshold,
+                                               double containment = 1.0);
 
 /// The HOG window → body box correction: the person fills the middle half of the 64×128 window's
 /// width and its middle three quarters of its height (x + 0.25w, 0.5w, y + 0.125h, 0.75h).
@@ -73,6 +75,12 @@ struct HogParams {
   int padding = 16;          ///< border added around the image [upscaled px], ≥ 0
   double scale_step = 1.05;  ///< pyramid scale ratio between levels, (1, 2]
   double nms_iou = 0.4;      ///< NMS IoU threshold on the body boxes, (0, 1]
+  /// NMS also drops a box whose intersection with a better one exceeds this fraction of the
+  /// smaller's area (HOG fires on a person at several scales, nested), (0, 1].
+  double nms_containment = 0.7;
+  /// Raw windows (the kept one included) overlapping a kept box by IoU > nms_iou that it needs:
+  /// isolated single windows are mostly false positives (OpenCV's own grouping asks for 3), ≥ 1.
+  int min_windows = 2;
   bool body_box = true;      ///< apply hog_window_to_body (false: raw windows)
   double score_slope = 2.0;  ///< slope of the margin → score logistic [1/margin], > 0
   void validate() const;

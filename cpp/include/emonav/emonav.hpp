@@ -4,6 +4,7 @@
 /// The whole emonav C++ API: include this, link the `emonav::emonav` CMake target.
 
 #include "emonav/collision.hpp"
+#include "emonav/detection.hpp"
 #include "emonav/emotion.hpp"
 #include "emonav/enkf.hpp"
 #include "emonav/error.hpp"
@@ -20,3 +21,4 @@
 #include "emonav/robot.hpp"
 #include "emonav/vec2.hpp"
 #include "emonav/version.hpp"
+#include "emonav/video.hpp"
