@@ -51,10 +51,14 @@ def iou_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.where(union > 0, inter / np.where(union > 0, union, 1), 0.0)
 
 
-def match(dets: np.ndarray, counted: np.ndarray, ignored: np.ndarray, thr: float = 0.5) -> tuple[int, int, int]:
+def match(
+    dets: np.ndarray, counted: np.ndarray, ignored: np.ndarray, thr: float = 0.5
+) -> tuple[int, int, int]:
     """(true positives, false positives, misses) of one frame."""
     overlap = iou_matrix(dets, counted)
-    rows, cols = linear_sum_assignment(-overlap) if overlap.size else (np.array([], int), np.array([], int))
+    rows, cols = (
+        linear_sum_assignment(-overlap) if overlap.size else (np.array([], int), np.array([], int))
+    )
     good = overlap[rows, cols] >= thr
     tp = int(good.sum())
     rest = np.setdiff1d(np.arange(len(dets)), rows[good])
@@ -68,18 +72,27 @@ def match(dets: np.ndarray, counted: np.ndarray, ignored: np.ndarray, thr: float
 
 
 def evaluate(
-    name: str, variant: str, params: _core.DetectorParams, frames: list[np.ndarray], gt: np.ndarray
+    name: str,
+    variant: str,
+    params: _core.DetectorParams,
+    frames: list[np.ndarray],
+    gt: np.ndarray,
+    stride: int = 1,
 ) -> tuple[Row, list[np.ndarray]]:
+    """One detector over the frames; a stateless one ("hog", "onnx") may skip to every
+    `stride`-th frame (frames 1, 1 + stride, ...)."""
     detector = _core.make_detector(name, params)
     all_dets: list[np.ndarray] = []
     elapsed = cpu = 0.0
-    for image in frames:
+    numbers = list(range(0, len(frames), stride if name in ("hog", "onnx") else 1))
+    for k in numbers:
+        image = frames[k]
         t0, c0 = time.perf_counter(), time.thread_time()
         all_dets.append(detector.detect(image))
         elapsed += time.perf_counter() - t0
         cpu += time.thread_time() - c0
     totals = np.zeros((2, 3), int)
-    for k, dets in enumerate(all_dets):
+    for k, dets in zip(numbers, all_dets, strict=True):
         rows = gt[gt[:, 0] == k + 1]
         counted, ignored = rows[rows[:, 6] != 0, 2:6], rows[rows[:, 6] == 0, 2:6]
         totals[0] += match(dets[:, :4], counted, ignored)
@@ -91,20 +104,34 @@ def evaluate(
 
     p, r = pr(totals[0])
     ph, rh = pr(totals[1])
-    n = len(frames)
+    n = len(numbers)
     per_frame = sum(len(d) for d in all_dets) / n
     row = Row(name, variant, p, r, ph, rh, per_frame, 1000 * elapsed / n, 1000 * cpu / n)
     return row, all_dets
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--data", type=Path, help="the sequence folder (default: <data>/video/PETS09-S2L1)")
-    parser.add_argument("--frames", type=int, default=400, help="frames from the first (default 400)")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--data", type=Path, help="the sequence folder (default: <data>/video/PETS09-S2L1)"
+    )
+    parser.add_argument(
+        "--frames", type=int, default=400, help="frames from the first (default 400)"
+    )
     parser.add_argument("--threads", type=int, default=1, help="OpenCV threads (default 1)")
-    parser.add_argument("--detectors", default="hog,mog2,fused", help="comma-separated registry names")
+    parser.add_argument(
+        "--detectors", default="hog,mog2,fused", help="comma-separated registry names"
+    )
     parser.add_argument(
         "--upscales", default="1.2,1.6,2.0", help="extra HOG runs at these upscales ('' for none)"
+    )
+    parser.add_argument(
+        "--variant-stride",
+        type=int,
+        default=1,
+        help="the extra HOG runs on every k-th frame only (default 1)",
     )
     parser.add_argument("--json", type=Path, help="write the rows as JSON here")
     args = parser.parse_args(argv)
@@ -120,28 +147,39 @@ def main(argv: list[str] | None = None) -> int:
         frames.append(item[2])
     gt = np.loadtxt(seq / "gt" / "gt.txt", delimiter=",")
 
-    runs: list[tuple[str, str, _core.DetectorParams]] = []
+    runs: list[tuple[str, str, _core.DetectorParams, int]] = []
     for name in args.detectors.split(","):
-        runs.append((name, "default", _core.DetectorParams()))
+        runs.append((name, "default", _core.DetectorParams(), 1))
     for u in filter(None, args.upscales.split(",")):
         params = _core.DetectorParams()
         params.hog.upscale = float(u)
-        runs.append(("hog", f"upscale {u}", params))
+        runs.append(("hog", f"upscale {u}", params, args.variant_stride))
     raw = _core.DetectorParams()
     raw.hog.upscale = 1.6
     raw.hog.body_box = False
-    runs.append(("hog", "upscale 1.6, raw windows", raw))
+    runs.append(("hog", "upscale 1.6, raw windows", raw, args.variant_stride))
 
-    rows = [evaluate(name, variant, params, frames, gt)[0] for name, variant, params in runs]
+    rows = []
+    for name, variant, params, stride in runs:
+        rows.append(evaluate(name, variant, params, frames, gt, stride)[0])
+        if stride > 1:
+            rows[-1].variant += f" (1/{stride})"
+        print(f"  {name} {variant}: done", file=sys.stderr, flush=True)
     print(f"PETS09-S2L1 frames 1-{len(frames)}, {args.threads} OpenCV thread(s), IoU >= 0.5")
-    print(f"{'detector':9} {'variant':26} {'P':>6} {'R':>6} {'P>=.5':>6} {'R>=.5':>6} {'det/fr':>7} {'ms/fr':>7} {'cpu ms':>7}")
+    head = ("P", "R", "P>=.5", "R>=.5", "det/fr", "ms/fr", "cpu ms")
+    print(f"{'detector':9} {'variant':32}" + "".join(f" {h:>7}" for h in head))
     for r in rows:
+        values = (r.precision, r.recall, r.precision_high, r.recall_high)
+        timing = (r.detections_per_frame, r.ms_per_frame, r.cpu_ms_per_frame)
         print(
-            f"{r.detector:9} {r.variant:26} {r.precision:6.3f} {r.recall:6.3f} {r.precision_high:6.3f} "
-            f"{r.recall_high:6.3f} {r.detections_per_frame:7.2f} {r.ms_per_frame:7.1f} {r.cpu_ms_per_frame:7.1f}"
+            f"{r.detector:9} {r.variant:32}"
+            + "".join(f" {v:7.3f}" for v in values)
+            + "".join(f" {v:7.1f}" for v in timing)
         )
     if args.json:
-        args.json.write_text(json.dumps([asdict(r) for r in rows], indent=2) + "\n", encoding="utf-8")
+        args.json.write_text(
+            json.dumps([asdict(r) for r in rows], indent=2) + "\n", encoding="utf-8"
+        )
     return 0
 
 

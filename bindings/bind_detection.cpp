@@ -99,6 +99,8 @@ void bind_detection(py::module_& m) {
       .def_readwrite("roi_margin", &FusedParams::roi_margin)
       .def_readwrite("keep_score", &FusedParams::keep_score)
       .def_readwrite("support_min", &FusedParams::support_min)
+      .def_readwrite("history_iou", &FusedParams::history_iou)
+      .def_readwrite("full_frame_period", &FusedParams::full_frame_period)
       .def_readwrite("confirmed_min", &FusedParams::confirmed_min)
       .def_readwrite("unconfirmed_max", &FusedParams::unconfirmed_max)
       .def_readwrite("proposal_max", &FusedParams::proposal_max)

@@ -251,15 +251,23 @@ class FusedDetector : public Detector {
   std::vector<Detection> detect(const cv::Mat& image) override {
     const cv::Mat gray = to_gray(image);
     fg_.update(image);
-    const std::vector<cv::Rect> regions = search_regions(gray.size());
+    const bool first = frame_ == 0;
+    const bool full = first || (p_.full_frame_period > 0 && frame_ % p_.full_frame_period == 0);
+    ++frame_;
     std::vector<Detection> boxes;
-    for (const cv::Rect& r : regions) hog_.detect(gray, r, boxes);
+    if (full)
+      hog_.detect(gray, hog_.roi(gray.size()), boxes);
+    else
+      for (const cv::Rect& r : search_regions(gray.size())) hog_.detect(gray, r, boxes);
     boxes = hog_nms(boxes, hog_.params());
+    if (first) return last_ = boxes;  // no background model yet: HOG alone
     std::vector<Detection> out;
     for (Detection d : boxes) {
-      d.score = fg_.support(d) >= p_.support_min
-                    ? p_.confirmed_min + (1 - p_.confirmed_min) * d.score
-                    : p_.unconfirmed_max * d.score;
+      bool confirmed = fg_.support(d) >= p_.support_min;
+      for (std::size_t i = 0; i < last_.size() && !confirmed; ++i)
+        confirmed = last_[i].score >= p_.confirmed_min && iou(last_[i], d) >= p_.history_iou;
+      d.score = confirmed ? p_.confirmed_min + (1 - p_.confirmed_min) * d.score
+                          : p_.unconfirmed_max * d.score;
       out.push_back(d);
     }
     const std::size_t hog_count = out.size();
@@ -280,6 +288,7 @@ class FusedDetector : public Detector {
   void reset() override {
     fg_.reset();
     last_.clear();
+    frame_ = 0;
   }
   std::string name() const override { return "fused"; }
 
@@ -322,6 +331,7 @@ class FusedDetector : public Detector {
   Foreground fg_;
   FusedParams p_;
   std::vector<Detection> last_;
+  long frame_ = 0;
 };
 
 // ---- ONNX ---------------------------------------------------------------------------------------
@@ -521,8 +531,12 @@ void FusedParams::validate() const {
                "fused.keep_score must be >= 0 (> 1 disables), got " << keep_score);
   EMONAV_CHECK(finite_in(support_min, 0, 1),
                "fused.support_min must be in [0, 1], got " << support_min);
-  EMONAV_CHECK(finite_in(confirmed_min, 0, 1),
-               "fused.confirmed_min must be in [0, 1], got " << confirmed_min);
+  EMONAV_CHECK(std::isfinite(history_iou) && history_iou > 0,
+               "fused.history_iou must be > 0 (> 1 disables), got " << history_iou);
+  EMONAV_CHECK(full_frame_period >= 0,
+               "fused.full_frame_period must be >= 0, got " << full_frame_period);
+  EMONAV_CHECK(finite_in(confirmed_min, 0.5, 1),
+               "fused.confirmed_min must be in [0.5, 1], got " << confirmed_min);
   EMONAV_CHECK(finite_in(unconfirmed_max, 0, 1),
                "fused.unconfirmed_max must be in [0, 1], got " << unconfirmed_max);
   EMONAV_CHECK(finite_in(proposal_max, 0, 1),

@@ -14,7 +14,9 @@ onnx = pytest.importorskip("onnx")
 from onnx import TensorProto, helper  # noqa: E402
 
 
-def constant_yolo_model(path: Path, rows: np.ndarray, out_shape: tuple[int, ...], size: int) -> None:
+def constant_yolo_model(
+    path: Path, rows: np.ndarray, out_shape: tuple[int, ...], size: int
+) -> None:
     """An ONNX model whose output is `rows` reshaped to `out_shape` whatever the input image
     ([1, 3, size, size] float): GlobalAveragePool → Flatten → Gemm with zero weights and `rows`
     as the bias → Reshape. OpenCV's importer supports each of these nodes."""
@@ -78,7 +80,9 @@ def test_onnx_yolov5_decoding_and_letterbox_mapping(tmp_path: Path) -> None:
     # Four candidates ([1, 4, 7]) would read as yolov8 under "auto": the layout parameter says.
     few = tmp_path / "v5_few.onnx"
     constant_yolo_model(few, V5_ROWS, (1, 4, 7), 64)
-    np.testing.assert_allclose(onnx_detector(few, layout="yolov5").detect(image), expected, rtol=1e-5)
+    np.testing.assert_allclose(
+        onnx_detector(few, layout="yolov5").detect(image), expected, rtol=1e-5
+    )
     with pytest.raises(ValueError, match=r"output \[1, 4, 7\] read as yolov8 has 0 classes"):
         onnx_detector(few).detect(image)
 
@@ -103,7 +107,9 @@ def test_onnx_person_class_out_of_range_and_bad_models(tmp_path: Path) -> None:
     model = tmp_path / "v5.onnx"
     constant_yolo_model(model, V5_ROWS, (1, 4, 7), 64)
     with pytest.raises(ValueError, match="has 2 classes, person_class is 2"):
-        onnx_detector(model, person_class=2, layout="yolov5").detect(np.zeros((64, 64, 3), np.uint8))
+        onnx_detector(model, person_class=2, layout="yolov5").detect(
+            np.zeros((64, 64, 3), np.uint8)
+        )
     corrupt = tmp_path / "corrupt.onnx"
     corrupt.write_bytes(b"this is not an onnx model")
     with pytest.raises(ValueError, match=f"onnx model '{corrupt}' could not be loaded"):
@@ -118,7 +124,9 @@ def test_detect_checks_the_array_and_takes_grey_images() -> None:
     assert hog.name == "hog"
     with pytest.raises(ValueError, match="image must be a uint8 array, got dtype float32"):
         hog.detect(np.zeros((64, 64, 3), np.float32))
-    with pytest.raises(ValueError, match=r"shape \(H, W, 3\) \(BGR\) or \(H, W\), got \(64, 64, 4\)"):
+    with pytest.raises(
+        ValueError, match=r"shape \(H, W, 3\) \(BGR\) or \(H, W\), got \(64, 64, 4\)"
+    ):
         hog.detect(np.zeros((64, 64, 4), np.uint8))
     with pytest.raises(ValueError, match="C-contiguous"):
         hog.detect(np.zeros((64, 128, 3), np.uint8)[:, ::2])
@@ -134,9 +142,9 @@ def test_registry_and_params_from_python() -> None:
         _core.make_detector("ssd")
     params = _core.DetectorParams()
     params.hog.scale_step = 1.0
-    with pytest.raises(ValueError, match="hog.scale_step must be in \\(1, 2\\], got 1"):
+    with pytest.raises(ValueError, match=r"hog\.scale_step must be in \(1, 2\], got 1"):
         params.hog.validate()
-    with pytest.raises(ValueError, match="hog.scale_step"):
+    with pytest.raises(ValueError, match=r"hog\.scale_step"):
         _core.make_detector("hog", params)
     body = _core.hog_window_to_body(np.array([[100.0, 40, 64, 128, 0.7]]))
     np.testing.assert_array_equal(body, [[116, 56, 32, 96, 0.7]])
@@ -155,7 +163,12 @@ def test_frame_source_folder_reads_frames_and_names_a_bad_one(tmp_path: Path) ->
     with pytest.raises(ValueError, match="has no frame rate: give fps > 0"):
         _core.FrameSource(str(tmp_path))
     source = _core.FrameSource(str(tmp_path), 5.0)
-    assert (source.info.width, source.info.height, source.info.fps, source.info.frames) == (4, 2, 5.0, 3)
+    assert (source.info.width, source.info.height, source.info.fps, source.info.frames) == (
+        4,
+        2,
+        5.0,
+        3,
+    )
     for i in range(3):
         item = source.read()
         assert item is not None
@@ -168,7 +181,7 @@ def test_frame_source_folder_reads_frames_and_names_a_bad_one(tmp_path: Path) ->
     source = _core.FrameSource(str(tmp_path), 5.0)
     for _ in range(3):
         assert source.read() is not None
-    with pytest.raises(RuntimeError, match="frame 3 .*003.ppm'\\) is 5x2, the first frame is 4x2"):
+    with pytest.raises(RuntimeError, match=r"frame 3 .*003\.ppm'\) is 5x2, the first frame is 4x2"):
         source.read()
 
 
@@ -204,10 +217,47 @@ def test_hog_finds_the_people_of_pets09_frames(data: Path) -> None:
         assert image.shape == (576, 768, 3) and time == pytest.approx(index / 7.0)
         dets = hog.detect(image)
         counted, _ignored = gt_boxes(seq / "gt" / "gt.txt", index + 1)
-        overlap = iou(dets[:, :4], counted) if len(dets) and len(counted) else np.zeros((len(dets), len(counted)))
+        overlap = (
+            iou(dets[:, :4], counted)
+            if len(dets) and len(counted)
+            else np.zeros((len(dets), len(counted)))
+        )
         found += int((overlap.max(axis=0) >= 0.5).sum()) if len(dets) else 0
         false_positives += int((overlap.max(axis=1, initial=0) < 0.3).sum())
         people += len(counted)
     assert source.read() is None
+    # The region of interest: the right half only.
+    params = _core.DetectorParams()
+    params.hog.roi_x, params.hog.roi_w = 0.5, 0.5
+    right = _core.make_detector("hog", params).detect(image)
+    assert len(right) and (right[:, 0] >= 384 - params.hog.padding).all()
     assert found >= 0.7 * people, f"HOG found {found} of {people} people"
     assert false_positives <= 0.1 * people, f"{false_positives} boxes away from anybody"
+
+
+def test_fused_agrees_with_full_frame_hog_on_pets09(data: Path) -> None:
+    """Fused runs HOG only around foreground; where people move it must find what full-frame HOG
+    finds (same HOG, same parameters), and score its foreground-confirmed boxes high."""
+    seq = data / "video" / "PETS09-S2L1" / "img1"
+    if not seq.is_dir():
+        pytest.skip(f"PETS09-S2L1 frames not found in {seq}")
+    params = _core.DetectorParams()
+    source = _core.FrameSource(str(seq), 7.0)
+    fused, hog = _core.make_detector("fused", params), _core.make_detector("hog", params)
+    agreed = hog_total = confirmed = 0
+    for _ in range(60):
+        item = source.read()
+        assert item is not None
+        index, _time, image = item
+        dets = fused.detect(image)
+        if index < 20 or index % 10:  # the background model needs a few frames
+            continue
+        ref = hog.detect(image)
+        high = dets[dets[:, 4] >= params.fused.confirmed_min]
+        confirmed += len(high)
+        if len(ref) and len(high):
+            agreed += int((iou(ref[:, :4], high[:, :4]).max(axis=1) >= 0.7).sum())
+        hog_total += len(ref)
+    assert hog_total > 20
+    assert agreed >= 0.8 * hog_total, f"fused confirmed {agreed} of full-frame HOG's {hog_total}"
+    assert confirmed <= 1.2 * hog_total

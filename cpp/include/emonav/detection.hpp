@@ -77,7 +77,7 @@ struct HogParams {
   double nms_iou = 0.4;      ///< NMS IoU threshold on the body boxes, (0, 1]
   /// NMS also drops a box whose intersection with a better one exceeds this fraction of the
   /// smaller's area (HOG fires on a person at several scales, nested), (0, 1].
-  double nms_containment = 0.7;
+  double nms_containment = 0.5;
   /// Raw windows (the kept one included) overlapping a kept box by IoU > nms_iou that it needs:
   /// isolated single windows are mostly false positives (OpenCV's own grouping asks for 3), ≥ 1.
   int min_windows = 2;
@@ -102,18 +102,25 @@ struct Mog2Params {
   void validate() const;
 };
 
-/// "fused": how HOG and foreground combine. Scores: a HOG box with foreground support gets
-/// confirmed_min + (1 − confirmed_min) · s, one without unconfirmed_max · s, a blob that no HOG
-/// box explains proposal_max · fill (s the HOG score, fill the blob's foreground fraction).
+/// "fused": how HOG and foreground combine. A HOG box is confirmed when foreground covers at
+/// least support_min of it, or when it overlaps (IoU ≥ history_iou) a confirmed box of the last
+/// frame (people standing still fade into the background). Scores: confirmed confirmed_min +
+/// (1 − confirmed_min) · s, unconfirmed unconfirmed_max · s, a blob that no HOG box explains
+/// proposal_max · fill (s the HOG score, fill the blob's foreground fraction). The first frame
+/// after construction or reset() has no background model yet: full-frame HOG, plain HOG scores.
 struct FusedParams {
   /// Margin around each foreground blob in which HOG runs, a fraction of the blob's height, ≥ 0.
   double roi_margin = 0.35;
-  /// Also run HOG around the last frame's detections scoring ≥ this (standing people fade into
-  /// the background), in [0, 1]; > 1 disables.
-  double keep_score = 0.5;
+  /// Also run HOG around the last frame's detections scoring ≥ this, in [0, 1]; > 1 disables.
+  double keep_score = 0.3;
   /// Foreground fraction of a HOG body box that confirms it, [0, 1].
-  double support_min = 0.2;
-  double confirmed_min = 0.6;    ///< lowest score of a confirmed HOG box, [0, 1]
+  double support_min = 0.1;
+  /// IoU with a confirmed box of the last frame that confirms a HOG box, (0, 1]; > 1 disables.
+  double history_iou = 0.5;
+  /// Full-frame HOG every this many frames (catches people the background absorbed before they
+  /// were seen; 14: 2 s at PETS09's 7 fps), ≥ 0; 0: only the first frame.
+  int full_frame_period = 14;
+  double confirmed_min = 0.6;    ///< lowest score of a confirmed HOG box, [0.5, 1]
   double unconfirmed_max = 0.5;  ///< highest score of an unconfirmed HOG box, [0, 1]
   double proposal_max = 0.35;    ///< highest score of a foreground-only proposal, [0, 1]
   /// A blob is explained by a HOG box covering at least this fraction of the smaller of the two,
