@@ -18,8 +18,9 @@ using ImageArray = py::array_t<std::uint8_t>;
 
 // An (H, W, 3) or (H, W) uint8 C-contiguous array as a cv::Mat over the same memory (no copy).
 cv::Mat image_view(const py::array& image) {
-  EMONAV_CHECK(image.dtype().kind() == 'u' && image.itemsize() == 1,
-               "image must be a uint8 array, got dtype " << py::str(image.dtype()).cast<std::string>());
+  EMONAV_CHECK(
+      image.dtype().kind() == 'u' && image.itemsize() == 1,
+      "image must be a uint8 array, got dtype " << py::str(image.dtype()).cast<std::string>());
   EMONAV_CHECK((image.ndim() == 3 && image.shape(2) == 3) || image.ndim() == 2,
                "image must have shape (H, W, 3) (BGR) or (H, W), got " << shape_of(image));
   EMONAV_CHECK(image.shape(0) > 0 && image.shape(1) > 0,
@@ -145,8 +146,8 @@ void bind_detection(py::module_& m) {
             return to_array(dets);
           },
           py::arg("image"),
-          "Persons in an (H, W, 3) BGR or (H, W) grey uint8 C-contiguous image: an (N, 5) "
-          "float64 array [x, y, w, h, score], pixels, by decreasing score.")
+          "Persons in an (H, W, 3) BGR or (H, W) uint8 image:\n"
+          "(N, 5) float64 [x, y, w, h, score], pixels, by decreasing score.")
       .def("reset", &Detector::reset)
       .def_property_readonly("name", &Detector::name);
 
@@ -186,7 +187,8 @@ void bind_detection(py::module_& m) {
       .def(py::init<const std::string&, double>(), py::arg("source"), py::arg("fps") = 0.0)
       .def(
           "read",
-          [](FrameSource& s) -> py::typing::Optional<py::typing::Tuple<py::int_, py::float_, ImageArray>> {
+          [](FrameSource& s)
+              -> py::typing::Optional<py::typing::Tuple<py::int_, py::float_, ImageArray>> {
             cv::Mat frame;
             long index = 0;
             double time = 0;

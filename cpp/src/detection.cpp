@@ -35,10 +35,10 @@ cv::Rect box_rect(double x, double y, double w, double h) {
 }
 
 void check_image(const cv::Mat& image) {
-  EMONAV_CHECK(!image.empty() && image.depth() == CV_8U &&
-                   (image.channels() == 3 || image.channels() == 1),
-               "image must be a non-empty CV_8UC3 (BGR) or CV_8UC1 image, got "
-                   << image.cols << "x" << image.rows << " type " << image.type());
+  EMONAV_CHECK(
+      !image.empty() && image.depth() == CV_8U && (image.channels() == 3 || image.channels() == 1),
+      "image must be a non-empty CV_8UC3 (BGR) or CV_8UC1 image, got "
+          << image.cols << "x" << image.rows << " type " << image.type());
 }
 
 cv::Mat to_gray(const cv::Mat& image) {
@@ -82,8 +82,9 @@ class HogCore {
     const double s = upscale(gray.rows);
     // Levels from the smallest person (level 0) to the largest: s · max_h ≤ 96 · step^k.
     const double max_body = p_.max_person_height * gray.rows * s;
-    hog_.nlevels = 1 + std::max(0, static_cast<int>(std::ceil(std::log(max_body / kWindowBodyHeight) /
-                                                              std::log(p_.scale_step))));
+    hog_.nlevels =
+        1 + std::max(0, static_cast<int>(std::ceil(std::log(max_body / kWindowBodyHeight) /
+                                                   std::log(p_.scale_step))));
     cv::Mat crop;
     cv::resize(gray(region), crop, cv::Size(), s, s, s > 1 ? cv::INTER_LINEAR : cv::INTER_AREA);
     if (crop.cols < hog_.winSize.width || crop.rows < hog_.winSize.height) return;
@@ -146,9 +147,7 @@ struct Blob {
 class Foreground {
  public:
   explicit Foreground(const Mog2Params& p) : p_(p) { reset(); }
-  void reset() {
-    mog2_ = cv::createBackgroundSubtractorMOG2(p_.history, p_.var_threshold, true);
-  }
+  void reset() { mog2_ = cv::createBackgroundSubtractorMOG2(p_.history, p_.var_threshold, true); }
   const Mog2Params& params() const { return p_; }
 
   // Updates the model with `image` (colour when given: MOG2 tells shadows from dark clothes by
@@ -184,9 +183,9 @@ class Foreground {
                        st[cv::CC_STAT_HEIGHT]);
       const double fill = static_cast<double>(st[cv::CC_STAT_AREA]) / b.area();
       const double inv = 1.0 / scale_;
-      blobs_.push_back({clip(box_rect(b.x * inv, b.y * inv, b.width * inv, b.height * inv),
-                             image.size()),
-                        fill});
+      blobs_.push_back(
+          {clip(box_rect(b.x * inv, b.y * inv, b.width * inv, b.height * inv), image.size()),
+           fill});
     }
     image_height_ = image.rows;
   }
@@ -202,8 +201,8 @@ class Foreground {
 
   // Foreground fraction of a box given in image pixels.
   double support(const Detection& d) const {
-    cv::Rect r = clip(box_rect(d.x * scale_, d.y * scale_, d.w * scale_, d.h * scale_),
-                      mask_.size());
+    cv::Rect r =
+        clip(box_rect(d.x * scale_, d.y * scale_, d.w * scale_, d.h * scale_), mask_.size());
     if (r.area() <= 0) return 0;
     const int s = integral_.at<int>(r.y + r.height, r.x + r.width) -
                   integral_.at<int>(r.y, r.x + r.width) - integral_.at<int>(r.y + r.height, r.x) +
@@ -228,8 +227,9 @@ class Mog2Detector : public Detector {
     fg_.update(image);
     std::vector<Detection> out;
     for (const Blob& b : fg_.blobs())
-      if (fg_.person_like(b)) out.push_back({double(b.box.x), double(b.box.y),
-                                             double(b.box.width), double(b.box.height), b.fill});
+      if (fg_.person_like(b))
+        out.push_back(
+            {double(b.box.x), double(b.box.y), double(b.box.width), double(b.box.height), b.fill});
     std::stable_sort(out.begin(), out.end(),
                      [](const Detection& a, const Detection& b) { return a.score > b.score; });
     return out;
@@ -470,17 +470,16 @@ std::vector<Detection> non_maximum_suppression(std::vector<Detection> boxes, dou
 }
 
 Detection hog_window_to_body(const Detection& window) {
-  return {window.x + 0.25 * window.w, window.y + 0.125 * window.h, 0.5 * window.w,
-          0.75 * window.h, window.score};
+  return {window.x + 0.25 * window.w, window.y + 0.125 * window.h, 0.5 * window.w, 0.75 * window.h,
+          window.score};
 }
 
 void HogParams::validate() const {
   EMONAV_CHECK(finite_in(min_person_height, 0, 1) && min_person_height > 0,
                "hog.min_person_height must be in (0, 1], got " << min_person_height);
   EMONAV_CHECK(std::isfinite(max_person_height) && max_person_height > min_person_height,
-               "hog.max_person_height must be > min_person_height (" << min_person_height
-                                                                      << "), got "
-                                                                      << max_person_height);
+               "hog.max_person_height must be > min_person_height ("
+                   << min_person_height << "), got " << max_person_height);
   EMONAV_CHECK(upscale == 0 || finite_in(upscale, 0, 8),
                "hog.upscale must be 0 (auto) or in (0, 8], got " << upscale);
   EMONAV_CHECK(finite_in(roi_x, 0, 1) && roi_x < 1, "hog.roi_x must be in [0, 1), got " << roi_x);
@@ -489,8 +488,8 @@ void HogParams::validate() const {
                "hog.roi_w must be in (0, 1 - roi_x], got " << roi_w << " with roi_x " << roi_x);
   EMONAV_CHECK(std::isfinite(roi_h) && roi_h > 0 && roi_y + roi_h <= 1 + 1e-12,
                "hog.roi_h must be in (0, 1 - roi_y], got " << roi_h << " with roi_y " << roi_y);
-  EMONAV_CHECK(std::isfinite(hit_threshold), "hog.hit_threshold must be finite, got "
-                                                 << hit_threshold);
+  EMONAV_CHECK(std::isfinite(hit_threshold),
+               "hog.hit_threshold must be finite, got " << hit_threshold);
   EMONAV_CHECK(win_stride >= 8 && win_stride % 8 == 0,
                "hog.win_stride must be a multiple of 8, >= 8, got " << win_stride);
   EMONAV_CHECK(padding >= 0, "hog.padding must be >= 0, got " << padding);
@@ -516,12 +515,10 @@ void Mog2Params::validate() const {
   EMONAV_CHECK(finite_in(min_height, 0, 1) && min_height > 0,
                "mog2.min_height must be in (0, 1], got " << min_height);
   EMONAV_CHECK(std::isfinite(max_height) && max_height >= min_height,
-               "mog2.max_height must be >= min_height (" << min_height << "), got "
-                                                          << max_height);
+               "mog2.max_height must be >= min_height (" << min_height << "), got " << max_height);
   check_positive(min_aspect, "mog2.min_aspect");
   EMONAV_CHECK(std::isfinite(max_aspect) && max_aspect >= min_aspect,
-               "mog2.max_aspect must be >= min_aspect (" << min_aspect << "), got "
-                                                          << max_aspect);
+               "mog2.max_aspect must be >= min_aspect (" << min_aspect << "), got " << max_aspect);
   EMONAV_CHECK(finite_in(min_fill, 0, 1), "mog2.min_fill must be in [0, 1], got " << min_fill);
 }
 

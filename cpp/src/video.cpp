@@ -23,7 +23,7 @@ bool is_image(const fs::path& p) {
   std::string ext = p.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  static const char* const kExts[] = {".bmp", ".jpeg", ".jpg", ".png",
+  static const char* const kExts[] = {".bmp", ".jpeg", ".jpg",  ".png",
                                       ".ppm", ".tif",  ".tiff", ".webp"};
   return std::any_of(std::begin(kExts), std::end(kExts), [&](const char* e) { return ext == e; });
 }
@@ -49,7 +49,8 @@ FrameSource::FrameSource(const std::string& source, double fps) {
     EMONAV_CHECK(info_.fps > 0, "camera " << source << " reports no frame rate: give fps > 0");
   } else if (fs::is_directory(source, ec)) {
     for (const auto& entry : fs::directory_iterator(source, ec))
-      if (entry.is_regular_file() && is_image(entry.path())) files_.push_back(entry.path().string());
+      if (entry.is_regular_file() && is_image(entry.path()))
+        files_.push_back(entry.path().string());
     std::sort(files_.begin(), files_.end());
     EMONAV_CHECK(!files_.empty(), "folder '" << source << "' holds no image (.jpg, .png, ...)");
     EMONAV_CHECK(fps > 0, "folder '" << source << "' has no frame rate: give fps > 0");
@@ -107,8 +108,8 @@ bool FrameSource::read(cv::Mat& frame_bgr, long& index, double& time) {
     std::ostringstream os;
     os << "'" << info_.source << "' frame " << next_;
     if (!files_.empty()) os << " ('" << files_[static_cast<std::size_t>(next_)] << "')";
-    os << " is " << frame.cols << "x" << frame.rows << ", the first frame is " << info_.width
-       << "x" << info_.height;
+    os << " is " << frame.cols << "x" << frame.rows << ", the first frame is " << info_.width << "x"
+       << info_.height;
     fail_read(os.str());
   }
   frame_bgr = frame;

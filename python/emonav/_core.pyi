@@ -14,14 +14,21 @@ import numpy.typing
 __all__: list[str] = [
     "AgentParams",
     "Crowd",
+    "Detector",
+    "DetectorParams",
     "Emotion",
     "EnkfEstimator",
     "EnkfParams",
+    "FrameSource",
+    "FusedParams",
     "GvoParams",
     "GvoPlanner",
+    "HogParams",
+    "Mog2Params",
     "Navigator",
     "NavigatorParams",
     "ObstacleMap",
+    "OnnxParams",
     "OrcaResult",
     "PedestrianTracks",
     "PredictionParams",
@@ -29,14 +36,20 @@ __all__: list[str] = [
     "Proxemics",
     "RobotModel",
     "RobotState",
+    "VideoInfo",
+    "detector_names",
     "emotion_bounds",
     "emotion_label",
+    "hog_window_to_body",
     "intrusion_free_arrival",
+    "make_detector",
     "make_robot",
+    "opencv_threads",
     "orca_velocity",
     "planner_names",
     "robot_names",
     "run_episodes",
+    "set_opencv_threads",
     "tem_emotion",
 ]
 
@@ -784,6 +797,258 @@ class PedestrianTracks:
     @property
     def start_time(self) -> float: ...
 
+class HogParams:
+    """
+    HOG people detector parameters (see detection.hpp).
+    """
+
+    body_box: bool
+    def __init__(self) -> None: ...
+    def validate(self) -> None: ...
+    @property
+    def hit_threshold(self) -> float: ...
+    @hit_threshold.setter
+    def hit_threshold(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def max_person_height(self) -> float: ...
+    @max_person_height.setter
+    def max_person_height(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def min_person_height(self) -> float: ...
+    @min_person_height.setter
+    def min_person_height(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def min_windows(self) -> int: ...
+    @min_windows.setter
+    def min_windows(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    @property
+    def nms_containment(self) -> float: ...
+    @nms_containment.setter
+    def nms_containment(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def nms_iou(self) -> float: ...
+    @nms_iou.setter
+    def nms_iou(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def padding(self) -> int: ...
+    @padding.setter
+    def padding(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    @property
+    def roi_h(self) -> float: ...
+    @roi_h.setter
+    def roi_h(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def roi_w(self) -> float: ...
+    @roi_w.setter
+    def roi_w(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def roi_x(self) -> float: ...
+    @roi_x.setter
+    def roi_x(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def roi_y(self) -> float: ...
+    @roi_y.setter
+    def roi_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def scale_step(self) -> float: ...
+    @scale_step.setter
+    def scale_step(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def score_slope(self) -> float: ...
+    @score_slope.setter
+    def score_slope(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def upscale(self) -> float: ...
+    @upscale.setter
+    def upscale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def win_stride(self) -> int: ...
+    @win_stride.setter
+    def win_stride(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+
+class Mog2Params:
+    """
+    MOG2 foreground detector parameters (detection.hpp).
+    """
+    def __init__(self) -> None: ...
+    def validate(self) -> None: ...
+    @property
+    def close_size(self) -> float: ...
+    @close_size.setter
+    def close_size(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def history(self) -> int: ...
+    @history.setter
+    def history(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    @property
+    def learning_rate(self) -> float: ...
+    @learning_rate.setter
+    def learning_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def max_aspect(self) -> float: ...
+    @max_aspect.setter
+    def max_aspect(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def max_height(self) -> float: ...
+    @max_height.setter
+    def max_height(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def min_aspect(self) -> float: ...
+    @min_aspect.setter
+    def min_aspect(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def min_fill(self) -> float: ...
+    @min_fill.setter
+    def min_fill(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def min_height(self) -> float: ...
+    @min_height.setter
+    def min_height(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def open_size(self) -> float: ...
+    @open_size.setter
+    def open_size(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def process_scale(self) -> float: ...
+    @process_scale.setter
+    def process_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def var_threshold(self) -> float: ...
+    @var_threshold.setter
+    def var_threshold(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+
+class FusedParams:
+    """
+    How the fused detector combines HOG and MOG2.
+    """
+    def __init__(self) -> None: ...
+    def validate(self) -> None: ...
+    @property
+    def confirmed_min(self) -> float: ...
+    @confirmed_min.setter
+    def confirmed_min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def explained_overlap(self) -> float: ...
+    @explained_overlap.setter
+    def explained_overlap(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def full_frame_period(self) -> int: ...
+    @full_frame_period.setter
+    def full_frame_period(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    @property
+    def history_iou(self) -> float: ...
+    @history_iou.setter
+    def history_iou(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def keep_score(self) -> float: ...
+    @keep_score.setter
+    def keep_score(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def proposal_max(self) -> float: ...
+    @proposal_max.setter
+    def proposal_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def roi_margin(self) -> float: ...
+    @roi_margin.setter
+    def roi_margin(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def support_min(self) -> float: ...
+    @support_min.setter
+    def support_min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def unconfirmed_max(self) -> float: ...
+    @unconfirmed_max.setter
+    def unconfirmed_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+
+class OnnxParams:
+    """
+    YOLO-style ONNX detector parameters (detection.hpp).
+    """
+
+    layout: str
+    model: str
+    swap_rb: bool
+    def __init__(self) -> None: ...
+    def validate(self) -> None: ...
+    @property
+    def input_height(self) -> int: ...
+    @input_height.setter
+    def input_height(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    @property
+    def input_width(self) -> int: ...
+    @input_width.setter
+    def input_width(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    @property
+    def nms_iou(self) -> float: ...
+    @nms_iou.setter
+    def nms_iou(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def person_class(self) -> int: ...
+    @person_class.setter
+    def person_class(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    @property
+    def pixel_scale(self) -> float: ...
+    @pixel_scale.setter
+    def pixel_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def score_threshold(self) -> float: ...
+    @score_threshold.setter
+    def score_threshold(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+
+class DetectorParams:
+    """
+    Parameters of every registry detector.
+    """
+
+    fused: FusedParams
+    hog: HogParams
+    mog2: Mog2Params
+    onnx: OnnxParams
+    def __init__(self) -> None: ...
+    def validate(self) -> None: ...
+
+class Detector:
+    """
+    A person detector from make_detector (detection.hpp).
+    """
+    def detect(self, image: numpy.ndarray) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Persons in an (H, W, 3) BGR or (H, W) uint8 image:
+        (N, 5) float64 [x, y, w, h, score], pixels, by decreasing score.
+        """
+    def reset(self) -> None: ...
+    @property
+    def name(self) -> str: ...
+
+class VideoInfo:
+    """
+    A frame source's size, rate and length (video.hpp).
+    """
+    @property
+    def fps(self) -> float: ...
+    @property
+    def frames(self) -> int: ...
+    @property
+    def height(self) -> int: ...
+    @property
+    def source(self) -> str: ...
+    @property
+    def width(self) -> int: ...
+
+class FrameSource:
+    """
+    Frames of a video file, an image folder or a camera (video.hpp).
+    """
+    def __init__(
+        self, source: str, fps: typing.SupportsFloat | typing.SupportsIndex = 0.0
+    ) -> None: ...
+    def read(self) -> tuple[int, float, numpy.typing.NDArray[numpy.uint8]] | None:
+        """
+        The next frame as (index, time [s], (H, W, 3) uint8 BGR image), or None at the end.
+        """
+    @property
+    def info(self) -> VideoInfo: ...
+
 def _time_gvo_plans(
     pedestrians: typing.SupportsInt | typing.SupportsIndex,
     obstacles: ObstacleMap | None = None,
@@ -809,6 +1074,7 @@ def _time_prediction(
     dt: typing.SupportsFloat | typing.SupportsIndex,
     repeats: typing.SupportsInt | typing.SupportsIndex,
 ) -> float: ...
+def detector_names() -> list[str]: ...
 def emotion_bounds(
     E: typing.Annotated[
         collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"
@@ -822,6 +1088,13 @@ def emotion_label(
     ],
     theta: typing.SupportsFloat | typing.SupportsIndex = 0.55,
 ) -> str: ...
+def hog_window_to_body(
+    boxes: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    HOG windows (N, 5) [x, y, w, h, score] → body boxes (N, 5).
+    """
+
 def intrusion_free_arrival(
     tracks: PedestrianTracks,
     obstacles: ObstacleMap | None,
@@ -840,10 +1113,20 @@ def intrusion_free_arrival(
     without acceleration limit; NaN where no such path exists within the timeout.
     """
 
+def make_detector(name: str, params: DetectorParams = ...) -> Detector:
+    """
+    A new detector by name (detector_names()).
+    """
+
 def make_robot(
     name: str,
     limits: collections.abc.Mapping[str, typing.SupportsFloat | typing.SupportsIndex] = {},
 ) -> RobotModel: ...
+def opencv_threads() -> int:
+    """
+    Threads OpenCV uses (cv::getNumThreads).
+    """
+
 def orca_velocity(
     position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
     velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
@@ -877,6 +1160,11 @@ def run_episodes(
     Runs the episodes with one planner in C++; returns [(metrics dict, (T, 3) [t, x, y])].
     reactive: the pedestrians give way to the robot (replay.hpp, ReactiveCrowd).
     navigator: the GVO planners' NavigatorParams (planner.hpp, BaselineParams::navigator).
+    """
+
+def set_opencv_threads(threads: typing.SupportsInt | typing.SupportsIndex) -> None:
+    """
+    Threads OpenCV may use (cv::setNumThreads); 1 for one-core timings.
     """
 
 def tem_emotion(

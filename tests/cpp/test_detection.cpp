@@ -35,10 +35,10 @@ TEST(Detection, IouOfKnownBoxes) {
 
 TEST(Detection, NmsKeepsTheBestOfEachOverlappingGroup) {
   const std::vector<Detection> boxes = {
-      {0, 0, 10, 10, 0.5},   // overlaps the next one by IoU 0.818: suppressed
-      {1, 0, 10, 10, 0.9},   // kept first
-      {50, 50, 10, 10, 0.3}, // alone: kept
-      {5, 0, 10, 10, 0.8},   // IoU 0.43 with the 0.9 box: kept at threshold 0.5
+      {0, 0, 10, 10, 0.5},    // overlaps the next one by IoU 0.818: suppressed
+      {1, 0, 10, 10, 0.9},    // kept first
+      {50, 50, 10, 10, 0.3},  // alone: kept
+      {5, 0, 10, 10, 0.8},    // IoU 0.43 with the 0.9 box: kept at threshold 0.5
   };
   const auto kept = non_maximum_suppression(boxes, 0.5);
   ASSERT_EQ(kept.size(), 3u);
@@ -64,7 +64,8 @@ TEST(Detection, NmsContainmentDropsNestedBoxes) {
 
 TEST(Detection, RegistryKnowsTheFourDetectors) {
   EXPECT_EQ(detector_names(), (std::vector<std::string>{"fused", "hog", "mog2", "onnx"}));
-  for (const std::string name : {"fused", "hog", "mog2"}) EXPECT_EQ(make_detector(name)->name(), name);
+  for (const std::string name : {"fused", "hog", "mog2"})
+    EXPECT_EQ(make_detector(name)->name(), name);
   EXPECT_EQ(error_of([] { make_detector("yolo"); }),
             "unknown detector 'yolo': known detectors are fused, hog, mog2, onnx");
 }
@@ -124,8 +125,8 @@ class SyntheticScene {
     for (int y = 0; y < small.rows; ++y)
       for (int x = 0; x < small.cols; ++x) {
         const int g = grey(rng);
-        small.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uchar>(g), static_cast<uchar>(g + 5),
-                                               static_cast<uchar>(g - 5));
+        small.at<cv::Vec3b>(y, x) =
+            cv::Vec3b(static_cast<uchar>(g), static_cast<uchar>(g + 5), static_cast<uchar>(g - 5));
       }
     cv::resize(small, background_, background_.size(), 0, 0, cv::INTER_NEAREST);
   }

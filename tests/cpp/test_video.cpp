@@ -23,8 +23,8 @@ class TempDir {
  public:
   TempDir() {
     std::random_device rd;
-    path_ = fs::temp_directory_path() / ("emonav_video_" + std::to_string(rd()) + "_" +
-                                         std::to_string(rd()));
+    path_ = fs::temp_directory_path() /
+            ("emonav_video_" + std::to_string(rd()) + "_" + std::to_string(rd()));
     fs::create_directories(path_);
   }
   ~TempDir() {
@@ -55,7 +55,8 @@ std::string runtime_error_of(const std::function<void()>& f) {
 TEST(FrameSource, FolderIsReadInNameOrderWithTimesFromFps) {
   TempDir dir;
   // Written out of order, with a file that is not an image among them.
-  for (int i : {3, 0, 2, 1}) cv::imwrite(dir.file("f" + std::to_string(i) + ".png"), grey(40, 30, 10 * i));
+  for (int i : {3, 0, 2, 1})
+    cv::imwrite(dir.file("f" + std::to_string(i) + ".png"), grey(40, 30, 10 * i));
   std::ofstream(dir.file("notes.txt")) << "not a frame";
   FrameSource src(dir.str(), 4.0);
   EXPECT_EQ(src.info().width, 40);
@@ -147,7 +148,8 @@ TEST(FrameSource, CorruptImageMidFolderNamesTheFile) {
   std::vector<uchar> png;
   cv::imencode(".png", grey(40, 30, 99), png);
   std::ofstream(dir.file("002.png"), std::ios::binary)
-      .write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size() / 2));
+      .write(reinterpret_cast<const char*>(png.data()),
+             static_cast<std::streamsize>(png.size() / 2));
   FrameSource src(dir.str(), 7);
   cv::Mat frame;
   long index;
@@ -158,7 +160,8 @@ TEST(FrameSource, CorruptImageMidFolderNamesTheFile) {
   // A corrupt first frame is an opening error.
   TempDir bad;
   std::ofstream(bad.file("000.png"), std::ios::binary)
-      .write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size() / 2));
+      .write(reinterpret_cast<const char*>(png.data()),
+             static_cast<std::streamsize>(png.size() / 2));
   EXPECT_EQ(error_of([&] { FrameSource(bad.str(), 7); }),
             "'" + bad.str() + "' frame 0: cannot decode image '" + bad.file("000.png") + "'");
 }

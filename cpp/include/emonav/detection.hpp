@@ -88,17 +88,17 @@ struct HogParams {
 
 /// "mog2". Score = the fraction of the blob's bounding box that is foreground.
 struct Mog2Params {
-  int history = 500;            ///< frames the background model remembers, ≥ 1
-  double var_threshold = 16;    ///< squared Mahalanobis distance to count as foreground, > 0
-  double learning_rate = -1;    ///< background update rate in [0, 1], or −1: 1 / min(frame, history)
-  double process_scale = 0.5;   ///< image scale for the subtraction (speed), (0, 1]
-  double open_size = 0.005;     ///< opening kernel, a fraction of the image height, ≥ 0 (0: none)
-  double close_size = 0.015;    ///< closing kernel (joins a body's parts), fraction of height, ≥ 0
-  double min_height = 0.06;     ///< smallest blob height, a fraction of the image height, (0, 1]
-  double max_height = 0.6;      ///< largest blob height, a fraction of the image height, ≥ min
-  double min_aspect = 0.8;      ///< smallest height / width of a blob, > 0
-  double max_aspect = 6.0;      ///< largest height / width of a blob, ≥ min_aspect
-  double min_fill = 0.25;       ///< smallest foreground fraction of a blob's box, [0, 1]
+  int history = 500;          ///< frames the background model remembers, ≥ 1
+  double var_threshold = 16;  ///< squared Mahalanobis distance to count as foreground, > 0
+  double learning_rate = -1;  ///< background update rate in [0, 1], or −1: 1 / min(frame, history)
+  double process_scale = 0.5;  ///< image scale for the subtraction (speed), (0, 1]
+  double open_size = 0.005;    ///< opening kernel, a fraction of the image height, ≥ 0 (0: none)
+  double close_size = 0.015;   ///< closing kernel (joins a body's parts), fraction of height, ≥ 0
+  double min_height = 0.06;    ///< smallest blob height, a fraction of the image height, (0, 1]
+  double max_height = 0.6;     ///< largest blob height, a fraction of the image height, ≥ min
+  double min_aspect = 0.8;     ///< smallest height / width of a blob, > 0
+  double max_aspect = 6.0;     ///< largest height / width of a blob, ≥ min_aspect
+  double min_fill = 0.25;      ///< smallest foreground fraction of a blob's box, [0, 1]
   void validate() const;
 };
 
@@ -134,15 +134,15 @@ struct FusedParams {
 /// (score = class score), "auto": [1, A, B] is yolov8 when A < B, else yolov5. Box coordinates
 /// are in input pixels of the letterboxed image. Score = the model's score, clipped to [0, 1].
 struct OnnxParams {
-  std::string model;              ///< path of the .onnx file, required
-  int input_width = 640;          ///< network input width [px], ≥ 1
-  int input_height = 640;         ///< network input height [px], ≥ 1
-  std::string layout = "auto";    ///< "auto", "yolov5" or "yolov8"
-  int person_class = 0;           ///< index of "person" among the classes (COCO: 0), ≥ 0
-  double score_threshold = 0.25;  ///< smallest score kept, [0, 1]
-  double nms_iou = 0.45;          ///< NMS IoU threshold, (0, 1]
-  bool swap_rb = true;            ///< feed RGB (BGR → RGB), as YOLO models are trained
-  double pixel_scale = 1.0 / 255; ///< input = pixel · pixel_scale, > 0
+  std::string model;               ///< path of the .onnx file, required
+  int input_width = 640;           ///< network input width [px], ≥ 1
+  int input_height = 640;          ///< network input height [px], ≥ 1
+  std::string layout = "auto";     ///< "auto", "yolov5" or "yolov8"
+  int person_class = 0;            ///< index of "person" among the classes (COCO: 0), ≥ 0
+  double score_threshold = 0.25;   ///< smallest score kept, [0, 1]
+  double nms_iou = 0.45;           ///< NMS IoU threshold, (0, 1]
+  bool swap_rb = true;             ///< feed RGB (BGR → RGB), as YOLO models are trained
+  double pixel_scale = 1.0 / 255;  ///< input = pixel · pixel_scale, > 0
   void validate() const;
 };
 
