@@ -253,6 +253,8 @@ def test_fused_agrees_with_full_frame_hog_on_pets09(data: Path) -> None:
         assert item is not None
         index, _time, image = item
         dets = fused.detect(image)
+        if index == 0:  # no background model yet: full-frame HOG, the same boxes and scores
+            np.testing.assert_array_equal(dets, hog.detect(image))
         if index < 20 or index % 10:  # the background model needs a few frames
             continue
         ref = hog.detect(image)

@@ -33,7 +33,8 @@ class FrameSource {
   /// The next frame: false at the end (frame_bgr left empty). `index` counts from 0, `time` =
   /// index / fps [s]. Throws std::runtime_error naming the source, the file and the frame index
   /// for an unreadable or corrupt image in a folder and for a frame whose size differs from the
-  /// first one.
+  /// first one. A video whose decoder stops early (a truncated file) ends there: OpenCV's
+  /// VideoCapture does not tell a damaged stream from its end.
   bool read(cv::Mat& frame_bgr, long& index, double& time);
 
   const VideoInfo& info() const { return info_; }
