@@ -46,6 +46,7 @@ add_library(emonav STATIC
   cpp/src/navigator.cpp
   cpp/src/obstacles.cpp
   cpp/src/orca.cpp
+  cpp/src/perception.cpp
   cpp/src/planner.cpp
   cpp/src/prediction.cpp
   cpp/src/proxemics.cpp
@@ -80,6 +81,7 @@ if(EMONAV_BUILD_PYTHON)
     bindings/bind_navigation.cpp
     bindings/bind_obstacles.cpp
     bindings/bind_orca.cpp
+    bindings/bind_perception.cpp
     bindings/bind_prediction.cpp
     bindings/bind_replay.cpp
     bindings/bind_tracking.cpp
@@ -97,6 +99,9 @@ if(EMONAV_BUILD_EXAMPLES)
   add_executable(navigator_example examples/navigator.cpp)
   target_link_libraries(navigator_example PRIVATE emonav)
   target_compile_options(navigator_example PRIVATE ${EMONAV_WARNINGS})
+  add_executable(track_example examples/track.cpp)
+  target_link_libraries(track_example PRIVATE emonav)
+  target_compile_options(track_example PRIVATE ${EMONAV_WARNINGS})
   add_executable(bench_orca benchmarks/bench_orca.cpp)
   target_link_libraries(bench_orca PRIVATE emonav)
   target_compile_options(bench_orca PRIVATE ${EMONAV_WARNINGS})
@@ -115,6 +120,7 @@ if(BUILD_TESTING AND NOT SKBUILD)
     tests/cpp/test_navigator.cpp
     tests/cpp/test_obstacles.cpp
     tests/cpp/test_orca.cpp
+    tests/cpp/test_perception.cpp
     tests/cpp/test_prediction.cpp
     tests/cpp/test_replay.cpp
     tests/cpp/test_robot.cpp
@@ -127,6 +133,7 @@ if(BUILD_TESTING AND NOT SKBUILD)
   if(EMONAV_BUILD_EXAMPLES)
     add_test(NAME example_crowd COMMAND crowd_example)
     add_test(NAME example_navigator COMMAND navigator_example)
+    add_test(NAME example_track COMMAND track_example --self-test)
     add_test(NAME benchmark_orca_smoke COMMAND bench_orca --agents 50 --steps 5)
   endif()
 endif()

@@ -16,59 +16,11 @@
 #include "emonav/assignment.hpp"
 #include "emonav/camera.hpp"
 #include "emonav/tracking.hpp"
+#include "perception_arrays.hpp"
 
 namespace emonav::bindings {
 
 namespace {
-
-// Tracks as a struct of arrays over K tracks, built in C++.
-struct TrackFrame {
-  py::array_t<long> ids;                  // (K,)
-  py::array_t<double> boxes;              // (K, 4) x, y, w, h [px]
-  py::array_t<double> scores;             // (K,)
-  py::array_t<double> positions;          // (K, 2)
-  py::array_t<double> velocities;         // (K, 2)
-  py::array_t<long> hits;                 // (K,)
-  py::array_t<double> time_since_update;  // (K,)
-  py::array_t<bool> confirmed;            // (K,)
-};
-
-TrackFrame track_frame(const std::vector<TrackState>& ts) {
-  const auto k = static_cast<py::ssize_t>(ts.size());
-  TrackFrame f{py::array_t<long>(k),
-               py::array_t<double>({k, py::ssize_t{4}}),
-               py::array_t<double>(k),
-               to_array(ts.size(), [&](std::size_t i) { return ts[i].position; }),
-               to_array(ts.size(), [&](std::size_t i) { return ts[i].velocity; }),
-               py::array_t<long>(k),
-               py::array_t<double>(k),
-               py::array_t<bool>(k)};
-  auto b = f.boxes.mutable_unchecked<2>();
-  for (py::ssize_t i = 0; i < k; ++i) {
-    const TrackState& s = ts[static_cast<std::size_t>(i)];
-    f.ids.mutable_at(i) = s.id;
-    b(i, 0) = s.box.x;
-    b(i, 1) = s.box.y;
-    b(i, 2) = s.box.w;
-    b(i, 3) = s.box.h;
-    f.scores.mutable_at(i) = s.box.score;
-    f.hits.mutable_at(i) = s.hits;
-    f.time_since_update.mutable_at(i) = s.time_since_update;
-    f.confirmed.mutable_at(i) = s.confirmed;
-  }
-  return f;
-}
-
-// (N, 5) [x, y, w, h, score] → detections (values are checked by the tracker, naming the row).
-std::vector<Detection> detections_of(const DoubleArray& a) {
-  EMONAV_CHECK(a.ndim() == 2 && a.shape(1) == 5,
-               "detections must have shape (N, 5) [x, y, w, h, score], got " << shape_of(a));
-  auto r = a.unchecked<2>();
-  std::vector<Detection> out(static_cast<std::size_t>(a.shape(0)));
-  for (py::ssize_t i = 0; i < a.shape(0); ++i)
-    out[static_cast<std::size_t>(i)] = {r(i, 0), r(i, 1), r(i, 2), r(i, 3), r(i, 4)};
-  return out;
-}
 
 std::array<double, 9> matrix_of(const DoubleArray& a) {
   EMONAV_CHECK(a.ndim() == 2 && a.shape(0) == 3 && a.shape(1) == 3,

@@ -12,6 +12,7 @@ void bind_enkf(py::module_& m);
 void bind_navigation(py::module_& m);
 void bind_obstacles(py::module_& m);
 void bind_orca(py::module_& m);
+void bind_perception(py::module_& m);
 void bind_prediction(py::module_& m);
 void bind_replay(py::module_& m);
 void bind_tracking(py::module_& m);
@@ -28,4 +29,5 @@ PYBIND11_MODULE(_core, m) {
   emonav::bindings::bind_replay(m);
   emonav::bindings::bind_detection(m);
   emonav::bindings::bind_tracking(m);
+  emonav::bindings::bind_perception(m);  // after both: it takes their params and returns TrackFrame
 }

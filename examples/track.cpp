@@ -41,8 +41,8 @@ std::string render_self_test() {
     const emonav::Vec2 feet[2] = {kSynthetic.to_image({1.0 + 1.5 * t, 5.0}),
                                   kSynthetic.to_image({13.0 - 1.5 * t, 6.0})};
     for (const emonav::Vec2& f : feet)
-      cv::rectangle(img, cv::Point(int(f.x - 12), int(f.y - 60)), cv::Point(int(f.x + 12), int(f.y)),
-                    cv::Scalar(40, 40, 200), cv::FILLED);
+      cv::rectangle(img, cv::Point(int(f.x - 12), int(f.y - 60)),
+                    cv::Point(int(f.x + 12), int(f.y)), cv::Scalar(40, 40, 200), cv::FILLED);
     char name[32];
     std::snprintf(name, sizeof name, "%06d.png", k + 1);
     cv::imwrite((dir / name).string(), img);

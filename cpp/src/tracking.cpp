@@ -61,14 +61,6 @@ void TrackerParams::validate() const {
   check_positive(ground_init_speed_sigma, "ground_init_speed_sigma");
 }
 
-double iou(const Detection& a, const Detection& b) {
-  const double iw = std::min(a.x + a.w, b.x + b.w) - std::max(a.x, b.x);
-  const double ih = std::min(a.y + a.h, b.y + b.h) - std::max(a.y, b.y);
-  if (iw <= 0 || ih <= 0) return 0;
-  const double inter = iw * ih;
-  return inter / (a.w * a.h + b.w * b.h - inter);
-}
-
 // ---- the box filter (ByteTrack's KalmanFilter, velocities per second) -------------------------
 
 BoxFilter::BoxFilter(const Detection& first, const TrackerParams& params)

@@ -71,9 +71,6 @@ struct TrackState {
   bool confirmed = false;        ///< min_hits consecutive detections reached
 };
 
-/// Intersection over union of two boxes (0 when either is empty).
-double iou(const Detection& a, const Detection& b);
-
 /// Constant-velocity Kalman filter of a box, ByteTrack's: state (cx, cy, a, h) — centre [px],
 /// aspect w/h, height [px] — and their rates per second; measurement (cx, cy, a, h). Noise stds
 /// are fractions of the height: measurement (wp h, wp h, 0.1, wp h), process per
