@@ -13,6 +13,9 @@ import numpy.typing
 
 __all__: list[str] = [
     "AgentParams",
+    "CalibrationMethod",
+    "CalibrationParams",
+    "CalibrationResult",
     "Crowd",
     "Detector",
     "DetectorParams",
@@ -24,6 +27,7 @@ __all__: list[str] = [
     "GvoParams",
     "GvoPlanner",
     "HogParams",
+    "Homography",
     "Mog2Params",
     "Navigator",
     "NavigatorParams",
@@ -31,17 +35,25 @@ __all__: list[str] = [
     "OnnxParams",
     "OrcaResult",
     "PedestrianTracks",
+    "Perception",
+    "PerceptionParams",
+    "PixelOrder",
     "PredictionParams",
     "Predictor",
     "Proxemics",
     "RobotModel",
     "RobotState",
+    "TrackFrame",
+    "Tracker",
+    "TrackerParams",
     "VideoInfo",
+    "calibrate",
     "detector_names",
     "emotion_bounds",
     "emotion_label",
     "hog_window_to_body",
     "intrusion_free_arrival",
+    "load_calibration",
     "make_detector",
     "make_robot",
     "opencv_threads",
@@ -49,7 +61,10 @@ __all__: list[str] = [
     "planner_names",
     "robot_names",
     "run_episodes",
+    "save_calibration",
     "set_opencv_threads",
+    "solve_assignment",
+    "solve_assignment_limited",
     "tem_emotion",
 ]
 
@@ -1049,6 +1064,347 @@ class FrameSource:
     @property
     def info(self) -> VideoInfo: ...
 
+class Homography:
+    """
+    Image → ground homography (see camera.hpp).
+    """
+    @typing.overload
+    def __init__(self) -> None: ...
+    @typing.overload
+    def __init__(self, matrix: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None: ...
+    def inverse(self) -> Homography: ...
+    def to_ground(
+        self, pixels: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]
+    ) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (N, 2) pixels (u, v) → (N, 2) ground points [m].
+        """
+    def to_image(
+        self, ground: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]
+    ) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (N, 2) ground points [m] → (N, 2) pixels (u, v).
+        """
+    @property
+    def matrix(self) -> numpy.typing.NDArray[numpy.float64]: ...
+
+class CalibrationMethod:
+    """
+    Members:
+
+      least_squares
+
+      ransac
+    """
+
+    __members__: typing.ClassVar[dict[str, CalibrationMethod]]
+    least_squares: typing.ClassVar[CalibrationMethod]
+    ransac: typing.ClassVar[CalibrationMethod]
+    @typing.overload
+    def __eq__(self, other: CalibrationMethod) -> bool: ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool: ...
+    def __getstate__(self) -> int: ...
+    def __hash__(self) -> int: ...
+    def __index__(self) -> int: ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    def __int__(self) -> int: ...
+    @typing.overload
+    def __ne__(self, other: CalibrationMethod) -> bool: ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool: ...
+    def __repr__(self) -> str: ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    def __str__(self) -> str: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def value(self) -> int: ...
+
+class PixelOrder:
+    """
+    Members:
+
+      uv
+
+      row_col
+    """
+
+    __members__: typing.ClassVar[dict[str, PixelOrder]]
+    row_col: typing.ClassVar[PixelOrder]
+    uv: typing.ClassVar[PixelOrder]
+    @typing.overload
+    def __eq__(self, other: PixelOrder) -> bool: ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool: ...
+    def __getstate__(self) -> int: ...
+    def __hash__(self) -> int: ...
+    def __index__(self) -> int: ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    def __int__(self) -> int: ...
+    @typing.overload
+    def __ne__(self, other: PixelOrder) -> bool: ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool: ...
+    def __repr__(self) -> str: ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    def __str__(self) -> str: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def value(self) -> int: ...
+
+class CalibrationParams:
+    """
+    Parameters of calibrate (camera.hpp).
+    """
+
+    method: CalibrationMethod
+    def __init__(self) -> None: ...
+    def validate(self) -> None: ...
+    @property
+    def ransac_confidence(self) -> float: ...
+    @ransac_confidence.setter
+    def ransac_confidence(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def ransac_iterations(self) -> int: ...
+    @ransac_iterations.setter
+    def ransac_iterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    @property
+    def ransac_threshold_m(self) -> float: ...
+    @ransac_threshold_m.setter
+    def ransac_threshold_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+
+class CalibrationResult:
+    """
+    A fitted homography and its errors.
+    """
+
+    homography: Homography
+    def __init__(self) -> None: ...
+    @property
+    def inliers(self) -> int: ...
+    @inliers.setter
+    def inliers(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    @property
+    def max_error_m(self) -> float: ...
+    @max_error_m.setter
+    def max_error_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def median_error_m(self) -> float: ...
+    @median_error_m.setter
+    def median_error_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def points(self) -> int: ...
+    @points.setter
+    def points(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    @property
+    def rms_error_m(self) -> float: ...
+    @rms_error_m.setter
+    def rms_error_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def rms_error_px(self) -> float: ...
+    @rms_error_px.setter
+    def rms_error_px(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+
+class TrackerParams:
+    """
+    Tracker parameters (see tracking.hpp).
+    """
+
+    fuse_score: bool
+    def __init__(self) -> None: ...
+    def validate(self) -> None: ...
+    @property
+    def duplicate_iou(self) -> float: ...
+    @duplicate_iou.setter
+    def duplicate_iou(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def ground_accel_psd(self) -> float: ...
+    @ground_accel_psd.setter
+    def ground_accel_psd(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def ground_init_speed_sigma(self) -> float: ...
+    @ground_init_speed_sigma.setter
+    def ground_init_speed_sigma(
+        self, arg0: typing.SupportsFloat | typing.SupportsIndex
+    ) -> None: ...
+    @property
+    def high_score(self) -> float: ...
+    @high_score.setter
+    def high_score(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def low_score(self) -> float: ...
+    @low_score.setter
+    def low_score(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def match_iou_high(self) -> float: ...
+    @match_iou_high.setter
+    def match_iou_high(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def match_iou_low(self) -> float: ...
+    @match_iou_low.setter
+    def match_iou_low(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def match_iou_tentative(self) -> float: ...
+    @match_iou_tentative.setter
+    def match_iou_tentative(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def max_coast(self) -> float: ...
+    @max_coast.setter
+    def max_coast(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def min_hits(self) -> int: ...
+    @min_hits.setter
+    def min_hits(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    @property
+    def new_track_score(self) -> float: ...
+    @new_track_score.setter
+    def new_track_score(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def noise_frame_interval(self) -> float: ...
+    @noise_frame_interval.setter
+    def noise_frame_interval(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def reacquire_gate(self) -> float: ...
+    @reacquire_gate.setter
+    def reacquire_gate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def std_weight_position(self) -> float: ...
+    @std_weight_position.setter
+    def std_weight_position(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def std_weight_velocity(self) -> float: ...
+    @std_weight_velocity.setter
+    def std_weight_velocity(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+
+class TrackFrame:
+    """
+    Tracks as arrays over K tracks, in id order.
+    """
+    def __len__(self) -> int: ...
+    @property
+    def boxes(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (K, 4) float64 filtered boxes x, y, w, h [px]
+        """
+    @property
+    def confirmed(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        (K,) bool
+        """
+    @property
+    def hits(self) -> numpy.typing.NDArray[numpy.int64]:
+        """
+        (K,) int64 detections matched so far
+        """
+    @property
+    def ids(self) -> numpy.typing.NDArray[numpy.int64]:
+        """
+        (K,) int64 track ids
+        """
+    @property
+    def positions(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (K, 2) ground positions [m] (bottom-centre pixels without a homography)
+        """
+    @property
+    def scores(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (K,) score of each last matched detection
+        """
+    @property
+    def time_since_update(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (K,) seconds since each track's last detection
+        """
+    @property
+    def velocities(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (K, 2) ground velocities [m/s] ([px/s] without a homography)
+        """
+
+class Tracker:
+    """
+    ByteTrack-style tracker with ground-plane filters.
+    """
+    def __init__(self, params: TrackerParams, homography: Homography | None = None) -> None: ...
+    def reset(self) -> None: ...
+    def tracks(self) -> TrackFrame:
+        """
+        Every live track (tentative and coasting included).
+        """
+    def update(
+        self,
+        t: typing.SupportsFloat | typing.SupportsIndex,
+        detections: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+    ) -> TrackFrame:
+        """
+        One frame at time t [s]: detections (N, 5) [x, y, w, h, score].
+
+        Returns the confirmed tracks matched this frame.
+        """
+    @property
+    def homography(self) -> Homography | None: ...
+    @property
+    def params(self) -> TrackerParams: ...
+
+class PerceptionParams:
+    """
+    Detector name and parameters, tracker.
+    """
+    def __init__(self) -> None: ...
+    @property
+    def detection(self) -> DetectorParams:
+        """
+        DetectorParams
+        """
+    @detection.setter
+    def detection(self, arg0: DetectorParams) -> None: ...
+    @property
+    def detector(self) -> str:
+        """
+        a name from detector_names()
+        """
+    @detector.setter
+    def detector(self, arg0: str) -> None: ...
+    @property
+    def tracking(self) -> TrackerParams:
+        """
+        TrackerParams
+        """
+    @tracking.setter
+    def tracking(self, arg0: TrackerParams) -> None: ...
+
+class Perception:
+    """
+    Video → ground-plane tracks, one frame a call (perception.hpp).
+    """
+    def __init__(self, params: PerceptionParams = ..., ground: typing.Any = None) -> None: ...
+    def detections(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (N, 5) [x, y, w, h, score] of the last frame's detections, before tracking.
+        """
+    def live(self) -> TrackFrame:
+        """
+        TrackFrame of every live track (tentative and coasting ones included).
+        """
+    def process(
+        self, image: numpy.ndarray, time: typing.SupportsFloat | typing.SupportsIndex
+    ) -> TrackFrame:
+        """
+        Detects and tracks one (H, W, 3) uint8 BGR frame at `time` [s]; returns the
+        TrackFrame of the confirmed tracks updated by a detection in this frame.
+        """
+    def reset(self) -> None:
+        """
+        Forgets every track and the background model.
+        """
+    @property
+    def detect_ms(self) -> float: ...
+    @property
+    def track_ms(self) -> float: ...
+
 def _time_gvo_plans(
     pedestrians: typing.SupportsInt | typing.SupportsIndex,
     obstacles: ObstacleMap | None = None,
@@ -1074,6 +1430,18 @@ def _time_prediction(
     dt: typing.SupportsFloat | typing.SupportsIndex,
     repeats: typing.SupportsInt | typing.SupportsIndex,
 ) -> float: ...
+def _time_tracker(
+    params: TrackerParams,
+    homography: Homography | None,
+    frames: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64]],
+    dt: typing.SupportsFloat | typing.SupportsIndex,
+    repeats: typing.SupportsInt | typing.SupportsIndex,
+) -> float: ...
+def calibrate(
+    image_px: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+    ground_m: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+    params: CalibrationParams,
+) -> CalibrationResult: ...
 def detector_names() -> list[str]: ...
 def emotion_bounds(
     E: typing.Annotated[
@@ -1113,6 +1481,7 @@ def intrusion_free_arrival(
     without acceleration limit; NaN where no such path exists within the timeout.
     """
 
+def load_calibration(path: str, order: PixelOrder = ...) -> CalibrationResult: ...
 def make_detector(name: str, params: DetectorParams = ...) -> Detector:
     """
     A new detector by name (detector_names()).
@@ -1155,16 +1524,40 @@ def run_episodes(
     robot_model: str = "holonomic",
     reactive: bool = False,
     navigator: NavigatorParams | None = None,
+    perceived: PedestrianTracks | None = None,
 ) -> list[tuple[dict[str, typing.Any], numpy.ndarray]]:
     """
     Runs the episodes with one planner in C++; returns [(metrics dict, (T, 3) [t, x, y])].
     reactive: the pedestrians give way to the robot (replay.hpp, ReactiveCrowd).
     navigator: the GVO planners' NavigatorParams (planner.hpp, BaselineParams::navigator).
+    perceived: a tracker's tracks of the crowd, all the planner sees (replay.hpp, run_episode).
     """
 
+def save_calibration(json_path: str, result: CalibrationResult) -> None: ...
 def set_opencv_threads(threads: typing.SupportsInt | typing.SupportsIndex) -> None:
     """
     Threads OpenCV may use (cv::setNumThreads); 1 for one-core timings.
+    """
+
+def solve_assignment(
+    cost: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+) -> tuple[numpy.typing.NDArray[numpy.int64], numpy.typing.NDArray[numpy.int64]]:
+    """
+    Minimum-cost assignment of an (R, C) cost matrix (+inf: forbidden).
+
+    Returns (rows, cols) int64 index arrays, by row, like
+    scipy.optimize.linear_sum_assignment.
+    """
+
+def solve_assignment_limited(
+    cost: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+    max_cost: typing.SupportsFloat | typing.SupportsIndex,
+) -> tuple[numpy.typing.NDArray[numpy.int64], numpy.typing.NDArray[numpy.int64]]:
+    """
+    Minimum-cost partial matching: pairs costing >= max_cost are never matched.
+
+    Minimises the sum of (cost - max_cost) over the pairs; returns (rows, cols)
+    int64 index arrays, by row.
     """
 
 def tem_emotion(

@@ -81,10 +81,11 @@ def test_walkers_are_tracked_with_stable_ids_through_a_crossing(sequence: Path) 
             for w in range(1, len(WALKERS) + 1)
         ]  # fmt: skip
         assert min(errors) < 0.25
-    # Ground velocities: the first walker walks at (2, 0) m/s.
+        # Its ground velocity is that walker's (the last second of the track).
+        walker = WALKERS[int(np.argmin(errors))]
+        v = np.median(tracks.velocity[rows[-10:]], axis=0)
+        assert np.allclose(v, walker.velocity, atol=0.1)
     assert tracks.has_ground
-    fast = late & (np.abs(tracks.velocity[:, 0]) > 1.0)
-    assert np.allclose(np.abs(tracks.velocity[fast, 0]), 2.0, atol=0.4)
 
 
 def test_a_frame_of_another_size_is_an_error_and_nothing_is_written(tmp_path: Path) -> None:

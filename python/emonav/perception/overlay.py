@@ -155,6 +155,7 @@ class VideoOut:
 
     @contextlib.contextmanager
     def open(self) -> Iterator[VideoOut]:
+        self._frames, self._writer, self._count = [], None, 0
         with io.atomic_path(self.path) as tmp:
             self._tmp = tmp
             try:
@@ -163,6 +164,7 @@ class VideoOut:
             finally:
                 if self._writer is not None:
                     self._writer.release()
+                self._writer, self._tmp = None, None
 
     def write(self, image_bgr: np.ndarray) -> None:
         if self._tmp is None:
@@ -189,7 +191,7 @@ class VideoOut:
     def _finish(self) -> None:
         if self._count == 0:
             raise ValueError(f"{self.path}: no frames to write")
-        if self._frames:
+        if self._frames and self._tmp is not None:
             ms = round(1000 * self.gif_stride / self.fps)
             self._frames[0].save(self._tmp, save_all=True, append_images=self._frames[1:],
                                  duration=ms, loop=0, format="GIF")  # fmt: skip
