@@ -262,7 +262,8 @@ def _cmd_bench_nav(args: argparse.Namespace) -> int:
     if unknown:
         raise ValueError(f"unknown planner {unknown[0]!r}: known planners are {', '.join(known)}")
     scene = load_scene(args.scene)
-    perceived, perception_note = None, {}
+    perceived: Any = None
+    perception_note: dict[str, Any] = {}
     if args.perceive:
         if args.pedestrians == "reactive":
             raise ValueError(

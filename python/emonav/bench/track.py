@@ -25,7 +25,13 @@ def pets09_frames(count: int, data_root: str | Path | None = None) -> list[np.nd
     paths = sorted(folder.glob("*.jpg"))[:count]
     if not paths:
         raise FileNotFoundError(f"{folder}: no PETS09-S2L1 frames")
-    return [cv2.imread(str(p), cv2.IMREAD_COLOR) for p in paths]
+    images = []
+    for p in paths:
+        image = cv2.imread(str(p), cv2.IMREAD_COLOR)
+        if image is None:
+            raise ValueError(f"{p}: not a readable image")
+        images.append(np.asarray(image))
+    return images
 
 
 def track_ms_per_frame(

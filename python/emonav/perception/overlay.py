@@ -34,8 +34,8 @@ DISC_VERTICES = 36
 
 def _id_colour(track_id: int) -> tuple[int, int, int]:
     hue = (track_id * 47) % 180  # spread neighbouring ids over the hue circle
-    hsv = np.uint8([[[hue, 200, 255]]])
-    b, g, r = cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)[0, 0]
+    hsv = np.array([[[hue, 200, 255]]], dtype=np.uint8)
+    b, g, r = np.asarray(cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR))[0, 0]
     return int(b), int(g), int(r)
 
 
@@ -84,20 +84,21 @@ class Overlay:
         boxes = np.asarray(frame.boxes, dtype=float).reshape(-1, 4)
         ground = np.asarray(frame.positions, dtype=float).reshape(-1, 2)
         given = labels is not None
+        shown: dict[int, str | None] = {}
         if labels is not None:
-            labels = {int(i): labels.get(int(i), "neutral") for i in ids}
+            shown = {int(i): labels.get(int(i), "neutral") for i in ids}
         elif self.emotions is not None and len(ids):
-            labels = self.emotions.update(t, ids, ground)
-        labels = labels or {}
+            shown = self.emotions.update(t, ids, ground)
+        labels_now = shown
         coloured = self.emotions is not None or given
         layer = out.copy()
         for i, p in zip(ids, ground, strict=True):
-            lab = labels.get(int(i))
+            lab = labels_now.get(int(i))
             if lab is not None and self.homography is not None:
                 cv2.fillPoly(layer, [self._disc(p, COMFORT_DISTANCE[lab])], LABEL_BGR[lab])
         cv2.addWeighted(layer, 0.3, out, 0.7, 0, dst=out)
         for i, box, p in zip(ids, boxes, ground, strict=True):
-            lab = labels.get(int(i))
+            lab = labels_now.get(int(i))
             colour = (LABEL_BGR[lab] if lab else UNCONVERGED_BGR) if coloured else _id_colour(i)
             x, y, w, h = box
             trail = self._trails.setdefault(int(i), deque())
