@@ -193,3 +193,41 @@ def test_tracks_become_a_scene_on_the_ground_truths_clock(sequence: Path) -> Non
     assert clipped.t.max() <= 2.0 and clipped.num_pedestrians == gt.num_pedestrians
     with pytest.raises(ValueError, match="no ground truth before"):
         clip_scene(gt, -1.0)
+
+
+def test_bench_nav_perceive_runs_the_planners_on_the_trackers_view(
+    sequence: Path, tmp_path: Path
+) -> None:
+    js = tmp_path / "nav.json"
+    args = ["bench", "nav", "--scene", str(sequence), "--planners", "gvo", "--episodes", "2",
+            "--perceive", "video", "--detector", "mog2", "--json", str(js)]  # fmt: skip
+    assert main(args) == 0
+    report = json.loads(js.read_text())
+    assert set(report) >= {"truth", "perceived", "side_by_side", "perception"}
+    assert report["perception"]["frames"] == FRAMES
+    assert report["truth"]["episodes"] == report["perceived"]["episodes"] == 2
+    row = report["side_by_side"]["gvo"]["comfort_intrusions"]
+    assert row == {
+        "truth": report["truth"]["planners"]["gvo"]["comfort_intrusions"],
+        "perceived": report["perceived"]["planners"]["gvo"]["comfort_intrusions"],
+    }
+
+
+def test_demo_from_video_writes_metrics_and_the_episode_over_the_frames(
+    sequence: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "demo"
+    args = ["demo", "--video", str(sequence), "--detector", "mog2", "--episodes", "1",
+            "--planners", "gvo,proxemic", "--out", str(out)]  # fmt: skip
+    assert main(args) == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == [
+        "video_synthetic_episode_000.gif",
+        "video_synthetic_episode_000.mp4",
+        "video_synthetic_metrics.json",
+    ]
+    cap = cv2.VideoCapture(str(out / "video_synthetic_episode_000.mp4"))
+    ok, frame = cap.read()
+    assert ok and frame.shape == (480, 640, 3)
+    report = json.loads((out / "video_synthetic_metrics.json").read_text())
+    assert report["perception"]["judged_against"].startswith("the ground truth")

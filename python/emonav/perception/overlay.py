@@ -127,7 +127,8 @@ class Overlay:
                     cv2.LINE_AA)  # fmt: skip
         if legend:
             x = 6
-            for name, colour in (*LABEL_BGR.items(), ("estimating", UNCONVERGED_BGR)):
+            extra = (("estimating", UNCONVERGED_BGR),) if self.emotions is not None else ()
+            for name, colour in (*LABEL_BGR.items(), *extra):
                 cv2.circle(out, (x + 5, 31), 5, colour, -1)
                 cv2.putText(out, name, (x + 13, 35), cv2.FONT_HERSHEY_SIMPLEX, 0.4, colour, 1,
                             cv2.LINE_AA)  # fmt: skip

@@ -6,6 +6,7 @@ judged against it (bench nav --perceive); the video shows them over the real fra
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -74,21 +75,23 @@ def render_episode(
     episode: replay.Episode,
     trajectories: dict[str, np.ndarray],
     labels: dict[int, str],
-    path: Path,
+    paths: Sequence[Path],
     *,
     time_offset: float = 0.0,
     robot_radius: float = 0.3,
-) -> Path:
-    """The episode over the real frames: tracked people by label with their comfort discs, the
-    robots, start and goal, a legend and the time; `time_offset`: tracks time − video time."""
+) -> list[Path]:
+    """The episode over the real frames, into each of `paths` (.mp4 at full size, .gif every
+    second frame 400 px wide): tracked people by label with their comfort discs, the robots,
+    start and goal, a legend and the time; `time_offset`: tracks time − video time."""
     end = episode.start_time + max(float(tr[-1, 0]) for tr in trajectories.values())
     overlay = Overlay(homography)
     frames = _core.FrameSource(spec.path, spec.fps or 0.0)
-    video = VideoOut(path, frames.info.fps, gif_stride=1, gif_width=576)
+    videos = [VideoOut(p, frames.info.fps, gif_stride=2, gif_width=400) for p in paths]
     start_px, goal_px = np.asarray(
         homography.to_image(np.array([episode.start, episode.goal]))
     ).round().astype(np.int32)  # fmt: skip
-    with video.open() as out:
+    with contextlib.ExitStack() as stack:
+        outs = [stack.enter_context(v.open()) for v in videos]
         while (got := frames.read()) is not None:
             index, t_video, image = got
             t = t_video + time_offset
@@ -107,8 +110,9 @@ def render_episode(
                 cv2.putText(img, f"robot {name}", (8, y), cv2.FONT_HERSHEY_SIMPLEX, 0.5,
                             colour, 2, cv2.LINE_AA)  # fmt: skip
                 y -= 18
-            out.write(img)
-    return path
+            for out in outs:
+                out.write(img)
+    return list(paths)
 
 
 def main(
@@ -169,12 +173,10 @@ def main(
         k = showcase_episode(report, list(planners))
         shown = [n for n in planners if n in ROBOT_BGR] or list(planners)[:2]
         print(f"rendering episode {k} over the frames", file=sys.stderr, flush=True)
-        written.append(
-            render_episode(
-                spec, tracks, homography, eps[k],
-                {n: results[n][k][1] for n in shown}, seen_labels,
-                out / f"video_{spec.name}_episode_{k:03d}.gif", time_offset=offset,
-            )
+        stem = out / f"video_{spec.name}_episode_{k:03d}"
+        written += render_episode(
+            spec, tracks, homography, eps[k], {n: results[n][k][1] for n in shown}, seen_labels,
+            [stem.with_suffix(".mp4"), stem.with_suffix(".gif")], time_offset=offset,
         )  # fmt: skip
     return written
 
