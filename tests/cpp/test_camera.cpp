@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "emonav/error.hpp"
+#include "test_util.hpp"
 
 namespace emonav {
 namespace {
@@ -29,16 +30,7 @@ std::string temp_path(const std::string& name) {
 
 void write_file(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
 
-// The message of the invalid_argument that f throws ("" if none).
-template <class F>
-std::string error_of(F f) {
-  try {
-    f();
-  } catch (const invalid_argument& e) {
-    return e.what();
-  }
-  return "";
-}
+using testing::error_of;
 
 std::vector<Vec2> grid_pixels() {
   std::vector<Vec2> px;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "emonav/error.hpp"
+#include "test_util.hpp"
 
 namespace emonav {
 namespace {
@@ -24,15 +25,7 @@ std::vector<long> ids_of(const std::vector<TrackState>& ts) {
   return ids;
 }
 
-template <class F>
-std::string error_of(F f) {
-  try {
-    f();
-  } catch (const invalid_argument& e) {
-    return e.what();
-  }
-  return "";
-}
+using testing::error_of;
 
 // ---- filters -----------------------------------------------------------------------------------
 
