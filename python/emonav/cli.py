@@ -98,8 +98,6 @@ def _cmd_bench_perf(args: argparse.Namespace) -> int:
     progress("enkf: done")
     figures.update(predict.perf_figure())
     progress("prediction: done")
-    figures.update(perf.tracker_figures(args.repeats))
-    progress("tracker: done")
     figures["replay_steps_per_s"] = nav.replay_steps_per_s(args.repeats)
     progress("replay: done")
     planning_figures, obstacles_note = planning.planning_figures(args.repeats)
@@ -269,7 +267,7 @@ def _cmd_bench_nav(args: argparse.Namespace) -> int:
             raise ValueError(
                 "--perceive tracks a recording: it cannot run with reactive pedestrians"
             )
-        from emonav.perception.cli import perceive
+        from emonav.perception.in_the_loop import perceive
 
         scene, perceived, perception_note = perceive(scene, args.perceive, args.detector)
     if args.episodes_file and Path(args.episodes_file).exists():

@@ -6,12 +6,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import onnx  # a test dependency (pyproject's [test]): make setup installs it
 import pytest
+from onnx import TensorProto, helper
 
 from emonav import _core
-
-onnx = pytest.importorskip("onnx")
-from onnx import TensorProto, helper  # noqa: E402
 
 
 def constant_yolo_model(

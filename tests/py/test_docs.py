@@ -67,7 +67,11 @@ def _name(path: Path) -> str:
     return str(path.relative_to(ROOT))
 
 
-PY_FILES = [p for p in DOC_FILES if any(b.language == "python" for b in blocks(p))]
+PY_FILES = [
+    p
+    for p in DOC_FILES
+    if any(b.language == "python" and not b.flags & SKIP_MARKERS for b in blocks(p))
+]
 
 
 def test_the_docs_have_python_blocks() -> None:
@@ -92,8 +96,6 @@ def test_python_blocks_run_in_order(
     path: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     runnable = [b for b in blocks(path) if b.language == "python" and not b.flags & SKIP_MARKERS]
-    if not runnable:
-        pytest.skip(f"{_name(path)}: every python block is marked no-run")
     if any(NEEDS_DATA.search(b.code) for b in runnable):
         from emonav.datasets import find_data_root
 
@@ -126,16 +128,10 @@ def _parser() -> argparse.ArgumentParser:
     return build_parser()
 
 
-def _face_parser() -> argparse.ArgumentParser:
-    """`emonav face …` has its own parser (it loads PyTorch only when asked for)."""
-    try:
-        return _face_parser_cached()
-    except ImportError as exc:
-        pytest.skip(f"the face channel does not import: {exc}")
-
-
 @functools.cache
-def _face_parser_cached() -> argparse.ArgumentParser:
+def _face_parser() -> argparse.ArgumentParser:
+    """`emonav face …` has its own parser (it loads PyTorch only when asked for; `make setup`
+    installs it, so a failing import is a failure here, not a skip)."""
     from emonav.face.cli import register
 
     parser = argparse.ArgumentParser(prog="emonav")

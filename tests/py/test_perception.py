@@ -13,7 +13,7 @@ import pytest
 from emonav import _core
 from emonav.cli import main
 from emonav.perception import synthetic
-from emonav.perception.in_the_loop import clip_scene, tracks_scene
+from emonav.perception.in_the_loop import tracks_scene
 from emonav.perception.overlay import Overlay, VideoOut
 from emonav.perception.pipeline import track
 from emonav.perception.source import resolve_source
@@ -189,10 +189,10 @@ def test_tracks_become_a_scene_on_the_ground_truths_clock(sequence: Path) -> Non
     from emonav.datasets.mot import load_mot
 
     gt = load_mot(sequence)
-    clipped = clip_scene(gt, 2.0)
+    clipped = gt.until(2.0)
     assert clipped.t.max() <= 2.0 and clipped.num_pedestrians == gt.num_pedestrians
-    with pytest.raises(ValueError, match="no ground truth before"):
-        clip_scene(gt, -1.0)
+    with pytest.raises(ValueError, match="no rows before"):
+        gt.until(-1.0)
 
 
 def test_bench_nav_perceive_runs_the_planners_on_the_trackers_view(

@@ -11,7 +11,7 @@ import pytest
 import emonav
 from emonav import cli
 from emonav.bench import predict as bench
-from emonav.datasets import Scene, load_scene
+from emonav.datasets import load_scene
 from emonav.prediction import PredictionParams, Predictor
 
 
@@ -101,19 +101,6 @@ def test_window_extraction_counts_consecutive_steps_only() -> None:
         bench.extract_windows(t1, np.ones(25), xy[:25], 0.0)
 
 
-def _truncated(scene: Scene, t_end: float) -> Scene:
-    keep = scene.t <= t_end + 1e-9
-    return Scene(
-        name=scene.name,
-        source=scene.source,
-        t=scene.t[keep],
-        ped_id=scene.ped_id[keep],
-        x=scene.x[keep],
-        y=scene.y[keep],
-        time_step=scene.time_step,
-    )
-
-
 def test_emonav_predictions_use_only_the_past(data: Path) -> None:
     # A window's emonav prediction must not change when everything after its last observed step
     # is removed from the scene (patterns, EnKF and everyone else's positions included).
@@ -122,7 +109,7 @@ def test_emonav_predictions_use_only_the_past(data: Path) -> None:
     w = len(full.windows) - 1
     t_obs = float(full.windows.t_obs[w])
     # The truncated scene lacks the window's own future: pass the window itself.
-    past = _truncated(scene, t_obs)
+    past = scene.until(t_obs)
     one = bench.Windows(full.windows.ped_id[w:], full.windows.t[w:], full.windows.xy[w:])
     cut = bench.run(past, windows=one)
     assert past.t.max() == pytest.approx(t_obs)

@@ -252,9 +252,9 @@ def test_tracker_params_expose_every_field() -> None:
 
 
 def test_tracker_perf_figure_runs_on_a_deterministic_scene() -> None:
-    from emonav.bench import perf
+    from emonav.bench import track as track_bench
 
-    a, b = perf.crowd_detections(frames=5), perf.crowd_detections(frames=5)
+    a, b = track_bench.crowd_detections(frames=5), track_bench.crowd_detections(frames=5)
     assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
     assert all(f.shape[1] == 5 and 40 <= len(f) <= 50 for f in a)
-    assert perf.tracker_figures(repeats=1)["tracker_us_per_frame_50"] > 0
+    assert track_bench.tracker_figures(repeats=1)["tracker_us_per_frame_50"] > 0

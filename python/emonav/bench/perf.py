@@ -6,8 +6,7 @@ The scene: N pedestrians uniformly on a disc at 0.5 people/m², each walking to 
 point, re-steered every step; only the step calls are timed, repetitions interleave the two
 implementations, and each figure is the median over repetitions.
 
-Tracker: microseconds per frame of `Tracker.update` alone (association and both Kalman filters,
-timed in C++), on a synthetic 30 fps scene of 50 people (see `crowd_detections`).
+Perception's figures (detection + tracking, the tracker alone) are in `emonav.bench.track`.
 """
 
 from __future__ import annotations
@@ -127,43 +126,3 @@ def environment() -> dict[str, Any]:
         "cpus": os.cpu_count(),
         "single_threaded": True,
     }
-
-
-def crowd_detections(
-    n: int = 50, frames: int = 300, fps: float = 30.0, seed: int = 16
-) -> list[FloatArray]:
-    """Detections (N, 5) [x, y, w, h, score] per frame of n people walking in a 1920 × 1080 image.
-
-    Each person starts at a random place with a random velocity (≤ 80 px/s each way), bouncing
-    off the borders; height 80–160 px, width height / 3 (the HOG body box); each box jittered by
-    2 px, 5 % missed per frame, one in ten scoring 0.3 (ByteTrack's second stage), the rest 0.6–1.
-    Deterministic for a seed.
-    """
-    rng = np.random.default_rng(seed)
-    size = np.array([1920.0, 1080.0])
-    h = rng.uniform(80, 160, n)
-    w = h / 3
-    low = np.array([0.0, 0.0])
-    pos = rng.uniform(low, size - 200, (n, 2))
-    vel = rng.uniform(-80, 80, (n, 2))
-    out: list[FloatArray] = []
-    for _ in range(frames):
-        seen = rng.random(n) >= 0.05
-        score = np.where(rng.random(n) < 0.1, 0.3, rng.uniform(0.6, 1.0, n))
-        jitter = rng.normal(0, 2, (n, 2))
-        boxes = np.column_stack([pos + jitter, w, h, score])[seen]
-        out.append(np.ascontiguousarray(boxes))
-        pos = pos + vel / fps
-        bounce = (pos < 0) | (pos > size - np.column_stack([w, h]))
-        vel = np.where(bounce, -vel, vel)
-    return out
-
-
-def tracker_figures(repeats: int = 5) -> dict[str, float]:
-    """``tracker_us_per_frame_50``: µs per `Tracker.update` on `crowd_detections` (50 people,
-    300 frames at 30 fps, ground filters through a 1 cm/px homography), the fastest of `repeats`
-    runs."""
-    frames = crowd_detections()
-    h = _core.Homography(np.diag([0.01, 0.01, 1.0]))
-    s = _core._time_tracker(_core.TrackerParams(), h, frames, 1 / 30, repeats)
-    return {"tracker_us_per_frame_50": 1e6 * s}

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -230,6 +230,23 @@ class Scene:
         return self.ped_id[lo:hi].copy(), np.column_stack([self.x[lo:hi], self.y[lo:hi]])
 
     # --- maps -----------------------------------------------------------------------------
+
+    def until(self, t_end: float) -> Scene:
+        """The rows up to `t_end` [s], everything else kept (groups keep the ids still present);
+        ValueError when none is left."""
+        keep = self.t <= t_end + 1e-9
+        if not keep.any():
+            raise ValueError(f"{self.name}: no rows before t = {t_end:.3f} s")
+        present = set(np.unique(self.ped_id[keep]).tolist())
+        groups = tuple(g[np.isin(g, list(present))] for g in self.groups)
+        return replace(
+            self,
+            t=self.t[keep],
+            ped_id=self.ped_id[keep],
+            x=self.x[keep],
+            y=self.y[keep],
+            groups=tuple(g for g in groups if len(g)),
+        )
 
     def obstacle_map(self, *, circle_vertices: int = 16) -> ObstacleMap:
         """The static obstacles as an :class:`emonav.ObstacleMap` (circles as polygons, see

@@ -75,7 +75,7 @@ class Calibration:
 
     def _to_core(self) -> _core.CalibrationResult:
         r = _core.CalibrationResult()
-        r.homography = _core.Homography(self.homography)
+        r.homography = self.to_core_homography()
         r.rms_error_m = self.rms_error_m
         r.median_error_m = self.median_error_m
         r.max_error_m = self.max_error_m
@@ -84,14 +84,18 @@ class Calibration:
         r.inliers = self.inliers
         return r
 
+    def to_core_homography(self) -> _core.Homography:
+        """The C++ Homography that the tracker and `emonav.perception.track` take."""
+        return _core.Homography(self.homography)
+
     def to_ground(self, pixels: Any) -> FloatArray:
         """(N, 2) pixels (u, v) → (N, 2) ground points [m]."""
-        out: FloatArray = _core.Homography(self.homography).to_ground(as_points(pixels, "pixels"))
+        out: FloatArray = self.to_core_homography().to_ground(as_points(pixels, "pixels"))
         return out
 
     def to_image(self, ground: Any) -> FloatArray:
         """(N, 2) ground points [m] → (N, 2) pixels (u, v)."""
-        out: FloatArray = _core.Homography(self.homography).to_image(as_points(ground, "ground"))
+        out: FloatArray = self.to_core_homography().to_image(as_points(ground, "ground"))
         return out
 
 

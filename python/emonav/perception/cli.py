@@ -26,12 +26,11 @@ def _writable(path: Path | None, flag: str) -> None:
 
 def load_homography(path: Path) -> Any:
     """An `_core.Homography` from a calibration JSON or an ``H.txt`` (image → ground)."""
-    from emonav import _core
     from emonav.perception import calibration
 
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such homography file")
-    return _core.Homography(calibration.load(path).homography)
+    return calibration.load(path).to_core_homography()
 
 
 def describe(cal: Any) -> str:
@@ -47,7 +46,6 @@ def _homography_for(args: argparse.Namespace, spec: Any, *, fallback_to_gt: bool
     if args.homography is not None:
         return load_homography(args.homography)
     if fallback_to_gt and spec.gt is not None:
-        from emonav import _core
         from emonav.perception import calibration
 
         result = calibration.calibrate_from_mot(spec.gt)
@@ -55,11 +53,12 @@ def _homography_for(args: argparse.Namespace, spec: Any, *, fallback_to_gt: bool
             f"no --homography: fitted to {spec.gt}'s world columns "
             f"(median error {result.median_error_m:.3f} m over {result.points} boxes)"
         )
-        return _core.Homography(result.homography)
+        return result.to_core_homography()
     return None
 
 
 def _cmd_track(args: argparse.Namespace) -> int:
+    from emonav import _core
     from emonav.perception.overlay import Overlay, VideoOut
     from emonav.perception.pipeline import track, write_ground, write_tracks
     from emonav.perception.source import resolve_source
@@ -72,7 +71,10 @@ def _cmd_track(args: argparse.Namespace) -> int:
     if homography is None and (args.ground or args.emotions):
         raise ValueError("--ground and --emotions need ground positions: give --homography H")
     overlay = Overlay(homography, emotions=args.emotions) if args.overlay else None
-    video = VideoOut(args.overlay, spec.fps or 25.0, gif_stride=2) if args.overlay else None
+    video = None
+    if args.overlay:  # at the source's own rate (a camera that does not say: 30 fps)
+        fps = spec.fps or (30.0 if spec.is_camera else _core.FrameSource(spec.path).info.fps)
+        video = VideoOut(args.overlay, fps, gif_stride=2)
 
     def run(on_frame: Any) -> Any:
         return track(spec, homography=homography, detector=args.detector,
@@ -218,35 +220,3 @@ def register(sub: Any, bench_sub: Any) -> None:
     bt.add_argument("--tracks", type=_path, help="also write the tracks (MOT format)")
     bt.add_argument("--json", type=_path, help="write the metrics")
     bt.set_defaults(func=_cmd_bench_track)
-
-
-def perceive(scene: Any, what: str, detector: str) -> tuple[Any, Any, dict[str, Any]]:
-    """For `bench nav --perceive`: (the ground truth clipped to what the video covers, the
-    tracker's tracks as a Scene on the same clock, a note for the report)."""
-    import numpy as np
-
-    from emonav import _core
-    from emonav.datasets import load_scene
-    from emonav.perception.in_the_loop import clip_scene, tracks_scene
-    from emonav.perception.pipeline import track
-    from emonav.perception.source import resolve_source
-
-    if what != "video":
-        perceived = load_scene(what)
-        end = float(perceived.t.max())
-        return clip_scene(scene, end), perceived, {"tracks": what}
-    spec = resolve_source(scene.source)
-    if spec.gt is None or scene.homography is None:
-        raise ValueError(
-            f"--perceive video needs a scene recorded as a MOT sequence with video or frames "
-            f"and world ground truth (e.g. pets09), got {scene.name!r} from {scene.source}"
-        )
-    first_frame = int(np.loadtxt(spec.gt, delimiter=",", usecols=0, ndmin=1).min())
-    homography = _core.Homography(np.asarray(scene.homography, dtype=float))
-    tracks = track(spec, homography=homography, detector=detector)
-    offset = -(first_frame - 1) / tracks.fps  # image k (from 0) is frame k + 1
-    perceived = tracks_scene(tracks, time_offset=offset)
-    note = {"video": spec.path, "detector": detector, "frames": tracks.frames,
-            "tracks": tracks.num_tracks, "ms_per_frame": tracks.ms_per_frame,
-            "homography": "fitted to the ground truth's world columns"}  # fmt: skip
-    return clip_scene(scene, (tracks.frames - 1) / tracks.fps + offset), perceived, note

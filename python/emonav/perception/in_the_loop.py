@@ -4,33 +4,17 @@ the same planners seeing the ground truth, which is what perception costs the ro
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from emonav.datasets import Scene
-from emonav.perception.pipeline import Tracks
-
-
-def clip_scene(scene: Scene, t_end: float) -> Scene:
-    """The rows of `scene` up to `t_end` [s] (a video with fewer frames than its ground truth)."""
-    keep = scene.t <= t_end + 1e-9
-    if not keep.any():
-        raise ValueError(f"{scene.name}: no ground truth before t = {t_end:.3f} s")
-    return Scene(
-        name=scene.name,
-        source=scene.source,
-        t=scene.t[keep],
-        ped_id=scene.ped_id[keep],
-        x=scene.x[keep],
-        y=scene.y[keep],
-        time_step=scene.time_step,
-        obstacles=scene.obstacles,
-        destinations=scene.destinations,
-        reference_image=scene.reference_image,
-        homography=scene.homography,
-    )
+from emonav.datasets.mot import load_mot
+from emonav.perception.mot_io import read_gt
+from emonav.perception.pipeline import Tracks, track
+from emonav.perception.source import SourceSpec, resolve_source
 
 
 def tracks_scene(tracks: Tracks, *, time_offset: float = 0.0, min_rows: int = 2) -> Scene:
@@ -52,6 +36,65 @@ def tracks_scene(tracks: Tracks, *, time_offset: float = 0.0, min_rows: int = 2)
         y=tracks.position[keep, 1],
         time_step=1.0 / tracks.fps,
     )
+
+
+@dataclass(frozen=True)
+class TrackedVideo:
+    """A video tracked for planning: the tracker's output, its tracks as a Scene on the ground
+    truth's clock, and that ground truth clipped to the frames the video has (None without
+    one)."""
+
+    tracks: Tracks
+    perceived: Scene
+    truth: Scene | None
+    time_offset: float  # perceived time − video time [s]
+
+
+def track_against_truth(
+    spec: SourceSpec,
+    homography: Any,
+    detector: str,
+    *,
+    truth: Scene | None = None,
+    progress: bool = True,
+) -> TrackedVideo:
+    """Tracks `spec` and puts the tracks on the clock of its ground truth (`truth`, or the MOT
+    sequence's own ``gt/gt.txt``), whose time 0 is its first annotated frame while the video's
+    image k (from 0) is frame k + 1."""
+    tracks = track(spec, homography=homography, detector=detector, progress=progress)
+    if truth is None and spec.sequence is not None and spec.gt is not None:
+        truth = load_mot(spec.sequence)
+    if truth is None or spec.gt is None:
+        return TrackedVideo(tracks, tracks_scene(tracks), None, 0.0)
+    offset = -(int(read_gt(spec.gt).frame.min()) - 1) / tracks.fps
+    end = (tracks.frames - 1) / tracks.fps + offset
+    return TrackedVideo(tracks, tracks_scene(tracks, time_offset=offset), truth.until(end), offset)
+
+
+def perceive(scene: Scene, what: str, detector: str) -> tuple[Scene, Scene, dict[str, Any]]:
+    """For `bench nav --perceive`: (the ground truth clipped to what the tracks cover, the
+    tracker's tracks as a Scene on the same clock, a note for the report). `what`: ``video``
+    (track the scene's own video: a MOT sequence with world ground truth) or a tracks file."""
+    from emonav import _core
+    from emonav.datasets import load_scene
+
+    if what != "video":
+        perceived = load_scene(what)
+        return scene.until(float(perceived.t.max())), perceived, {"tracks": what}
+    spec = resolve_source(scene.source)
+    if spec.gt is None or scene.homography is None:
+        raise ValueError(
+            f"--perceive video needs a scene recorded as a MOT sequence with video or frames "
+            f"and world ground truth (e.g. pets09), got {scene.name!r} from {scene.source}"
+        )
+    homography = _core.Homography(np.asarray(scene.homography, dtype=float))
+    run = track_against_truth(spec, homography, detector, truth=scene)
+    assert run.truth is not None  # spec.gt is there
+    tracks = run.tracks
+    note = {"video": spec.path, "detector": detector, "frames": tracks.frames,
+            "tracks": tracks.num_tracks, "ms_per_frame": tracks.ms_per_frame,
+            "homography": "fitted to the ground truth's world columns"}  # fmt: skip
+    return run.truth, run.perceived, note
 
 
 COMPARED = ("success_rate", "collisions", "comfort_intrusions", "reachability_intrusions",

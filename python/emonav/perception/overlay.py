@@ -121,10 +121,9 @@ class Overlay:
         return out
 
     def _corner(self, out: np.ndarray, t: float, people: int, legend: bool) -> None:
-        lines = [f"t = {t:6.2f} s   {people} tracked"]
         cv2.rectangle(out, (0, 0), (330, 22 + (18 if legend else 0)), (0, 0, 0), -1)
-        cv2.putText(out, lines[0], (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1,
-                    cv2.LINE_AA)  # fmt: skip
+        cv2.putText(out, f"t = {t:6.2f} s   {people} tracked", (6, 16), cv2.FONT_HERSHEY_SIMPLEX,
+                    0.5, (255, 255, 255), 1, cv2.LINE_AA)  # fmt: skip
         if legend:
             x = 6
             extra = (("estimating", UNCONVERGED_BGR),) if self.emotions is not None else ()

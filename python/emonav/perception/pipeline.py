@@ -6,7 +6,7 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -43,7 +43,6 @@ class Tracks:
     has_ground: bool
     ms_per_frame: float  # detection + tracking + projection, mean over the frames
     image_size: tuple[int, int] = (0, 0)  # (width, height) [px]
-    extra: dict[str, float] = field(default_factory=dict)
 
     @property
     def num_tracks(self) -> int:

@@ -18,10 +18,10 @@ import numpy as np
 
 from emonav import _core, io, replay
 from emonav.bench import nav
-from emonav.datasets.mot import load_mot
-from emonav.perception.in_the_loop import clip_scene, tracks_scene
+from emonav.demo import _finite, showcase_episode
+from emonav.perception.in_the_loop import track_against_truth
 from emonav.perception.overlay import Overlay, VideoOut
-from emonav.perception.pipeline import Tracks, track
+from emonav.perception.pipeline import Tracks
 from emonav.perception.source import resolve_source
 
 #: Robots in colours that no emotion label uses (BGR): the emotion-aware one green, GVO magenta.
@@ -130,28 +130,22 @@ def main(
     """Tracks `video`, runs the planners on the tracked crowd and writes the metrics and the
     showcase episode over the real frames (an animated GIF) into `out`; returns the files."""
     from emonav.perception import calibration
-    from emonav.perception.cli import load_homography
 
     spec = resolve_source(video)
     if homography_path is not None:
-        homography = load_homography(homography_path)
+        homography = calibration.load(homography_path).to_core_homography()
     elif spec.gt is not None:
-        homography = _core.Homography(calibration.calibrate_from_mot(spec.gt).homography)
+        homography = calibration.calibrate_from_mot(spec.gt).to_core_homography()
     else:
         raise ValueError(f"{video}: no ground truth to fit a homography to: give --homography")
-    tracks = track(spec, homography=homography, detector=detector, progress=progress)
-    perceived = tracks_scene(tracks)
-    world = perceived
-    judged = "the tracker's own tracks (no ground truth)"
-    if spec.gt is not None and spec.sequence is not None:
-        gt = load_mot(spec.sequence)
-        first = int(np.loadtxt(spec.gt, delimiter=",", usecols=0, ndmin=1).min())
-        offset = -(first - 1) / tracks.fps
-        perceived = tracks_scene(tracks, time_offset=offset)
-        world = clip_scene(gt, (tracks.frames - 1) / tracks.fps + offset)
-        judged = f"the ground truth ({spec.gt})"
-    else:
-        offset = 0.0
+    run = track_against_truth(spec, homography, detector, progress=progress)
+    tracks, perceived, offset = run.tracks, run.perceived, run.time_offset
+    world = run.truth if run.truth is not None else perceived
+    judged = (
+        f"the ground truth ({spec.gt})"
+        if run.truth is not None
+        else "the tracker's own tracks (no ground truth)"
+    )
     print(f"{tracks.frames} frames, {tracks.num_tracks} tracks at {tracks.ms_per_frame:.0f} ms "
           f"a frame; the robots plan on the tracks and are judged against {judged}",
           flush=True)  # fmt: skip
@@ -168,8 +162,6 @@ def main(
                             "judged_against": judged}  # fmt: skip
     written = [io.write_json(out / f"video_{spec.name}_metrics.json", _finite(report))]
     if gif:
-        from emonav.demo import showcase_episode
-
         k = showcase_episode(report, list(planners))
         shown = [n for n in planners if n in ROBOT_BGR] or list(planners)[:2]
         print(f"rendering episode {k} over the frames", file=sys.stderr, flush=True)
@@ -179,9 +171,3 @@ def main(
             [stem.with_suffix(".mp4"), stem.with_suffix(".gif")], time_offset=offset,
         )  # fmt: skip
     return written
-
-
-def _finite(obj: Any) -> Any:
-    from emonav.demo import _finite as finite
-
-    return finite(obj)
