@@ -8,6 +8,7 @@
 #include <map>
 #include <numeric>
 #include <sstream>
+#include <tuple>
 
 #include <opencv2/dnn.hpp>
 #include <opencv2/imgproc.hpp>
@@ -93,9 +94,18 @@ class HogCore {
     hog_.detectMultiScale(crop, windows, margins, p_.hit_threshold,
                           cv::Size(p_.win_stride, p_.win_stride), cv::Size(p_.padding, p_.padding),
                           p_.scale_step, 0.0, false);
+    // detectMultiScale gathers its pyramid levels in whatever order OpenCV's threads finish:
+    // put the windows in one order, so that every tie broken downstream is broken the same way.
+    std::vector<std::size_t> order(windows.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      const cv::Rect &ra = windows[a], &rb = windows[b];
+      return std::tie(ra.y, ra.x, ra.height, ra.width, margins[a]) <
+             std::tie(rb.y, rb.x, rb.height, rb.width, margins[b]);
+    });
     const double sx = static_cast<double>(region.width) / crop.cols;
     const double sy = static_cast<double>(region.height) / crop.rows;
-    for (std::size_t i = 0; i < windows.size(); ++i) {
+    for (std::size_t i : order) {
       const cv::Rect& r = windows[i];
       Detection d{region.x + r.x * sx, region.y + r.y * sy, r.width * sx, r.height * sy,
                   logistic(p_.score_slope * margins[i])};
