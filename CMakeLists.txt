@@ -39,6 +39,7 @@ add_library(emonav STATIC
   cpp/src/collision.cpp
   cpp/src/detection.cpp
   cpp/src/emotion.cpp
+  cpp/src/goal_router.cpp
   cpp/src/enkf.cpp
   cpp/src/gvo.cpp
   cpp/src/kdtree.cpp
@@ -76,7 +77,9 @@ if(EMONAV_BUILD_PYTHON)
   find_package(pybind11 CONFIG REQUIRED)
   pybind11_add_module(_core
     bindings/module.cpp
+    bindings/bind_bench.cpp
     bindings/bind_detection.cpp
+    bindings/bind_emotion.cpp
     bindings/bind_enkf.cpp
     bindings/bind_navigation.cpp
     bindings/bind_obstacles.cpp
@@ -124,6 +127,7 @@ if(BUILD_TESTING AND NOT SKBUILD)
     tests/cpp/test_prediction.cpp
     tests/cpp/test_replay.cpp
     tests/cpp/test_robot.cpp
+    tests/cpp/test_stages.cpp
     tests/cpp/test_tracking.cpp
     tests/cpp/test_video.cpp
   )

@@ -7,7 +7,9 @@
 namespace py = pybind11;
 
 namespace emonav::bindings {
+void bind_bench(py::module_& m);
 void bind_detection(py::module_& m);
+void bind_emotion(py::module_& m);
 void bind_enkf(py::module_& m);
 void bind_navigation(py::module_& m);
 void bind_obstacles(py::module_& m);
@@ -25,9 +27,11 @@ PYBIND11_MODULE(_core, m) {
   emonav::bindings::bind_orca(m);
   emonav::bindings::bind_enkf(m);
   emonav::bindings::bind_prediction(m);
+  emonav::bindings::bind_emotion(m);
   emonav::bindings::bind_navigation(m);  // before replay: run_episodes takes NavigatorParams
   emonav::bindings::bind_replay(m);
   emonav::bindings::bind_detection(m);
   emonav::bindings::bind_tracking(m);
   emonav::bindings::bind_perception(m);  // after both: it takes their params and returns TrackFrame
+  emonav::bindings::bind_bench(m);
 }

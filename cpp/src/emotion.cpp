@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 
 #include "emonav/error.hpp"
 
@@ -61,9 +62,13 @@ Emotion label(const EmotionVector& e, double theta) {
   return Emotion::kNeutral;
 }
 
+double face_weight(const EmotionVector* face) {
+  return face == nullptr ? 0.0 : std::floor(std::max({(*face)[0], (*face)[1], (*face)[2]}) + 0.5);
+}
+
 EmotionVector fuse(const EmotionVector& t, double alpha, const EmotionVector* face) {
   if (face == nullptr) return t;
-  const double wf = std::floor(std::max({(*face)[0], (*face)[1], (*face)[2]}) + 0.5);
+  const double wf = face_weight(face);
   if (alpha + wf <= 0) return t;
   EmotionVector e{};
   for (int i = 0; i < 3; ++i) e[i] = (alpha * t[i] + wf * (*face)[i]) / (alpha + wf);
@@ -93,6 +98,51 @@ MotionParams clamp(const MotionParams& p, const MotionParams& lo, const MotionPa
   MotionParams out{};
   for (int i = 0; i < 3; ++i) out[i] = std::clamp(p[i], std::min(lo[i], hi[i]), hi[i]);
   return out;
+}
+
+EmotionStage::EmotionStage(const EmotionStageParams& params) : params_(params) {
+  validate(params_.tem);
+  EMONAV_CHECK(std::isfinite(params_.label_threshold) && params_.label_threshold >= 0 &&
+                   params_.label_threshold <= 1,
+               "label_threshold must be in [0, 1], got " << params_.label_threshold);
+  EMONAV_CHECK(
+      std::isfinite(params_.bound_gamma) && params_.bound_gamma >= 0 && params_.bound_gamma < 1,
+      "bound_gamma must be in [0, 1), got " << params_.bound_gamma);
+}
+
+EmotionVector EmotionStage::trajectory_emotion(const EmotionInput& in) {
+  EmotionVector et = params_.tem(in.p);
+  if (!(in.converged && params_.running_mean)) return et;
+  Sum& acc = sums_[in.id];
+  if (acc.last_update != in.updates) {  // one term per estimator update
+    for (int i = 0; i < 3; ++i) acc.sum[i] += et[i];
+    ++acc.count;
+    acc.last_update = in.updates;
+  }
+  for (int i = 0; i < 3; ++i) et[i] = acc.sum[i] / acc.count;
+  return et;
+}
+
+EmotionReading EmotionStage::read(const EmotionInput& in, const MotionParams& lower,
+                                  const MotionParams& upper) {
+  EmotionReading out;
+  out.p = in.p;
+  out.e = fuse(trajectory_emotion(in), in.converged ? in.alpha : 0.0, in.face);
+  out.face = face_weight(in.face) > 0;
+  if (in.converged || out.face) {
+    out.label = label(out.e, params_.label_threshold);
+    const auto band = bounds(params_.tem.raw(in.p), out.label, params_.tem, params_.bound_gamma);
+    out.p = clamp(out.p, band[0], band[1]);
+  } else {
+    out.label = params_.unconverged;
+  }
+  out.p = clamp(out.p, lower, upper);
+  return out;
+}
+
+void EmotionStage::keep_only(const std::set<long>& ids) {
+  for (auto it = sums_.begin(); it != sums_.end();)
+    it = ids.count(it->first) ? std::next(it) : sums_.erase(it);
 }
 
 }  // namespace emonav

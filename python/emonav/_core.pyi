@@ -48,9 +48,11 @@ __all__: list[str] = [
     "TrackerParams",
     "VideoInfo",
     "calibrate",
+    "clamp_params",
     "detector_names",
     "emotion_bounds",
-    "emotion_label",
+    "emotion_labels",
+    "fuse_emotions",
     "hog_window_to_body",
     "intrusion_free_arrival",
     "load_calibration",
@@ -65,7 +67,8 @@ __all__: list[str] = [
     "set_opencv_threads",
     "solve_assignment",
     "solve_assignment_limited",
-    "tem_emotion",
+    "tem_inverse",
+    "tem_raw",
 ]
 
 class ObstacleMap:
@@ -464,6 +467,45 @@ class Predictor:
     ) -> dict[str, typing.Any]: ...
     def reset(self) -> None: ...
 
+class Emotion:
+    """
+    Members:
+
+      HAPPY
+
+      ANGRY
+
+      SAD
+
+      NEUTRAL
+    """
+
+    ANGRY: typing.ClassVar[Emotion]
+    HAPPY: typing.ClassVar[Emotion]
+    NEUTRAL: typing.ClassVar[Emotion]
+    SAD: typing.ClassVar[Emotion]
+    __members__: typing.ClassVar[dict[str, Emotion]]
+    @typing.overload
+    def __eq__(self, other: Emotion) -> bool: ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool: ...
+    def __getstate__(self) -> int: ...
+    def __hash__(self) -> int: ...
+    def __index__(self) -> int: ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    def __int__(self) -> int: ...
+    @typing.overload
+    def __ne__(self, other: Emotion) -> bool: ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool: ...
+    def __repr__(self) -> str: ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    def __str__(self) -> str: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def value(self) -> int: ...
+
 class RobotState:
     """
     A robot's state (see robot.hpp).
@@ -624,45 +666,6 @@ class GvoPlanner:
     ) -> dict[str, typing.Any]: ...
     @property
     def steps(self) -> int: ...
-
-class Emotion:
-    """
-    Members:
-
-      HAPPY
-
-      ANGRY
-
-      SAD
-
-      NEUTRAL
-    """
-
-    ANGRY: typing.ClassVar[Emotion]
-    HAPPY: typing.ClassVar[Emotion]
-    NEUTRAL: typing.ClassVar[Emotion]
-    SAD: typing.ClassVar[Emotion]
-    __members__: typing.ClassVar[dict[str, Emotion]]
-    @typing.overload
-    def __eq__(self, other: Emotion) -> bool: ...
-    @typing.overload
-    def __eq__(self, other: typing.Any) -> bool: ...
-    def __getstate__(self) -> int: ...
-    def __hash__(self) -> int: ...
-    def __index__(self) -> int: ...
-    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None: ...
-    def __int__(self) -> int: ...
-    @typing.overload
-    def __ne__(self, other: Emotion) -> bool: ...
-    @typing.overload
-    def __ne__(self, other: typing.Any) -> bool: ...
-    def __repr__(self) -> str: ...
-    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None: ...
-    def __str__(self) -> str: ...
-    @property
-    def name(self) -> str: ...
-    @property
-    def value(self) -> int: ...
 
 class Proxemics:
     """
@@ -1442,20 +1445,49 @@ def calibrate(
     ground_m: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
     params: CalibrationParams,
 ) -> CalibrationResult: ...
+def clamp_params(
+    P: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+    lower: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+    upper: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    (N, 3) P clamped per component.
+    """
+
 def detector_names() -> list[str]: ...
 def emotion_bounds(
-    E: typing.Annotated[
+    E: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+    labels: typing.Annotated[numpy.typing.ArrayLike, numpy.int32],
+    matrix: typing.Annotated[
+        collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(9)"
+    ],
+    intercept: typing.Annotated[
         collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"
     ],
-    label: str,
-    gamma: typing.SupportsFloat | typing.SupportsIndex = 0.05,
-) -> typing.Annotated[list[typing.Annotated[list[float], "FixedSize(3)"]], "FixedSize(2)"]: ...
-def emotion_label(
-    E: typing.Annotated[
-        collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"
-    ],
-    theta: typing.SupportsFloat | typing.SupportsIndex = 0.55,
-) -> str: ...
+    gamma: typing.SupportsFloat | typing.SupportsIndex,
+) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+    """
+    (P_lb, P_ub), each (N, 3), of §V-A.
+    """
+
+def emotion_labels(
+    E: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+    theta: typing.SupportsFloat | typing.SupportsIndex,
+) -> numpy.typing.NDArray[numpy.int32]:
+    """
+    (N,) label codes of Eq. 2 (0 happy … 3 neutral).
+    """
+
+def fuse_emotions(
+    trajectory_emotion: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+    alpha: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+    face_emotion: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+    has_face: typing.Annotated[numpy.typing.ArrayLike, numpy.bool],
+) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    (N, 3) joint emotions of Eq. 3.
+    """
+
 def hog_window_to_body(
     boxes: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
 ) -> numpy.typing.NDArray[numpy.float64]:
@@ -1560,13 +1592,30 @@ def solve_assignment_limited(
     int64 index arrays, by row.
     """
 
-def tem_emotion(
-    P: typing.Annotated[
-        collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"
-    ],
+def tem_inverse(
+    E: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
     matrix: typing.Annotated[
         collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(9)"
-    ] = [-0.15, 0.0, -0.12, 0.24, -0.61, 0.2, -0.02, 0.79, 0.11],
-) -> typing.Annotated[list[float], "FixedSize(3)"]: ...
+    ],
+    intercept: typing.Annotated[
+        collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"
+    ],
+) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    (N, 3) P = M⁻¹(E − b); ValueError for a singular M.
+    """
+
+def tem_raw(
+    P: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
+    matrix: typing.Annotated[
+        collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(9)"
+    ],
+    intercept: typing.Annotated[
+        collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"
+    ],
+) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    (N, 3) M·P + b, unclipped.
+    """
 
 __version__: str = "0.1.0"

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from emonav import _core
 from emonav._validate import as_float_array, per_agent
 
 # TEM, the label and the bounds live in emonav.tem; this module is the one place to import every
@@ -77,11 +78,10 @@ def fuse(
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise ValueError(f"confidence[{i}] must be in [0, 1], got {alpha[i]}")
-    out: NDArray[np.float64] = e_t.copy()
     if face_emotion is None:
         if has_face is not None and np.asarray(has_face).any():
             raise ValueError("has_face marks faces but face_emotion is None")
-        return out
+        return np.asarray(e_t, np.float64).copy()
     if has_face is None:
         mask = np.ones(n, dtype=bool)
     else:
@@ -90,10 +90,5 @@ def fuse(
             raise ValueError(f"has_face must be a ({n},) bool array, got {raw.dtype} {raw.shape}")
         mask = raw
     e_f = _unit_rows(face_emotion, "face_emotion", n, mask)
-    w_f = np.zeros(n)
-    # Eq. (3): w_f = ⌊max(E_f) + 1/2⌋, so the face counts when its top emotion is ≥ 0.5
-    w_f[mask] = np.floor(e_f[mask].max(axis=1) + 0.5)
-    total = alpha + w_f
-    use = mask & (total > 0.0)
-    out[use] = (alpha[use, None] * e_t[use] + w_f[use, None] * e_f[use]) / total[use, None]
-    return out
+    # Eq. (3), w_f = ⌊max(E_f) + 1/2⌋ (the face counts when its top emotion is ≥ 0.5): emotion.hpp
+    return np.asarray(_core.fuse_emotions(e_t, alpha, e_f, mask), np.float64)

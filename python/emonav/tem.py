@@ -12,7 +12,9 @@ matrix (rows happy, angry, sad; columns τ, r, s)::
 Two findings about it, documented rather than patched: the paper's sentence about preferred
 speed contradicts the sign of its third column (the matrix wins), and with physical P (all
 positive) the happy row is always ≤ 0, so TEM alone never labels anyone happy. `TEM.fit` and
-`TEM.cross_validate` let a user with labelled walks refit it.
+`TEM.cross_validate` let a user with labelled walks refit it: they produce matrices; evaluating
+TEM, the label, the bounds and the clamp is the C++ core's (emotion.hpp, the same code the
+Navigator runs), here over arrays of rows.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from emonav import _core
 from emonav._validate import FloatArray, as_float_array
 
 #: The paper's TEM matrix: rows (happy, angry, sad), columns (τ, r, s).
@@ -81,16 +84,22 @@ class TEM:
     def raw(self, P: Any) -> FloatArray:
         """(N, 3) M · P + b before clipping, for P of shape (3,) or (N, 3)."""
         rows = _as_rows(P, "P")
-        return rows @ self.matrix.T + self.intercept
+        return np.asarray(
+            _core.tem_raw(rows, self.matrix.ravel().tolist(), self.intercept.tolist()), np.float64
+        )
 
     def __call__(self, P: Any) -> FloatArray:
         """(N, 3) E_t = clip(M · P + b, 0, 1) (paper Eq. 1)."""
         return np.clip(self.raw(P), 0.0, 1.0)
 
     def inverse(self, E: Any) -> FloatArray:
-        """(N, 3) P = M⁻¹ (E − b), the parameters that map to E (ignoring the clip)."""
+        """(N, 3) P = M⁻¹ (E − b), the parameters that map to E (ignoring the clip); ValueError
+        for a singular M."""
         rows = _as_rows(E, "E")
-        return np.asarray(np.linalg.solve(self.matrix, (rows - self.intercept).T).T, np.float64)
+        return np.asarray(
+            _core.tem_inverse(rows, self.matrix.ravel().tolist(), self.intercept.tolist()),
+            np.float64,
+        )
 
     @classmethod
     def fit(cls, P: Any, E: Any, *, intercept: bool = False) -> TEM:
@@ -153,12 +162,9 @@ def label(E: Any, *, theta: float = THETA) -> np.ndarray:
     """(N,) labels of E (3,) or (N, 3) by paper Eq. 2: happy if h > a, h > s and h > θ; angry and
     sad likewise; otherwise (ties included) neutral. Values are strings from EMOTIONS."""
     e = _as_rows(E, "E")
-    out = np.full(len(e), "neutral", dtype=object)
-    for i, name in enumerate(EMOTIONS[:3]):
-        others = np.delete(e, i, axis=1)
-        wins = (e[:, i] > others[:, 0]) & (e[:, i] > others[:, 1]) & (e[:, i] > theta)
-        out[wins] = name
-    return out
+    if not (np.isfinite(theta) and 0 <= theta <= 1):
+        raise ValueError(f"theta must be in [0, 1], got {theta}")
+    return np.array(EMOTIONS, dtype=object)[np.asarray(_core.emotion_labels(e, float(theta)))]
 
 
 def bounds(
@@ -182,15 +188,11 @@ def bounds(
     if not (np.isfinite(gamma) and 0 <= gamma < 1):
         raise ValueError(f"gamma must be in [0, 1), got {gamma}")
     model = tem if tem is not None else TEM()
-    up = np.full((len(e), 3), 1 + gamma / 3)
-    down = np.full((len(e), 3), 1 - gamma / 3)
-    for i, name in enumerate(EMOTIONS[:3]):
-        rows = names == name
-        up[rows, i] = 1 + gamma
-        down[rows, i] = 1 - gamma
-    p_up = model.inverse(e * up)
-    p_down = model.inverse(e * down)
-    return np.minimum(p_up, p_down), np.maximum(p_up, p_down)
+    codes = np.array([EMOTIONS.index(str(n)) for n in names], dtype=np.int32)
+    lower, upper = _core.emotion_bounds(
+        e, codes, model.matrix.ravel().tolist(), model.intercept.tolist(), float(gamma)
+    )
+    return np.asarray(lower, np.float64), np.asarray(upper, np.float64)
 
 
 def clamp(P: Any, lower: Any, upper: Any) -> FloatArray:
@@ -205,4 +207,4 @@ def clamp(P: Any, lower: Any, upper: Any) -> FloatArray:
         )
     if (lo > hi).any():
         raise ValueError("lower must not exceed upper")
-    return np.clip(p, lo, hi)
+    return np.asarray(_core.clamp_params(p, lo, hi), np.float64)

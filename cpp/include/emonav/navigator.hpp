@@ -5,38 +5,29 @@
 /// `Navigator::step(time, tracks, faces, robot)` → command, once per control cycle:
 /// 1. Estimation: every `estimation_period` seconds (the tracker's 0.4 s of the data sets) the
 ///    frame goes to the EnKF-EM estimator and to the predictor's pattern learning.
-/// 2. Emotion per visible pedestrian: E_t = TEM(P) from its estimate (by default the running mean
-///    of E_t over the estimator's updates since convergence), fused with its face's E_f when one
-///    is given (Eq. 3); the label (Eq. 2). A pedestrian whose estimate has not converged and who
-///    shows no face gets `unconverged` (default sad, the most cautious: an unconverged P is
-///    noise, not emotion).
-/// 3. P clamped into its label's bounds (§V-A, computed from the unclipped M·P — DESIGN.md says
-///    from E, but the paper's happy row is ≤ 0 for every physical P, so E's happy component is
-///    clipped to 0 and inverting the scaled E lands at the corners of the physical range, τ ≈ 0;
-///    from M·P the bounds are the ±γ band round P that §V-A intends) and into the estimator's
-///    physical bounds; the clamped τ, r drive the prediction.
-/// 4. Prediction of everyone over the planner's horizon at its step (ORCA roll-out, global
-///    patterns); pedestrians the estimator does not track yet (seen once) move at the velocity
-///    measured between the navigator's last two calls.
-/// 5. Distances by `proxemics`: kEmotion — each pedestrian's comfort (hard) and reachability
+/// 2. Emotion (EmotionStage, emotion.hpp): per visible pedestrian, E_t = TEM(P) (the running mean
+///    since convergence), fused with its face; the label, or `unconverged` (default sad, the most
+///    cautious) for a pedestrian neither converged nor showing a face; P clamped into its label's
+///    bounds and the estimator's physical bounds. The clamped τ, r drive the prediction.
+/// 3. Distances by `proxemics`: kEmotion — each pedestrian's comfort (hard) and reachability
 ///    (soft) distance from its label (Table III); kNeutral — the neutral row for everyone;
 ///    kOff — the physical radius, no soft cost (plain GVO).
-/// 6. Preferred velocity: along the navigation grid's path round static obstacles, at top speed,
-///    slowing within `slowdown_distance` of the goal. For a car (a model with turning circles):
-///    the preferred heading is at most a quarter turn from the car's heading, so that it turns
-///    round forwards instead of see-sawing between that and backing towards a goal behind it;
-///    and a goal inside its tightest turning circle on that side, deeper than the goal tolerance,
-///    cannot be turned into (the car would orbit it): the car drives straight on until the goal
-///    is outside the circle, then turns in. GVO plans the command.
+/// 4. Route (GoalRouter, goal_router.hpp): the preferred velocity along the grid path to the goal.
+/// 5. Prediction of everyone over the planner's horizon at its step (ORCA roll-out, global
+///    patterns); pedestrians the estimator does not track yet (seen once) move at the velocity
+///    measured between the navigator's last two calls.
+/// 6. Planning (GvoPlanner, gvo.hpp): the command.
 /// The goal is set with set_goal(); without one the robot is told to stop.
 
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <vector>
 
 #include "emonav/emotion.hpp"
 #include "emonav/enkf.hpp"
+#include "emonav/goal_router.hpp"
 #include "emonav/gvo.hpp"
 #include "emonav/navgrid.hpp"
 #include "emonav/prediction.hpp"
@@ -47,11 +38,9 @@ namespace emonav {
 enum class Proxemics { kEmotion = 0, kNeutral = 1, kOff = 2 };
 
 /// The Navigator's estimator: EnkfParams' defaults but for an isotropic random walk of v_pref
-/// (pref_speed_noise_ratio 1). Its estimates also start every short-term forecast, which must
-/// follow a walker's changes of pace; the estimator's default (0.5) holds the preferred speed as
-/// a trait, which is better for P (synthetic crowds) but not for planning: replay benchmark,
-/// 150 episodes of hotel / eth / zara01, proxemic's comfort intrusions 153 / 172 / 114 with 1,
-/// 161 / 176 / 112 with 0.5 (`emonav bench nav --navigator enkf.pref_speed_noise_ratio=0.5`).
+/// (pref_speed_noise_ratio 1), since its estimates also start every short-term forecast, which
+/// must follow a walker's changes of pace. Chosen on the replay benchmark, see
+/// docs/experiments/gvo.md.
 inline EnkfParams navigator_enkf_params() {
   EnkfParams p;
   p.pref_speed_noise_ratio = 1.0;
@@ -82,10 +71,7 @@ struct NavigatorParams {
   bool running_mean = true;
   /// Cautious planning: also keep every distance from where constant velocity puts each
   /// pedestrian (their displacement between the last two estimator frames, carried on), besides
-  /// the forecast. Off by default (the replay benchmark's `proxemic-cautious` has it on): 150
-  /// episodes per scene, hotel / eth / zara01, it gave 124 / 141 / 71 comfort intrusions against
-  /// 153 / 172 / 114 and 19 / 9 / 1 moving collisions against 16 / 12 / 0, for +37 / +33 / +40 %
-  /// time against +31 / +24 / +31 %.
+  /// the forecast. Off by default (fewer intrusions for more time: docs/experiments/gvo.md).
   bool constant_velocity_hypothesis = false;
 };
 
@@ -118,8 +104,7 @@ struct NavigatorCommand {
   bool at_goal = false;  ///< within goal_tolerance (the command is stop)
   /// The goal lies within the comfort distance (plus the robot's bounding radius) of someone
   /// standing (< 0.3 m/s): the robot heads for the nearest point 0.3 m outside it and waits
-  /// there, instead of circling them (replay: hotel episode 0, 20.5 m of path before, 6.9 m
-  /// now). Never with proxemics off.
+  /// there, instead of circling them (goal_router.hpp). Never with proxemics off.
   bool goal_blocked = false;
   PlanResult plan;
   Vec2 preferred_velocity;
@@ -160,22 +145,41 @@ class Navigator {
   void reset();
 
  private:
+  /// A call's input, checked (step()'s contract) before anything changes.
+  struct CheckedInput {
+    std::set<long> ids;
+    std::map<long, const EmotionVector*> face_of;
+    std::map<long, std::size_t> forecast_row;  ///< a given forecast's row of each track
+  };
+  /// What the emotion stage and the distances made of the tracks, with the prediction's agents.
+  struct Assessment {
+    std::vector<PedestrianState> pedestrians;
+    std::vector<PredictionAgent> agents;
+  };
+
+  CheckedInput check(double time, const std::vector<Observation>& tracks,
+                     const std::vector<FaceEmotion>& faces, const RobotState& robot,
+                     const Prediction* forecast) const;
+  void check_time(double time) const;
   void feed(double time, const std::vector<Observation>& tracks);
+  /// Estimates → emotion → clamped P and distances, for every track (steps 2–3).
+  Assessment assess(double time, const std::vector<Observation>& tracks, const CheckedInput& input);
+  /// One track's estimate (or, untracked, its measured velocity) as the emotion stage's input.
+  EmotionInput emotion_input(const Observation& o, const PedestrianEstimate* est, double dt_seen,
+                             PedestrianState& ps, Vec2& pref) const;
+  /// The comfort (hard) and reachability (soft) distances of a label, by `proxemics`.
+  void set_distances(PedestrianState& ps) const;
+  /// Remembers this call's positions and time; forgets the emotions of tracks that ended.
+  void remember(double time, const std::vector<Observation>& tracks, const std::set<long>& ids);
   /// A given forecast checked against the tracks (step()'s contract): its row of each track.
   std::map<long, std::size_t> forecast_rows(const Prediction& forecast,
                                             const std::vector<Observation>& tracks) const;
   /// A given forecast's rows in the order of the tracks (sigma 0 when it has none).
   Prediction in_track_order(const Prediction& forecast, const std::map<long, std::size_t>& row_of,
                             const std::vector<Observation>& tracks) const;
-  /// Where to wait instead of a goal blocked by someone standing (NavigatorCommand::goal_blocked).
-  std::optional<Vec2> blocked_goal_stand_in(const std::vector<PedestrianState>& pedestrians) const;
-  /// Whether a car should drive straight on rather than turn towards `target`: it lies inside
-  /// the tightest turning circle on its side, where turning in would orbit it (with hysteresis:
-  /// from deeper than the goal tolerance until outside the circle).
-  bool turning_clear(const RobotState& robot, const TurningCircles& circles, const Vec2& target);
-  /// A car's preferred heading towards `target` given the `wanted` one (step 6 above).
-  Vec2 steered_heading(const RobotState& robot, const TurningCircles& circles, const Vec2& target,
-                       const Vec2& wanted);
+  /// The planning problem of this cycle (step 6).
+  GvoProblem problem(const RobotState& robot, const NavigatorCommand& out,
+                     const std::vector<Observation>& tracks) const;
   /// NavigatorParams::constant_velocity_hypothesis: the second forecast rows of `pb`.
   void add_constant_velocity_rows(const std::vector<Observation>& tracks, GvoProblem& pb) const;
 
@@ -184,25 +188,16 @@ class Navigator {
   ObstacleMap obstacles_;
   std::unique_ptr<EnkfEstimator> estimator_;
   std::unique_ptr<Predictor> predictor_;
+  EmotionStage emotion_;
+  GoalRouter router_;
   GvoPlanner planner_;
-  NavigationGrid grid_;
-  Vec2 goal_;
-  double tolerance_ = 0.3;
-  bool has_goal_ = false, grid_ready_ = false;
   double last_time_ = 0, last_fed_ = 0;
   bool has_time_ = false, has_fed_ = false;
   std::map<long, Vec2> last_positions_;
   // The estimator's last two frames (constant_velocity_hypothesis): positions and times.
   std::map<long, Vec2> fed_now_, fed_before_;
   double fed_now_time_ = 0, fed_before_time_ = 0;
-  struct EmotionSum {
-    EmotionVector sum{};
-    int count = 0;
-    int last_update = -1;  // the estimator update count last added
-  };
-  std::map<long, EmotionSum> emotion_sums_;
   Control previous_;
-  bool clearing_turn_ = false;  // driving straight on to bring the goal out of a turning circle
 };
 
 }  // namespace emonav
