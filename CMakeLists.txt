@@ -47,6 +47,7 @@ add_library(emonav STATIC
   cpp/src/navigator.cpp
   cpp/src/obstacles.cpp
   cpp/src/orca.cpp
+  cpp/src/param_tables.cpp
   cpp/src/perception.cpp
   cpp/src/planner.cpp
   cpp/src/prediction.cpp
@@ -123,6 +124,7 @@ if(BUILD_TESTING AND NOT SKBUILD)
     tests/cpp/test_navigator.cpp
     tests/cpp/test_obstacles.cpp
     tests/cpp/test_orca.cpp
+    tests/cpp/test_params.cpp
     tests/cpp/test_perception.cpp
     tests/cpp/test_prediction.cpp
     tests/cpp/test_replay.cpp

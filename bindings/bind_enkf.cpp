@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include "arrays.hpp"
+#include "params.hpp"
 
 #include "emonav/enkf.hpp"
 #include "emonav/kdtree.hpp"
@@ -61,40 +62,8 @@ py::typing::Dict<py::str, py::array> to_dict(const std::vector<PedestrianEstimat
 }  // namespace
 
 void bind_enkf(py::module_& m) {
-  py::class_<EnkfParams> params(m, "EnkfParams", "EnKF-EM parameters (see enkf.hpp).");
-  params.def(py::init<>())
-      .def_readwrite("members", &EnkfParams::members)
-      .def_readwrite("measurement_sigma", &EnkfParams::measurement_sigma)
-      .def_readwrite("em_window", &EnkfParams::em_window)
-      .def_readwrite("converged_frames", &EnkfParams::converged_frames)
-      .def_readwrite("floor_position", &EnkfParams::floor_position)
-      .def_readwrite("floor_velocity", &EnkfParams::floor_velocity)
-      .def_readwrite("floor_pref", &EnkfParams::floor_pref)
-      .def_readwrite("floor_tau", &EnkfParams::floor_tau)
-      .def_readwrite("floor_radius", &EnkfParams::floor_radius)
-      .def_readwrite("inflation", &EnkfParams::inflation)
-      .def_readwrite("em_pref", &EnkfParams::em_pref)
-      .def_readwrite("pref_speed_noise_ratio", &EnkfParams::pref_speed_noise_ratio)
-      .def_readwrite("maneuver_nis", &EnkfParams::maneuver_nis)
-      .def_readwrite("maneuver_heading_sigma", &EnkfParams::maneuver_heading_sigma)
-      .def_readwrite("init_pref_sigma", &EnkfParams::init_pref_sigma)
-      .def_readwrite("init_uniform_tau_radius", &EnkfParams::init_uniform_tau_radius)
-      .def_readwrite("tau_min", &EnkfParams::tau_min)
-      .def_readwrite("tau_max", &EnkfParams::tau_max)
-      .def_readwrite("radius_min", &EnkfParams::radius_min)
-      .def_readwrite("radius_max", &EnkfParams::radius_max)
-      .def_readwrite("speed_min", &EnkfParams::speed_min)
-      .def_readwrite("speed_max", &EnkfParams::speed_max)
-      .def_readwrite("bound_margin", &EnkfParams::bound_margin)
-      .def_readwrite("max_speed", &EnkfParams::max_speed)
-      .def_readwrite("neighbor_dist", &EnkfParams::neighbor_dist)
-      .def_readwrite("max_neighbors", &EnkfParams::max_neighbors)
-      .def_readwrite("neighbor_radius", &EnkfParams::neighbor_radius)
-      .def_readwrite("neighbors_estimated_radius", &EnkfParams::neighbors_estimated_radius)
-      .def_readwrite("neighbor_observations", &EnkfParams::neighbor_observations)
-      .def_readwrite("neighbor_gain", &EnkfParams::neighbor_gain)
-      .def_readwrite("seed", &EnkfParams::seed)
-      .def("validate", [](const EnkfParams& p) { validate(p); });
+  bind_params<EnkfParams>(m, "EnkfParams", "EnKF-EM estimator parameters (enkf.hpp).",
+                          [](const EnkfParams& p) { validate(p); });
 
   py::class_<EnkfEstimator>(m, "EnkfEstimator", "EnKF-EM over a scene (see enkf.hpp).")
       .def(py::init([](const EnkfParams& p, const py::typing::Optional<ObstacleMap>& obstacles) {

@@ -5,6 +5,7 @@
 #include <pybind11/stl.h>
 #include <pybind11/typing.h>
 
+#include <cctype>
 #include <optional>
 
 #include "arrays.hpp"
@@ -12,6 +13,7 @@
 #include "emonav/gvo.hpp"
 #include "emonav/navigator.hpp"
 #include "emonav/robot.hpp"
+#include "params.hpp"
 
 namespace emonav::bindings {
 
@@ -67,6 +69,99 @@ void set_limits(const std::map<std::string, double>& limits, const char* model,
                  "unknown " << model << " limit '" << key << "': known limits are " << known);
     *target = value;
   }
+}
+
+// A nested Params field: an instance of its class, or a dict of the fields to change.
+template <class Q>
+Q nested(py::handle h, const Q& base, const char* field, const char* cls) {
+  if (py::isinstance<Q>(h)) return h.cast<Q>();
+  EMONAV_CHECK(py::isinstance<py::dict>(h), "NavigatorParams " << field << " must be a " << cls
+                                                               << " or a dict of its fields, got "
+                                                               << py::repr(h).cast<std::string>());
+  return py::cast(base).attr("replace")(**h.cast<py::dict>()).template cast<Q>();
+}
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+// A name (any case) or the enum itself, for the enum fields ("" for anything else).
+std::string enum_text(py::handle h) {
+  if (py::isinstance<py::str>(h)) return lower(h.cast<std::string>());
+  if (py::hasattr(h, "name")) {
+    const py::object n = h.attr("name");
+    if (py::isinstance<py::str>(n)) return lower(n.cast<std::string>());
+  }
+  return "";
+}
+
+Proxemics proxemics_of(py::handle h) {
+  const std::string n = enum_text(h);
+  if (n == "emotion") return Proxemics::kEmotion;
+  if (n == "neutral") return Proxemics::kNeutral;
+  if (n == "off") return Proxemics::kOff;
+  EMONAV_CHECK(false, "proxemics must be one of 'emotion', 'neutral', 'off', got "
+                          << py::repr(h).cast<std::string>());
+  return Proxemics::kEmotion;
+}
+
+const char* proxemics_name(Proxemics p) {
+  return p == Proxemics::kOff ? "off" : p == Proxemics::kNeutral ? "neutral" : "emotion";
+}
+
+std::vector<ParamExtra<NavigatorParams>> navigator_extras() {
+  using P = NavigatorParams;
+  return {
+      {"enkf", "the estimator's EnkfParams (or a dict of fields to change)",
+       [](const P& p) { return py::cast(p.enkf); },
+       [](P& p, py::handle h) { p.enkf = nested(h, p.enkf, "enkf", "EnkfParams"); }},
+      {"prediction",
+       "the predictor's PredictionParams (or a dict of fields to change); horizon and step are "
+       "the planner's",
+       [](const P& p) { return py::cast(p.prediction); },
+       [](P& p, py::handle h) {
+         p.prediction = nested(h, p.prediction, "prediction", "PredictionParams");
+       }},
+      {"gvo", "the planner's GvoParams (or a dict of fields to change)",
+       [](const P& p) { return py::cast(p.gvo); },
+       [](P& p, py::handle h) { p.gvo = nested(h, p.gvo, "gvo", "GvoParams"); }},
+      {"proxemics",
+       "'emotion' (comfort and reachability by label), 'neutral' (the neutral row for everyone) "
+       "or 'off' (the physical radius, no soft cost)",
+       [](const P& p) { return py::cast(std::string(proxemics_name(p.proxemics))); },
+       [](P& p, py::handle h) { p.proxemics = proxemics_of(h); }},
+      {"unconverged",
+       "label of a pedestrian whose estimate has not converged and who shows no face: 'happy', "
+       "'angry', 'sad' (default, the most cautious) or 'neutral'",
+       [](const P& p) { return py::cast(std::string(to_string(p.unconverged))); },
+       [](P& p, py::handle h) {
+         const std::string n = enum_text(h);
+         EMONAV_CHECK(n == "happy" || n == "angry" || n == "sad" || n == "neutral",
+                      "unconverged must be one of happy, angry, sad, neutral, got "
+                          << py::repr(h).cast<std::string>());
+         p.unconverged = emotion_from_string(n);
+       }},
+      {"tem_matrix", "(3, 3) TEM matrix, rows (happy, angry, sad), columns (τ, r, s)",
+       [](const P& p) {
+         const auto& m = p.tem.matrix;
+         return py::object(py::make_tuple(py::make_tuple(m[0], m[1], m[2]),
+                                          py::make_tuple(m[3], m[4], m[5]),
+                                          py::make_tuple(m[6], m[7], m[8])));
+       },
+       [](P& p, py::handle h) {
+         const py::array_t<double> a = py::module_::import("numpy").attr("asarray")(h, "float64");
+         EMONAV_CHECK(
+             a.ndim() == 2 && a.shape(0) == 3 && a.shape(1) == 3,
+             "tem_matrix must be a finite (3, 3) matrix, got " << py::repr(h).cast<std::string>());
+         for (int i = 0; i < 9; ++i) {
+           p.tem.matrix[i] = a.data()[i];
+           EMONAV_CHECK(std::isfinite(p.tem.matrix[i]),
+                        "tem_matrix must be a finite (3, 3) matrix, got "
+                            << py::repr(h).cast<std::string>());
+         }
+       }},
+  };
 }
 
 }  // namespace
@@ -180,24 +275,8 @@ void bind_navigation(py::module_& m) {
       py::arg("name"), py::arg("limits") = std::map<std::string, double>{});
   m.def("robot_names", &robot_names);
 
-  py::class_<GvoParams>(m, "GvoParams", "Parameters of the GVO planner (see gvo.hpp).")
-      .def(py::init<>())
-      .def_readwrite("horizon", &GvoParams::horizon)
-      .def_readwrite("dt", &GvoParams::dt)
-      .def_readwrite("control_dt", &GvoParams::control_dt)
-      .def_readwrite("hold", &GvoParams::hold)
-      .def_readwrite("resume", &GvoParams::resume)
-      .def_readwrite("fallback_progress_weight", &GvoParams::fallback_progress_weight)
-      .def_readwrite("contact_distance", &GvoParams::contact_distance)
-      .def_readwrite("contact_horizon", &GvoParams::contact_horizon)
-      .def_readwrite("resolution", &GvoParams::resolution)
-      .def_readwrite("velocity_time_constant", &GvoParams::velocity_time_constant)
-      .def_readwrite("reach_weight", &GvoParams::reach_weight)
-      .def_readwrite("smooth_weight", &GvoParams::smooth_weight)
-      .def_readwrite("obstacle_margin", &GvoParams::obstacle_margin)
-      .def_readwrite("obstacle_check", &GvoParams::obstacle_check)
-      .def_readwrite("extrapolation", &GvoParams::extrapolation)
-      .def_readwrite("extrapolation_weight", &GvoParams::extrapolation_weight);
+  bind_params<GvoParams>(m, "GvoParams", "Parameters of the GVO planner (gvo.hpp).",
+                         [](const GvoParams& p) { validate(p); });
 
   py::class_<GvoPlanner>(m, "GvoPlanner", "The proxemic GVO planner (see gvo.hpp).")
       .def(py::init([](std::shared_ptr<RobotModel> robot, const GvoParams& p,
@@ -241,24 +320,9 @@ void bind_navigation(py::module_& m) {
       .value("NEUTRAL", Proxemics::kNeutral)
       .value("OFF", Proxemics::kOff);
 
-  py::class_<NavigatorParams>(m, "NavigatorParams", "Parameters of the Navigator.")
-      .def(py::init<>())
-      .def_readwrite("enkf", &NavigatorParams::enkf)
-      .def_readwrite("estimation_period", &NavigatorParams::estimation_period)
-      .def_readwrite("label_threshold", &NavigatorParams::label_threshold)
-      .def_readwrite("bound_gamma", &NavigatorParams::bound_gamma)
-      .def_readwrite("proxemics", &NavigatorParams::proxemics)
-      .def_readwrite("pedestrian_radius", &NavigatorParams::pedestrian_radius)
-      .def_readwrite("comfort_margin", &NavigatorParams::comfort_margin)
-      .def_readwrite("unconverged", &NavigatorParams::unconverged)
-      .def_readwrite("running_mean", &NavigatorParams::running_mean)
-      .def_readwrite("constant_velocity_hypothesis", &NavigatorParams::constant_velocity_hypothesis)
-      .def_readwrite("prediction", &NavigatorParams::prediction)
-      .def_readwrite("gvo", &NavigatorParams::gvo)
-      .def_readwrite("slowdown_distance", &NavigatorParams::slowdown_distance)
-      .def_property(
-          "tem_matrix", [](const NavigatorParams& p) { return p.tem.matrix; },
-          [](NavigatorParams& p, const std::array<double, 9>& mtx) { p.tem.matrix = mtx; });
+  bind_params<NavigatorParams>(
+      m, "NavigatorParams", "Parameters of the Navigator (navigator.hpp).",
+      [](const NavigatorParams& p) { validate(p); }, navigator_extras());
 
   py::class_<Navigator>(m, "Navigator", "The whole pipeline behind one object (see navigator.hpp).")
       .def(py::init([](std::shared_ptr<RobotModel> robot, const NavigatorParams& p,

@@ -8,6 +8,7 @@
 
 #include "arrays.hpp"
 #include "emonav/prediction.hpp"
+#include "params.hpp"
 
 namespace emonav::bindings {
 
@@ -62,32 +63,8 @@ py::typing::Dict<py::str, py::object> to_dict(const Prediction& pr) {
 }  // namespace
 
 void bind_prediction(py::module_& m) {
-  py::class_<PredictionParams>(m, "PredictionParams", "Predictor parameters (see prediction.hpp).")
-      .def(py::init<>())
-      .def_readwrite("horizon", &PredictionParams::horizon)
-      .def_readwrite("dt", &PredictionParams::dt)
-      .def_readwrite("pref_blend", &PredictionParams::pref_blend)
-      .def_readwrite("max_speed", &PredictionParams::max_speed)
-      .def_readwrite("neighbor_dist", &PredictionParams::neighbor_dist)
-      .def_readwrite("max_neighbors", &PredictionParams::max_neighbors)
-      .def_readwrite("neighbor_radius", &PredictionParams::neighbor_radius)
-      .def_readwrite("group_speed", &PredictionParams::group_speed)
-      .def_readwrite("orca_interval", &PredictionParams::orca_interval)
-      .def_readwrite("use_patterns", &PredictionParams::use_patterns)
-      .def_readwrite("pattern_cell", &PredictionParams::pattern_cell)
-      .def_readwrite("pattern_sample_distance", &PredictionParams::pattern_sample_distance)
-      .def_readwrite("pattern_min_speed", &PredictionParams::pattern_min_speed)
-      .def_readwrite("pattern_min_samples", &PredictionParams::pattern_min_samples)
-      .def_readwrite("pattern_max_turn", &PredictionParams::pattern_max_turn)
-      .def_readwrite("pattern_time", &PredictionParams::pattern_time)
-      .def_readwrite("use_exits", &PredictionParams::use_exits)
-      .def_readwrite("exit_radius", &PredictionParams::exit_radius)
-      .def_readwrite("exit_min_travel", &PredictionParams::exit_min_travel)
-      .def_readwrite("exit_min_count", &PredictionParams::exit_min_count)
-      .def_readwrite("exit_max_angle", &PredictionParams::exit_max_angle)
-      .def_readwrite("spread_rate", &PredictionParams::spread_rate)
-      .def_readwrite("spread_speed_rate", &PredictionParams::spread_speed_rate)
-      .def("validate", [](const PredictionParams& p) { validate(p); });
+  bind_params<PredictionParams>(m, "PredictionParams", "Predictor parameters (prediction.hpp).",
+                                [](const PredictionParams& p) { validate(p); });
 
   py::class_<Predictor>(m, "Predictor", "GLMP-style path prediction (see prediction.hpp).")
       .def(py::init([](const PredictionParams& p, const py::typing::Optional<ObstacleMap>& obs) {

@@ -196,126 +196,249 @@ class Crowd:
 
 class EnkfParams:
     """
-    EnKF-EM parameters (see enkf.hpp).
-    """
+    EnKF-EM estimator parameters (enkf.hpp).
 
-    em_pref: bool
-    init_uniform_tau_radius: bool
-    neighbors_estimated_radius: bool
-    def __init__(self) -> None: ...
-    def validate(self) -> None: ...
+    Fields (keyword arguments; read-only, change them with replace()):
+
+    members : int = 64
+        ensemble size M, ≥ 2
+    measurement_sigma : float = 0.05
+        tracker position noise σ [m], ≥ 0 (R = σ²I)
+    em_window : int = 10
+        frames in the EM window for Q (and for α), ≥ 1
+    converged_frames : int = 8
+        updates before P counts as converged, ≥ 1
+    floor_position : float = 0.02
+        per-frame standard deviation floor of the position noise [m], ≥ 0
+    floor_velocity : float = 0.05
+        floor of the velocity noise [m/s], ≥ 0
+    floor_pref : float = 0.05
+        floor of the preferred-velocity noise [m/s], ≥ 0
+    floor_tau : float = 0.03
+        floor of the planning-horizon noise [s], ≥ 0
+    floor_radius : float = 0.01
+        floor of the effective-radius noise [m], ≥ 0
+    inflation : float = 1.08
+        multiplicative inflation of the predicted ensemble's deviations, in [1, 2] (1: none)
+    em_pref : bool = True
+        EM re-estimates v_pref's noise too (false: a fixed random walk of floor_pref)
+    pref_speed_noise_ratio : float = 0.5
+        v_pref's random walk along each member's preferred direction (its speed, a trait) against across it (its heading), in [0, 1] (1: isotropic)
+    maneuver_nis : float = 9.0
+        χ²₂ threshold on the forecast's innovation above which half the members are re-aimed along the observed displacement, ≥ 0 (0: off)
+    maneuver_heading_sigma : float = 0.3
+        heading spread of re-aimed members [rad], ≥ 0
+    init_pref_sigma : float = 0.2
+        initial spread of v_pref [m/s], ≥ 0
+    init_uniform_tau_radius : bool = True
+        prior of τ, r uniform over the bounds (false: mid-range)
+    tau_min : float = 0.09
+        lower bound of τ [s], > 0 (Table I)
+    tau_max : float = 2.21
+        upper bound of τ [s], > tau_min
+    radius_min : float = 0.3
+        lower bound of r [m], > 0
+    radius_max : float = 0.92
+        upper bound of r [m], > radius_min
+    speed_min : float = 0.0
+        lower bound of the preferred speed [m/s], ≥ 0 (0, not Table I's 0.93: people stand)
+    speed_max : float = 2.33
+        upper bound of the preferred speed [m/s], > speed_min
+    bound_margin : float = 0.1
+        widen each range by this fraction of its width per side, ≥ 0
+    max_speed : float = 3.0
+        ORCA's speed limit in the transition [m/s], > 0
+    neighbor_dist : float = 5.0
+        ORCA's neighbour distance in the transition [m], ≥ 0
+    max_neighbors : int = 10
+        ORCA's neighbour count in the transition, ≥ 0
+    neighbor_radius : float = 0.05
+        the others count in the transition by centre plus this [m], > 0
+    neighbors_estimated_radius : bool = False
+        the others count by their estimated r instead (ORCA-simulated crowds)
+    neighbor_observations : int = 2
+        with neighbors_estimated_radius: also update each r from up to this many nearest tracks' observations, ≥ 0 (0: off)
+    neighbor_gain : float = 0.7
+        factor on those updates' gain, in [0, 1]
+    seed : int = 0
+        random seed
+    """
+    @staticmethod
+    def fields() -> list[tuple[str, str, typing.Any, str]]:
+        """
+        [(name, type, default, doc)]: the scalar fields ('float', 'int', 'bool') then the others ('object').
+        """
+    def __copy__(self) -> EnkfParams: ...
+    def __deepcopy__(self, arg0: typing.Any) -> EnkfParams: ...
+    def __eq__(self, arg0: typing.Any) -> bool: ...
+    def __getstate__(self) -> dict[str, typing.Any]: ...
+    def __hash__(self) -> int: ...
+    def __init__(self, **kwargs: typing.Any) -> None: ...
+    def __repr__(self) -> str: ...
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None: ...
+    def replace(self, **kwargs: typing.Any) -> EnkfParams:
+        """
+        A copy with the given fields changed (checked like the constructor).
+        """
+    def to_dict(self) -> dict[str, typing.Any]:
+        """
+        {field: value} in the table's order.
+        """
     @property
-    def bound_margin(self) -> float: ...
-    @bound_margin.setter
-    def bound_margin(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def bound_margin(self) -> float:
+        """
+        widen each range by this fraction of its width per side, ≥ 0
+        """
     @property
-    def converged_frames(self) -> int: ...
-    @converged_frames.setter
-    def converged_frames(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    def converged_frames(self) -> int:
+        """
+        updates before P counts as converged, ≥ 1
+        """
     @property
-    def em_window(self) -> int: ...
-    @em_window.setter
-    def em_window(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    def em_pref(self) -> bool:
+        """
+        EM re-estimates v_pref's noise too (false: a fixed random walk of floor_pref)
+        """
     @property
-    def floor_position(self) -> float: ...
-    @floor_position.setter
-    def floor_position(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def em_window(self) -> int:
+        """
+        frames in the EM window for Q (and for α), ≥ 1
+        """
     @property
-    def floor_pref(self) -> float: ...
-    @floor_pref.setter
-    def floor_pref(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def floor_position(self) -> float:
+        """
+        per-frame standard deviation floor of the position noise [m], ≥ 0
+        """
     @property
-    def floor_radius(self) -> float: ...
-    @floor_radius.setter
-    def floor_radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def floor_pref(self) -> float:
+        """
+        floor of the preferred-velocity noise [m/s], ≥ 0
+        """
     @property
-    def floor_tau(self) -> float: ...
-    @floor_tau.setter
-    def floor_tau(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def floor_radius(self) -> float:
+        """
+        floor of the effective-radius noise [m], ≥ 0
+        """
     @property
-    def floor_velocity(self) -> float: ...
-    @floor_velocity.setter
-    def floor_velocity(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def floor_tau(self) -> float:
+        """
+        floor of the planning-horizon noise [s], ≥ 0
+        """
     @property
-    def inflation(self) -> float: ...
-    @inflation.setter
-    def inflation(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def floor_velocity(self) -> float:
+        """
+        floor of the velocity noise [m/s], ≥ 0
+        """
     @property
-    def init_pref_sigma(self) -> float: ...
-    @init_pref_sigma.setter
-    def init_pref_sigma(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def inflation(self) -> float:
+        """
+        multiplicative inflation of the predicted ensemble's deviations, in [1, 2] (1: none)
+        """
     @property
-    def maneuver_heading_sigma(self) -> float: ...
-    @maneuver_heading_sigma.setter
-    def maneuver_heading_sigma(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def init_pref_sigma(self) -> float:
+        """
+        initial spread of v_pref [m/s], ≥ 0
+        """
     @property
-    def maneuver_nis(self) -> float: ...
-    @maneuver_nis.setter
-    def maneuver_nis(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def init_uniform_tau_radius(self) -> bool:
+        """
+        prior of τ, r uniform over the bounds (false: mid-range)
+        """
     @property
-    def max_neighbors(self) -> int: ...
-    @max_neighbors.setter
-    def max_neighbors(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    def maneuver_heading_sigma(self) -> float:
+        """
+        heading spread of re-aimed members [rad], ≥ 0
+        """
     @property
-    def max_speed(self) -> float: ...
-    @max_speed.setter
-    def max_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def maneuver_nis(self) -> float:
+        """
+        χ²₂ threshold on the forecast's innovation above which half the members are re-aimed along the observed displacement, ≥ 0 (0: off)
+        """
     @property
-    def measurement_sigma(self) -> float: ...
-    @measurement_sigma.setter
-    def measurement_sigma(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def max_neighbors(self) -> int:
+        """
+        ORCA's neighbour count in the transition, ≥ 0
+        """
     @property
-    def members(self) -> int: ...
-    @members.setter
-    def members(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    def max_speed(self) -> float:
+        """
+        ORCA's speed limit in the transition [m/s], > 0
+        """
     @property
-    def neighbor_dist(self) -> float: ...
-    @neighbor_dist.setter
-    def neighbor_dist(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def measurement_sigma(self) -> float:
+        """
+        tracker position noise σ [m], ≥ 0 (R = σ²I)
+        """
     @property
-    def neighbor_gain(self) -> float: ...
-    @neighbor_gain.setter
-    def neighbor_gain(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def members(self) -> int:
+        """
+        ensemble size M, ≥ 2
+        """
     @property
-    def neighbor_observations(self) -> int: ...
-    @neighbor_observations.setter
-    def neighbor_observations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    def neighbor_dist(self) -> float:
+        """
+        ORCA's neighbour distance in the transition [m], ≥ 0
+        """
     @property
-    def neighbor_radius(self) -> float: ...
-    @neighbor_radius.setter
-    def neighbor_radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def neighbor_gain(self) -> float:
+        """
+        factor on those updates' gain, in [0, 1]
+        """
     @property
-    def pref_speed_noise_ratio(self) -> float: ...
-    @pref_speed_noise_ratio.setter
-    def pref_speed_noise_ratio(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def neighbor_observations(self) -> int:
+        """
+        with neighbors_estimated_radius: also update each r from up to this many nearest tracks' observations, ≥ 0 (0: off)
+        """
     @property
-    def radius_max(self) -> float: ...
-    @radius_max.setter
-    def radius_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def neighbor_radius(self) -> float:
+        """
+        the others count in the transition by centre plus this [m], > 0
+        """
     @property
-    def radius_min(self) -> float: ...
-    @radius_min.setter
-    def radius_min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def neighbors_estimated_radius(self) -> bool:
+        """
+        the others count by their estimated r instead (ORCA-simulated crowds)
+        """
     @property
-    def seed(self) -> int: ...
-    @seed.setter
-    def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    def pref_speed_noise_ratio(self) -> float:
+        """
+        v_pref's random walk along each member's preferred direction (its speed, a trait) against across it (its heading), in [0, 1] (1: isotropic)
+        """
     @property
-    def speed_max(self) -> float: ...
-    @speed_max.setter
-    def speed_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def radius_max(self) -> float:
+        """
+        upper bound of r [m], > radius_min
+        """
     @property
-    def speed_min(self) -> float: ...
-    @speed_min.setter
-    def speed_min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def radius_min(self) -> float:
+        """
+        lower bound of r [m], > 0
+        """
     @property
-    def tau_max(self) -> float: ...
-    @tau_max.setter
-    def tau_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def seed(self) -> int:
+        """
+        random seed
+        """
     @property
-    def tau_min(self) -> float: ...
-    @tau_min.setter
-    def tau_min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def speed_max(self) -> float:
+        """
+        upper bound of the preferred speed [m/s], > speed_min
+        """
+    @property
+    def speed_min(self) -> float:
+        """
+        lower bound of the preferred speed [m/s], ≥ 0 (0, not Table I's 0.93: people stand)
+        """
+    @property
+    def tau_max(self) -> float:
+        """
+        upper bound of τ [s], > tau_min
+        """
+    @property
+    def tau_min(self) -> float:
+        """
+        lower bound of τ [s], > 0 (Table I)
+        """
 
 class EnkfEstimator:
     """
@@ -339,99 +462,193 @@ class EnkfEstimator:
 
 class PredictionParams:
     """
-    Predictor parameters (see prediction.hpp).
-    """
+    Predictor parameters (prediction.hpp).
 
-    use_exits: bool
-    use_patterns: bool
-    def __init__(self) -> None: ...
-    def validate(self) -> None: ...
+    Fields (keyword arguments; read-only, change them with replace()):
+
+    horizon : float = 4.8
+        how far ahead [s], > 0
+    dt : float = 0.4
+        step [s], > 0; steps = round(horizon / dt), at least 1
+    pref_blend : float = 0.0
+        weight of the given preferred velocity against the current velocity in the initial v_pref, in [0, 1]
+    max_speed : float = 3.0
+        ORCA's speed limit [m/s], > 0
+    neighbor_dist : float = 3.0
+        others farther than this are ignored [m], ≥ 0
+    max_neighbors : int = 6
+        at most this many nearest others, ≥ 0
+    group_speed : float = 0.5
+        others inside the clearance moving within this of the agent's velocity are companions and ignored [m/s], ≥ 0
+    orca_interval : float = 0.4
+        time between ORCA decisions [s], ≥ 0 (0: every step)
+    neighbor_radius : float = 0.05
+        others count by centre plus this [m], > 0
+    use_patterns : bool = True
+        steer v_pref with the learnt heading field
+    pattern_cell : float = 1.0
+        the field's grid cell [m], > 0
+    pattern_sample_distance : float = 0.5
+        track displacement per heading sample [m], > 0
+    pattern_min_speed : float = 0.3
+        slower displacements carry no heading [m/s], ≥ 0
+    pattern_min_samples : int = 5
+        samples before a direction bin steers anyone, ≥ 1
+    pattern_max_turn : float = 0.7854
+        largest turn towards a bin's mean [rad], in (0, π]
+    pattern_time : float = 2.0
+        time constant of turning into the field [s], > 0
+    use_exits : bool = False
+        steer towards learnt exit regions where the field is silent
+    exit_radius : float = 1.5
+        exit region radius [m], > 0
+    exit_min_travel : float = 3.0
+        shorter tracks mark no exit [m], ≥ 0
+    exit_min_count : int = 3
+        exits before a region is anyone's goal, ≥ 1
+    exit_max_angle : float = 0.5236
+        largest angle between heading and goal [rad], in (0, π]
+    spread_rate : float = 0.1
+        growth of σ per second of horizon [m/s], ≥ 0
+    spread_speed_rate : float = 0.15
+        additional growth of σ per m/s of preferred speed [1/s], ≥ 0
+    """
+    @staticmethod
+    def fields() -> list[tuple[str, str, typing.Any, str]]:
+        """
+        [(name, type, default, doc)]: the scalar fields ('float', 'int', 'bool') then the others ('object').
+        """
+    def __copy__(self) -> PredictionParams: ...
+    def __deepcopy__(self, arg0: typing.Any) -> PredictionParams: ...
+    def __eq__(self, arg0: typing.Any) -> bool: ...
+    def __getstate__(self) -> dict[str, typing.Any]: ...
+    def __hash__(self) -> int: ...
+    def __init__(self, **kwargs: typing.Any) -> None: ...
+    def __repr__(self) -> str: ...
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None: ...
+    def replace(self, **kwargs: typing.Any) -> PredictionParams:
+        """
+        A copy with the given fields changed (checked like the constructor).
+        """
+    def to_dict(self) -> dict[str, typing.Any]:
+        """
+        {field: value} in the table's order.
+        """
     @property
-    def dt(self) -> float: ...
-    @dt.setter
-    def dt(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def dt(self) -> float:
+        """
+        step [s], > 0; steps = round(horizon / dt), at least 1
+        """
     @property
-    def exit_max_angle(self) -> float: ...
-    @exit_max_angle.setter
-    def exit_max_angle(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def exit_max_angle(self) -> float:
+        """
+        largest angle between heading and goal [rad], in (0, π]
+        """
     @property
-    def exit_min_count(self) -> int: ...
-    @exit_min_count.setter
-    def exit_min_count(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    def exit_min_count(self) -> int:
+        """
+        exits before a region is anyone's goal, ≥ 1
+        """
     @property
-    def exit_min_travel(self) -> float: ...
-    @exit_min_travel.setter
-    def exit_min_travel(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def exit_min_travel(self) -> float:
+        """
+        shorter tracks mark no exit [m], ≥ 0
+        """
     @property
-    def exit_radius(self) -> float: ...
-    @exit_radius.setter
-    def exit_radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def exit_radius(self) -> float:
+        """
+        exit region radius [m], > 0
+        """
     @property
-    def group_speed(self) -> float: ...
-    @group_speed.setter
-    def group_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def group_speed(self) -> float:
+        """
+        others inside the clearance moving within this of the agent's velocity are companions and ignored [m/s], ≥ 0
+        """
     @property
-    def horizon(self) -> float: ...
-    @horizon.setter
-    def horizon(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def horizon(self) -> float:
+        """
+        how far ahead [s], > 0
+        """
     @property
-    def max_neighbors(self) -> int: ...
-    @max_neighbors.setter
-    def max_neighbors(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    def max_neighbors(self) -> int:
+        """
+        at most this many nearest others, ≥ 0
+        """
     @property
-    def max_speed(self) -> float: ...
-    @max_speed.setter
-    def max_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def max_speed(self) -> float:
+        """
+        ORCA's speed limit [m/s], > 0
+        """
     @property
-    def neighbor_dist(self) -> float: ...
-    @neighbor_dist.setter
-    def neighbor_dist(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def neighbor_dist(self) -> float:
+        """
+        others farther than this are ignored [m], ≥ 0
+        """
     @property
-    def neighbor_radius(self) -> float: ...
-    @neighbor_radius.setter
-    def neighbor_radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def neighbor_radius(self) -> float:
+        """
+        others count by centre plus this [m], > 0
+        """
     @property
-    def orca_interval(self) -> float: ...
-    @orca_interval.setter
-    def orca_interval(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def orca_interval(self) -> float:
+        """
+        time between ORCA decisions [s], ≥ 0 (0: every step)
+        """
     @property
-    def pattern_cell(self) -> float: ...
-    @pattern_cell.setter
-    def pattern_cell(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def pattern_cell(self) -> float:
+        """
+        the field's grid cell [m], > 0
+        """
     @property
-    def pattern_max_turn(self) -> float: ...
-    @pattern_max_turn.setter
-    def pattern_max_turn(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def pattern_max_turn(self) -> float:
+        """
+        largest turn towards a bin's mean [rad], in (0, π]
+        """
     @property
-    def pattern_min_samples(self) -> int: ...
-    @pattern_min_samples.setter
-    def pattern_min_samples(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    def pattern_min_samples(self) -> int:
+        """
+        samples before a direction bin steers anyone, ≥ 1
+        """
     @property
-    def pattern_min_speed(self) -> float: ...
-    @pattern_min_speed.setter
-    def pattern_min_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def pattern_min_speed(self) -> float:
+        """
+        slower displacements carry no heading [m/s], ≥ 0
+        """
     @property
-    def pattern_sample_distance(self) -> float: ...
-    @pattern_sample_distance.setter
-    def pattern_sample_distance(
-        self, arg0: typing.SupportsFloat | typing.SupportsIndex
-    ) -> None: ...
+    def pattern_sample_distance(self) -> float:
+        """
+        track displacement per heading sample [m], > 0
+        """
     @property
-    def pattern_time(self) -> float: ...
-    @pattern_time.setter
-    def pattern_time(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def pattern_time(self) -> float:
+        """
+        time constant of turning into the field [s], > 0
+        """
     @property
-    def pref_blend(self) -> float: ...
-    @pref_blend.setter
-    def pref_blend(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def pref_blend(self) -> float:
+        """
+        weight of the given preferred velocity against the current velocity in the initial v_pref, in [0, 1]
+        """
     @property
-    def spread_rate(self) -> float: ...
-    @spread_rate.setter
-    def spread_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def spread_rate(self) -> float:
+        """
+        growth of σ per second of horizon [m/s], ≥ 0
+        """
     @property
-    def spread_speed_rate(self) -> float: ...
-    @spread_speed_rate.setter
-    def spread_speed_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def spread_speed_rate(self) -> float:
+        """
+        additional growth of σ per m/s of preferred speed [1/s], ≥ 0
+        """
+    @property
+    def use_exits(self) -> bool:
+        """
+        steer towards learnt exit regions where the field is silent
+        """
+    @property
+    def use_patterns(self) -> bool:
+        """
+        steer v_pref with the learnt heading field
+        """
 
 class Predictor:
     """
@@ -575,73 +792,144 @@ class RobotModel:
 
 class GvoParams:
     """
-    Parameters of the GVO planner (see gvo.hpp).
-    """
+    Parameters of the GVO planner (gvo.hpp).
 
-    resume: bool
-    def __init__(self) -> None: ...
+    Fields (keyword arguments; read-only, change them with replace()):
+
+    horizon : float = 3.0
+        forward simulation [s], > 0
+    dt : float = 0.1
+        simulation step = the forecast's step [s], in (0, horizon]
+    control_dt : float = 0.1
+        the control cycle (the one-cycle sampling window) [s], > 0
+    hold : float = 1.5
+        each control is held this long, then the robot resumes its preferred velocity (resume) or brakes [s], > 0 (≥ horizon: held throughout)
+    resume : bool = True
+        after hold, track the preferred velocity (false: brake)
+    resolution : int = 8
+        control sampling density, ≥ 2
+    velocity_time_constant : float = 1.0
+        weight of step k's velocity error ∝ exp(−t_k / this) [s], > 0
+    reach_weight : float = 1.5
+        cost per m·s of reachability-disc depth × time, ≥ 0
+    smooth_weight : float = 0.1
+        cost per unit of control change, ≥ 0
+    obstacle_margin : float = 0.05
+        clearance kept from static obstacles [m], ≥ 0
+    fallback_progress_weight : float = 0.3
+        nothing feasible: controls ranked by total intrusion [m·s] + this × velocity cost, ≥ 0
+    contact_distance : float = 0.3
+        pedestrian-centre-to-body distance of physical contact [m], ≥ 0
+    contact_horizon : float = 1.5
+        the fallback first avoids contact within this, else stops [s], ≥ 0
+    obstacle_check : float = 0.1
+        exact FCL queries below this clearance bound [m], > obstacle_margin
+    extrapolation : float = 2.0
+        beyond the horizon, pedestrians walk on at their last forecast velocity and the robot at its final one for this long; the intrusion there counts [s], ≥ 0 (0: off)
+    extrapolation_weight : float = 0.5
+        cost per m·s of intrusion beyond the horizon, ≥ 0
+    """
+    @staticmethod
+    def fields() -> list[tuple[str, str, typing.Any, str]]:
+        """
+        [(name, type, default, doc)]: the scalar fields ('float', 'int', 'bool') then the others ('object').
+        """
+    def __copy__(self) -> GvoParams: ...
+    def __deepcopy__(self, arg0: typing.Any) -> GvoParams: ...
+    def __eq__(self, arg0: typing.Any) -> bool: ...
+    def __getstate__(self) -> dict[str, typing.Any]: ...
+    def __hash__(self) -> int: ...
+    def __init__(self, **kwargs: typing.Any) -> None: ...
+    def __repr__(self) -> str: ...
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None: ...
+    def replace(self, **kwargs: typing.Any) -> GvoParams:
+        """
+        A copy with the given fields changed (checked like the constructor).
+        """
+    def to_dict(self) -> dict[str, typing.Any]:
+        """
+        {field: value} in the table's order.
+        """
     @property
-    def contact_distance(self) -> float: ...
-    @contact_distance.setter
-    def contact_distance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def contact_distance(self) -> float:
+        """
+        pedestrian-centre-to-body distance of physical contact [m], ≥ 0
+        """
     @property
-    def contact_horizon(self) -> float: ...
-    @contact_horizon.setter
-    def contact_horizon(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def contact_horizon(self) -> float:
+        """
+        the fallback first avoids contact within this, else stops [s], ≥ 0
+        """
     @property
-    def control_dt(self) -> float: ...
-    @control_dt.setter
-    def control_dt(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def control_dt(self) -> float:
+        """
+        the control cycle (the one-cycle sampling window) [s], > 0
+        """
     @property
-    def dt(self) -> float: ...
-    @dt.setter
-    def dt(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def dt(self) -> float:
+        """
+        simulation step = the forecast's step [s], in (0, horizon]
+        """
     @property
-    def extrapolation(self) -> float: ...
-    @extrapolation.setter
-    def extrapolation(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def extrapolation(self) -> float:
+        """
+        beyond the horizon, pedestrians walk on at their last forecast velocity and the robot at its final one for this long; the intrusion there counts [s], ≥ 0 (0: off)
+        """
     @property
-    def extrapolation_weight(self) -> float: ...
-    @extrapolation_weight.setter
-    def extrapolation_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def extrapolation_weight(self) -> float:
+        """
+        cost per m·s of intrusion beyond the horizon, ≥ 0
+        """
     @property
-    def fallback_progress_weight(self) -> float: ...
-    @fallback_progress_weight.setter
-    def fallback_progress_weight(
-        self, arg0: typing.SupportsFloat | typing.SupportsIndex
-    ) -> None: ...
+    def fallback_progress_weight(self) -> float:
+        """
+        nothing feasible: controls ranked by total intrusion [m·s] + this × velocity cost, ≥ 0
+        """
     @property
-    def hold(self) -> float: ...
-    @hold.setter
-    def hold(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def hold(self) -> float:
+        """
+        each control is held this long, then the robot resumes its preferred velocity (resume) or brakes [s], > 0 (≥ horizon: held throughout)
+        """
     @property
-    def horizon(self) -> float: ...
-    @horizon.setter
-    def horizon(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def horizon(self) -> float:
+        """
+        forward simulation [s], > 0
+        """
     @property
-    def obstacle_check(self) -> float: ...
-    @obstacle_check.setter
-    def obstacle_check(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def obstacle_check(self) -> float:
+        """
+        exact FCL queries below this clearance bound [m], > obstacle_margin
+        """
     @property
-    def obstacle_margin(self) -> float: ...
-    @obstacle_margin.setter
-    def obstacle_margin(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def obstacle_margin(self) -> float:
+        """
+        clearance kept from static obstacles [m], ≥ 0
+        """
     @property
-    def reach_weight(self) -> float: ...
-    @reach_weight.setter
-    def reach_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def reach_weight(self) -> float:
+        """
+        cost per m·s of reachability-disc depth × time, ≥ 0
+        """
     @property
-    def resolution(self) -> int: ...
-    @resolution.setter
-    def resolution(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    def resolution(self) -> int:
+        """
+        control sampling density, ≥ 2
+        """
     @property
-    def smooth_weight(self) -> float: ...
-    @smooth_weight.setter
-    def smooth_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def resume(self) -> bool:
+        """
+        after hold, track the preferred velocity (false: brake)
+        """
     @property
-    def velocity_time_constant(self) -> float: ...
-    @velocity_time_constant.setter
-    def velocity_time_constant(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def smooth_weight(self) -> float:
+        """
+        cost per unit of control change, ≥ 0
+        """
+    @property
+    def velocity_time_constant(self) -> float:
+        """
+        weight of step k's velocity error ∝ exp(−t_k / this) [s], > 0
+        """
 
 class GvoPlanner:
     """
@@ -705,50 +993,130 @@ class Proxemics:
 
 class NavigatorParams:
     """
-    Parameters of the Navigator.
-    """
+    Parameters of the Navigator (navigator.hpp).
 
-    constant_velocity_hypothesis: bool
-    enkf: EnkfParams
-    gvo: GvoParams
-    prediction: PredictionParams
-    proxemics: Proxemics
-    running_mean: bool
-    unconverged: Emotion
-    def __init__(self) -> None: ...
+    Fields (keyword arguments; read-only, change them with replace()):
+
+    estimation_period : float = 0.4
+        frames go to the estimator this often [s], > 0
+    label_threshold : float = 0.55
+        θ of the label rule (Eq. 2), in [0, 1]
+    bound_gamma : float = 0.05
+        γ of the emotion bounds (§V-A), in [0, 1)
+    pedestrian_radius : float = 0.25
+        physical radius with proxemics off [m], > 0
+    comfort_margin : float = 0.0
+        added to every comfort distance the planner keeps [m], ≥ 0
+    slowdown_distance : float = 0.6
+        the preferred speed falls in proportion to the distance within this of the goal [m], > 0
+    running_mean : bool = True
+        label from the running mean of E_t since convergence (false: this cycle's E_t)
+    constant_velocity_hypothesis : bool = False
+        cautious planning: also keep every distance from where constant velocity puts each pedestrian
+    enkf
+        the estimator's EnkfParams (or a dict of fields to change)
+    prediction
+        the predictor's PredictionParams (or a dict of fields to change); horizon and step are the planner's
+    gvo
+        the planner's GvoParams (or a dict of fields to change)
+    proxemics
+        'emotion' (comfort and reachability by label), 'neutral' (the neutral row for everyone) or 'off' (the physical radius, no soft cost)
+    unconverged
+        label of a pedestrian whose estimate has not converged and who shows no face: 'happy', 'angry', 'sad' (default, the most cautious) or 'neutral'
+    tem_matrix
+        (3, 3) TEM matrix, rows (happy, angry, sad), columns (τ, r, s)
+    """
+    @staticmethod
+    def fields() -> list[tuple[str, str, typing.Any, str]]:
+        """
+        [(name, type, default, doc)]: the scalar fields ('float', 'int', 'bool') then the others ('object').
+        """
+    def __copy__(self) -> NavigatorParams: ...
+    def __deepcopy__(self, arg0: typing.Any) -> NavigatorParams: ...
+    def __eq__(self, arg0: typing.Any) -> bool: ...
+    def __getstate__(self) -> dict[str, typing.Any]: ...
+    def __hash__(self) -> int: ...
+    def __init__(self, **kwargs: typing.Any) -> None: ...
+    def __repr__(self) -> str: ...
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None: ...
+    def replace(self, **kwargs: typing.Any) -> NavigatorParams:
+        """
+        A copy with the given fields changed (checked like the constructor).
+        """
+    def to_dict(self) -> dict[str, typing.Any]:
+        """
+        {field: value} in the table's order.
+        """
     @property
-    def bound_gamma(self) -> float: ...
-    @bound_gamma.setter
-    def bound_gamma(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def bound_gamma(self) -> float:
+        """
+        γ of the emotion bounds (§V-A), in [0, 1)
+        """
     @property
-    def comfort_margin(self) -> float: ...
-    @comfort_margin.setter
-    def comfort_margin(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def comfort_margin(self) -> float:
+        """
+        added to every comfort distance the planner keeps [m], ≥ 0
+        """
     @property
-    def estimation_period(self) -> float: ...
-    @estimation_period.setter
-    def estimation_period(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def constant_velocity_hypothesis(self) -> bool:
+        """
+        cautious planning: also keep every distance from where constant velocity puts each pedestrian
+        """
     @property
-    def label_threshold(self) -> float: ...
-    @label_threshold.setter
-    def label_threshold(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def enkf(self) -> typing.Any:
+        """
+        the estimator's EnkfParams (or a dict of fields to change)
+        """
     @property
-    def pedestrian_radius(self) -> float: ...
-    @pedestrian_radius.setter
-    def pedestrian_radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def estimation_period(self) -> float:
+        """
+        frames go to the estimator this often [s], > 0
+        """
     @property
-    def slowdown_distance(self) -> float: ...
-    @slowdown_distance.setter
-    def slowdown_distance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    def gvo(self) -> typing.Any:
+        """
+        the planner's GvoParams (or a dict of fields to change)
+        """
     @property
-    def tem_matrix(self) -> typing.Annotated[list[float], "FixedSize(9)"]: ...
-    @tem_matrix.setter
-    def tem_matrix(
-        self,
-        arg1: typing.Annotated[
-            collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(9)"
-        ],
-    ) -> None: ...
+    def label_threshold(self) -> float:
+        """
+        θ of the label rule (Eq. 2), in [0, 1]
+        """
+    @property
+    def pedestrian_radius(self) -> float:
+        """
+        physical radius with proxemics off [m], > 0
+        """
+    @property
+    def prediction(self) -> typing.Any:
+        """
+        the predictor's PredictionParams (or a dict of fields to change); horizon and step are the planner's
+        """
+    @property
+    def proxemics(self) -> typing.Any:
+        """
+        'emotion' (comfort and reachability by label), 'neutral' (the neutral row for everyone) or 'off' (the physical radius, no soft cost)
+        """
+    @property
+    def running_mean(self) -> bool:
+        """
+        label from the running mean of E_t since convergence (false: this cycle's E_t)
+        """
+    @property
+    def slowdown_distance(self) -> float:
+        """
+        the preferred speed falls in proportion to the distance within this of the goal [m], > 0
+        """
+    @property
+    def tem_matrix(self) -> typing.Any:
+        """
+        (3, 3) TEM matrix, rows (happy, angry, sad), columns (τ, r, s)
+        """
+    @property
+    def unconverged(self) -> typing.Any:
+        """
+        label of a pedestrian whose estimate has not converged and who shows no face: 'happy', 'angry', 'sad' (default, the most cautious) or 'neutral'
+        """
 
 class Navigator:
     """

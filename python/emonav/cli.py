@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
-from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
@@ -191,13 +190,13 @@ def _assignment(text: str) -> tuple[str, str]:
 
 
 def _overrides(cls: Any, pairs: list[tuple[str, str]], flag: str) -> dict[str, Any]:
-    """NAME=VALUE pairs for the scalar fields of dataclass `cls`, converted to each field's type
+    """NAME=VALUE pairs for the scalar fields of Params class `cls` (from its parameter table),
+    converted to each field's type
     (that of its default); ValueError naming an unknown field or a bad value."""
-    defaults = cls()
     scalar = {
-        f.name: type(getattr(defaults, f.name))
-        for f in fields(cls)
-        if isinstance(getattr(defaults, f.name), bool | int | float | str)
+        name: type(default)
+        for name, _, default, _ in cls.fields()
+        if isinstance(default, bool | int | float | str)
     }
     out: dict[str, Any] = {}
     for name, text in pairs:
@@ -223,8 +222,6 @@ def _overrides(cls: Any, pairs: list[tuple[str, str]], flag: str) -> dict[str, A
 def _navigator_params(args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
     """The GVO planners' NavigatorParams from --navigator and --gvo (None when neither is given),
     and the overrides, for the report."""
-    from dataclasses import replace
-
     from emonav.navigation import GvoParams, NavigatorParams
 
     pairs = args.navigator or []
@@ -242,7 +239,7 @@ def _navigator_params(args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
         raise ValueError("--gvo control_dt is the episode's control period (RobotConfig.dt)")
     if not nav and not gvo and not enkf:
         return None, {}
-    params = NavigatorParams(**nav, gvo=GvoParams(**gvo), enkf=replace(base.enkf, **enkf))
+    params = NavigatorParams(**nav, gvo=GvoParams(**gvo), enkf=base.enkf.replace(**enkf))
     return params, {
         **nav,
         **{f"enkf.{k}": v for k, v in enkf.items()},

@@ -8,7 +8,7 @@ noise, the bounds, the convergence rule and the confidence α are documented in 
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -17,86 +17,10 @@ from emonav import _core
 from emonav._validate import FloatArray, as_float_array, as_points
 from emonav.obstacles import ObstacleMap
 
-_DEFAULTS = _core.EnkfParams()
-
-
-@dataclass(frozen=True)
-class EnkfParams:
-    """Estimator parameters (mirror of the C++ struct; defaults from it).
-
-    members : ensemble size M (≥ 2); measurement_sigma : tracker noise σ [m];
-    em_window : frames in the EM window (≥ 1); converged_frames : updates before P counts as
-    converged; floor_* : per-frame standard deviation floors of the process noise (position m,
-    velocity m/s, preferred velocity m/s, τ s, r m); inflation : multiplicative inflation of
-    the predicted ensemble's spread (1 = none); em_pref : EM re-estimates v_pref's noise too
-    (else a fixed random walk of floor_pref); pref_speed_noise_ratio : scale of v_pref's random
-    walk along each member's preferred direction (its speed, a trait) against across it (its
-    heading), in [0, 1]; maneuver_nis : χ²₂ threshold on the forecast's
-    innovation above which the forecast is redone with half the members re-aimed along the
-    observed displacement (0: off); maneuver_heading_sigma : their heading spread [rad];
-    init_pref_sigma : initial spread of v_pref
-    [m/s]; init_uniform_tau_radius : prior of τ, r uniform over the bounds (else mid-range);
-    tau_min … speed_max : Table I bounds of the IROS paper; bound_margin : widening of each range
-    by this fraction of its width per side (speed_min defaults to 0, not Table I's 0.93, so that
-    standing people fit the model); max_speed, neighbor_dist, max_neighbors : ORCA's fixed
-    parameters in the transition; neighbor_radius : the radius by which the others count in the
-    transition [m] (or, with neighbors_estimated_radius, their estimated r);
-    neighbor_observations : with neighbors_estimated_radius, each track's r is also updated
-    from the observations of up to this many nearest tracks whose forecasts used it (0: off);
-    neighbor_gain : factor on that update's gain, in [0, 1]; seed : random seed.
-    """
-
-    members: int = _DEFAULTS.members
-    measurement_sigma: float = _DEFAULTS.measurement_sigma
-    em_window: int = _DEFAULTS.em_window
-    converged_frames: int = _DEFAULTS.converged_frames
-    floor_position: float = _DEFAULTS.floor_position
-    floor_velocity: float = _DEFAULTS.floor_velocity
-    floor_pref: float = _DEFAULTS.floor_pref
-    floor_tau: float = _DEFAULTS.floor_tau
-    floor_radius: float = _DEFAULTS.floor_radius
-    inflation: float = _DEFAULTS.inflation
-    em_pref: bool = _DEFAULTS.em_pref
-    pref_speed_noise_ratio: float = _DEFAULTS.pref_speed_noise_ratio
-    maneuver_nis: float = _DEFAULTS.maneuver_nis
-    maneuver_heading_sigma: float = _DEFAULTS.maneuver_heading_sigma
-    init_pref_sigma: float = _DEFAULTS.init_pref_sigma
-    init_uniform_tau_radius: bool = _DEFAULTS.init_uniform_tau_radius
-    tau_min: float = _DEFAULTS.tau_min
-    tau_max: float = _DEFAULTS.tau_max
-    radius_min: float = _DEFAULTS.radius_min
-    radius_max: float = _DEFAULTS.radius_max
-    speed_min: float = _DEFAULTS.speed_min
-    speed_max: float = _DEFAULTS.speed_max
-    bound_margin: float = _DEFAULTS.bound_margin
-    max_speed: float = _DEFAULTS.max_speed
-    neighbor_dist: float = _DEFAULTS.neighbor_dist
-    max_neighbors: int = _DEFAULTS.max_neighbors
-    neighbor_radius: float = _DEFAULTS.neighbor_radius
-    neighbors_estimated_radius: bool = _DEFAULTS.neighbors_estimated_radius
-    neighbor_observations: int = _DEFAULTS.neighbor_observations
-    neighbor_gain: float = _DEFAULTS.neighbor_gain
-    seed: int = _DEFAULTS.seed
-
-    def __post_init__(self) -> None:
-        self.to_core()
-
-    def to_core(self) -> _core.EnkfParams:
-        """The C++ struct, validated (ValueError quoting the first bad value)."""
-        p = _core.EnkfParams()
-        for name, value in asdict(self).items():
-            if name in (
-                "members", "em_window", "converged_frames", "max_neighbors",
-                "neighbor_observations", "seed",
-            ):  # fmt: skip
-                if not float(value).is_integer():
-                    raise ValueError(f"{name} must be an integer, got {value}")
-                value = int(value)
-            if name == "seed" and value < 0:
-                raise ValueError(f"seed must be >= 0, got {value}")
-            setattr(p, name, value)
-        p.validate()
-        return p
+EnkfParams = _core.EnkfParams
+"""Estimator parameters: the C++ struct (enkf.hpp), its fields made from its parameter table
+(``EnkfParams.fields()``; docs/parameters.md). ``EnkfParams(members=32)``,
+``p.replace(seed=1)``; a bad value raises ValueError naming the field."""
 
 
 @dataclass(frozen=True)
@@ -160,9 +84,7 @@ class EnkfEstimator:
         self, params: EnkfParams | None = None, *, obstacles: ObstacleMap | None = None
     ) -> None:
         self.params = params if params is not None else EnkfParams()
-        self._impl = _core.EnkfEstimator(
-            self.params.to_core(), obstacles._impl if obstacles else None
-        )
+        self._impl = _core.EnkfEstimator(self.params, obstacles._impl if obstacles else None)
 
     def update(self, time: float, ids: Any, positions: Any) -> None:
         """One frame: ids (N,) int and positions (N, 2) [m] of everyone seen at `time` [s]."""

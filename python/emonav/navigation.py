@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import dataclass
 from enum import Enum
 from typing import Any
 
@@ -37,7 +37,6 @@ from numpy.typing import NDArray
 
 from emonav import _core
 from emonav._validate import FloatArray, as_float_array, as_points, per_agent
-from emonav.enkf import EnkfParams
 from emonav.obstacles import ObstacleMap
 
 RobotModel = _core.RobotModel
@@ -167,159 +166,17 @@ class Proxemics(str, Enum):
         return getattr(_core.Proxemics, self.name)  # type: ignore[no-any-return]
 
 
-_GVO_DEFAULTS = _core.GvoParams()
+GvoParams = _core.GvoParams
+"""GVO planner parameters: the C++ struct (gvo.hpp), its fields made from its parameter table
+(``GvoParams.fields()``; docs/parameters.md). ``GvoParams(horizon=4.0)``, ``p.replace(hold=1.0)``;
+a bad value raises ValueError naming the field."""
 
-
-@dataclass(frozen=True)
-class GvoParams:
-    """GVO planner parameters (mirror of the C++ struct; defaults from it).
-
-    horizon : forward simulation [s], > 0; dt : simulation step = the forecast's step [s], > 0;
-    control_dt : the control cycle [s], > 0; resolution : control sampling density, ≥ 2;
-    velocity_time_constant : weight of step k's velocity error ∝ exp(−t_k / this) [s], > 0;
-    reach_weight : cost per m·s of reachability-disc depth × time, ≥ 0; smooth_weight : cost per
-    unit of control change, ≥ 0; obstacle_margin : clearance kept from static obstacles [m], ≥ 0;
-    obstacle_check : exact FCL queries below this clearance bound [m], > obstacle_margin;
-    hold : each control is held this long [s], > 0 (≥ horizon: held throughout); resume : then
-    the robot tracks its preferred velocity again (false: brakes);
-    fallback_progress_weight : the fallback ranks controls by their total intrusion [m·s] +
-    this × their velocity cost, ≥ 0;
-    contact_distance : pedestrian-centre-to-body distance of contact [m], ≥ 0;
-    contact_horizon : the fallback first avoids contact within this, else stops [s], ≥ 0;
-    extrapolation : beyond the horizon, pedestrians walk on at their last forecast velocity and
-    the robot at its final one for this long [s], ≥ 0 (0: off), and the intrusion there counts
-    in the fallback's total and, × extrapolation_weight (≥ 0), in every plan's cost.
-    """
-
-    horizon: float = _GVO_DEFAULTS.horizon
-    dt: float = _GVO_DEFAULTS.dt
-    control_dt: float = _GVO_DEFAULTS.control_dt
-    resolution: int = _GVO_DEFAULTS.resolution
-    velocity_time_constant: float = _GVO_DEFAULTS.velocity_time_constant
-    reach_weight: float = _GVO_DEFAULTS.reach_weight
-    smooth_weight: float = _GVO_DEFAULTS.smooth_weight
-    obstacle_margin: float = _GVO_DEFAULTS.obstacle_margin
-    obstacle_check: float = _GVO_DEFAULTS.obstacle_check
-    hold: float = _GVO_DEFAULTS.hold
-    resume: bool = _GVO_DEFAULTS.resume
-    fallback_progress_weight: float = _GVO_DEFAULTS.fallback_progress_weight
-    contact_distance: float = _GVO_DEFAULTS.contact_distance
-    contact_horizon: float = _GVO_DEFAULTS.contact_horizon
-    extrapolation: float = _GVO_DEFAULTS.extrapolation
-    extrapolation_weight: float = _GVO_DEFAULTS.extrapolation_weight
-
-    def __post_init__(self) -> None:
-        # The C++ checks every range when a planner is built: build a throwaway one.
-        _core.GvoPlanner(_core.make_robot("holonomic", {}), self.to_core())
-
-    def to_core(self) -> _core.GvoParams:
-        """The C++ struct (ranges are checked where it is used)."""
-        p = _core.GvoParams()
-        for name, value in asdict(self).items():
-            if name == "resume":
-                if not isinstance(value, bool | np.bool_):
-                    raise ValueError(f"gvo resume must be True or False, got {value!r}")
-                value = bool(value)
-            elif isinstance(value, bool) or not isinstance(value, int | float | np.number):
-                raise ValueError(f"gvo {name} must be a number, got {value!r}")
-            if name == "resolution":
-                if not float(value).is_integer():
-                    raise ValueError(f"gvo resolution must be an integer, got {value}")
-                value = int(value)
-            setattr(p, name, value)
-        return p
-
-
-_NAV_DEFAULTS = _core.NavigatorParams()
-
-
-def _navigator_enkf() -> EnkfParams:
-    """The C++ NavigatorParams' estimator (navigator_enkf_params(): v_pref's random walk
-    isotropic, so that the forecasts follow changes of pace)."""
-    core = _NAV_DEFAULTS.enkf
-    return EnkfParams(**{f.name: getattr(core, f.name) for f in fields(EnkfParams)})
-
-
-def _default_tem() -> tuple[tuple[float, float, float], ...]:
-    m = np.asarray(_NAV_DEFAULTS.tem_matrix, dtype=float).reshape(3, 3)
-    return tuple((float(r[0]), float(r[1]), float(r[2])) for r in m)
-
-
-@dataclass(frozen=True)
-class NavigatorParams:
-    """Navigator parameters (mirror of the C++ struct; defaults from it).
-
-    enkf : the estimator's :class:`emonav.enkf.EnkfParams` (by default EnkfParams' defaults
-    but pref_speed_noise_ratio 1: its estimates start the forecasts, which must follow changes
-    of pace); estimation_period : frames go to the
-    estimator this often [s] (the data sets' 0.4 s), > 0; tem_matrix : (3, 3) TEM matrix, rows
-    (happy, angry, sad), columns (τ, r, s) (the paper's by default); label_threshold : θ of the
-    label rule, in [0, 1]; bound_gamma : γ of the emotion bounds, in [0, 1); proxemics :
-    :class:`Proxemics` or its name; pedestrian_radius : physical radius with proxemics "off"
-    [m], > 0; prediction : overrides of the C++ PredictionParams fields by name (horizon and
-    step are the planner's); gvo : :class:`GvoParams`; slowdown_distance : the preferred speed
-    falls in proportion to the distance within this of the goal [m], > 0; comfort_margin : added
-    to every comfort distance the planner keeps [m], ≥ 0; unconverged : the label of a
-    pedestrian whose estimate has not converged and who shows no face ("sad" by default: the
-    most cautious); running_mean : label from the running mean of E_t since convergence;
-    constant_velocity_hypothesis : cautious planning — also keep every distance from where
-    constant velocity puts each pedestrian, besides the forecast (fewer intrusions and
-    collisions for more time; off by default).
-    """
-
-    enkf: EnkfParams = field(default_factory=_navigator_enkf)
-    estimation_period: float = _NAV_DEFAULTS.estimation_period
-    tem_matrix: Any = field(default_factory=_default_tem)
-    label_threshold: float = _NAV_DEFAULTS.label_threshold
-    bound_gamma: float = _NAV_DEFAULTS.bound_gamma
-    proxemics: Proxemics | str = Proxemics.EMOTION
-    pedestrian_radius: float = _NAV_DEFAULTS.pedestrian_radius
-    prediction: Mapping[str, float | int | bool] = field(default_factory=dict)
-    gvo: GvoParams = field(default_factory=GvoParams)
-    slowdown_distance: float = _NAV_DEFAULTS.slowdown_distance
-    comfort_margin: float = _NAV_DEFAULTS.comfort_margin
-    unconverged: str = _NAV_DEFAULTS.unconverged.name.lower()
-    running_mean: bool = _NAV_DEFAULTS.running_mean
-    constant_velocity_hypothesis: bool = _NAV_DEFAULTS.constant_velocity_hypothesis
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "proxemics", Proxemics.parse(self.proxemics))
-        if self.unconverged not in COMFORT_DISTANCE:
-            known = ", ".join(COMFORT_DISTANCE)
-            raise ValueError(f"unconverged must be one of {known}, got {self.unconverged!r}")
-        m = as_float_array(self.tem_matrix, "tem_matrix")
-        if m.shape != (3, 3) or not np.isfinite(m).all():
-            raise ValueError(f"tem_matrix must be a finite (3, 3) matrix, got {m.tolist()}")
-        object.__setattr__(self, "tem_matrix", tuple(tuple(float(v) for v in r) for r in m))
-        if not isinstance(self.enkf, EnkfParams):
-            raise ValueError(f"enkf must be an emonav.enkf.EnkfParams, got {self.enkf!r}")
-        if not isinstance(self.gvo, GvoParams):
-            raise ValueError(f"gvo must be a GvoParams, got {self.gvo!r}")
-        # The C++ checks every range when a navigator is built: build a throwaway one.
-        _core.Navigator(_core.make_robot("holonomic", {}), self.to_core())
-
-    def to_core(self) -> _core.NavigatorParams:
-        """The C++ struct (ranges are checked where it is used)."""
-        p = _core.NavigatorParams()
-        p.enkf = self.enkf.to_core()
-        p.gvo = self.gvo.to_core()
-        p.proxemics = Proxemics.parse(self.proxemics).to_core()
-        p.tem_matrix = [v for row in self.tem_matrix for v in row]
-        for name in ("estimation_period", "label_threshold", "bound_gamma"):
-            setattr(p, name, _scalar(getattr(self, name), name))
-        p.pedestrian_radius = _scalar(self.pedestrian_radius, "pedestrian_radius")
-        p.slowdown_distance = _scalar(self.slowdown_distance, "slowdown_distance")
-        p.comfort_margin = _scalar(self.comfort_margin, "comfort_margin")
-        p.unconverged = getattr(_core.Emotion, self.unconverged.upper())
-        p.running_mean = bool(self.running_mean)
-        p.constant_velocity_hypothesis = bool(self.constant_velocity_hypothesis)
-        prediction = p.prediction
-        for key, value in self.prediction.items():
-            if key.startswith("_") or not hasattr(prediction, key):
-                raise ValueError(f"unknown prediction parameter {key!r}")
-            setattr(prediction, key, value)
-        p.prediction = prediction
-        return p
+NavigatorParams = _core.NavigatorParams
+"""Navigator parameters: the C++ struct (navigator.hpp) with its nested ``enkf``
+(:class:`emonav.enkf.EnkfParams`), ``prediction`` (:class:`emonav.prediction.PredictionParams`)
+and ``gvo`` (:class:`GvoParams`), each given as an instance or a dict of the fields to change;
+``proxemics`` and ``unconverged`` by name. Fields from its parameter table
+(``NavigatorParams.fields()``; docs/parameters.md)."""
 
 
 @dataclass(frozen=True)
@@ -389,11 +246,12 @@ class GvoPlanner:
         self._params = params if params is not None else GvoParams()
         if obstacles is not None and not isinstance(obstacles, ObstacleMap):
             raise ValueError(f"obstacles must be an ObstacleMap, got {obstacles!r}")
-        core = self._params.to_core()
+        if not isinstance(self._params, GvoParams):
+            raise ValueError(f"params must be a GvoParams, got {self._params!r}")
         if obstacles is None:
-            self._impl = _core.GvoPlanner(self._robot, core)
+            self._impl = _core.GvoPlanner(self._robot, self._params)
         else:
-            self._impl = _core.GvoPlanner(self._robot, core, obstacles._impl)
+            self._impl = _core.GvoPlanner(self._robot, self._params, obstacles._impl)
 
     @property
     def robot(self) -> RobotModel:
@@ -584,11 +442,10 @@ class Navigator:
             raise ValueError(f"params must be a NavigatorParams, got {self._params!r}")
         if obstacles is not None and not isinstance(obstacles, ObstacleMap):
             raise ValueError(f"obstacles must be an ObstacleMap, got {obstacles!r}")
-        core = self._params.to_core()
         if obstacles is None:
-            self._impl = _core.Navigator(self._robot, core)
+            self._impl = _core.Navigator(self._robot, self._params)
         else:
-            self._impl = _core.Navigator(self._robot, core, obstacles._impl)
+            self._impl = _core.Navigator(self._robot, self._params, obstacles._impl)
         self._goal: tuple[float, float] | None = None
 
     @property

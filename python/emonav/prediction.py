@@ -8,7 +8,7 @@ pattern learning and the spread are documented in the C++ header.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -17,77 +17,10 @@ from emonav import _core
 from emonav._validate import FloatArray, as_float_array, as_points, per_agent
 from emonav.obstacles import ObstacleMap
 
-_DEFAULTS = _core.PredictionParams()
-_INTEGER_FIELDS = ("max_neighbors", "pattern_min_samples", "exit_min_count")
-_BOOL_FIELDS = ("use_patterns", "use_exits")
-
-
-@dataclass(frozen=True)
-class PredictionParams:
-    """Predictor parameters (mirror of the C++ struct; defaults from it).
-
-    horizon, dt : how far ahead and the step [s] (steps = round(horizon / dt));
-    pref_blend : weight of the given preferred velocity against the current velocity in the
-    initial v_pref, in [0, 1]; max_speed [m/s], neighbor_dist [m], max_neighbors : ORCA's fixed
-    parameters; neighbor_radius : the others count by centre plus this [m]; group_speed :
-    others inside the clearance moving within this of the agent's velocity are companions and
-    ignored [m/s]; orca_interval :
-    time between ORCA decisions [s] (velocities held in between; 0: every step); use_patterns :
-    steer with the learnt heading field; pattern_cell : its grid cell [m];
-    pattern_sample_distance : track displacement per heading sample [m]; pattern_min_speed :
-    slower displacements carry no heading [m/s]; pattern_min_samples : samples before a
-    direction bin steers; pattern_max_turn : largest turn towards a bin's mean [rad];
-    pattern_time : time constant of turning into the field [s]; use_exits : steer towards
-    learnt exit regions where the field is silent; exit_radius : region radius [m];
-    exit_min_travel : shorter tracks mark no exit [m]; exit_min_count : exits before a region is
-    a goal; exit_max_angle : largest angle between heading and goal [rad]; spread_rate [m/s],
-    spread_speed_rate [1/s] : σ(t) = sqrt(σ₀² + ((spread_rate + spread_speed_rate · s) t)²).
-    """
-
-    horizon: float = _DEFAULTS.horizon
-    dt: float = _DEFAULTS.dt
-    pref_blend: float = _DEFAULTS.pref_blend
-    max_speed: float = _DEFAULTS.max_speed
-    neighbor_dist: float = _DEFAULTS.neighbor_dist
-    max_neighbors: int = _DEFAULTS.max_neighbors
-    neighbor_radius: float = _DEFAULTS.neighbor_radius
-    group_speed: float = _DEFAULTS.group_speed
-    orca_interval: float = _DEFAULTS.orca_interval
-    use_patterns: bool = _DEFAULTS.use_patterns
-    pattern_cell: float = _DEFAULTS.pattern_cell
-    pattern_sample_distance: float = _DEFAULTS.pattern_sample_distance
-    pattern_min_speed: float = _DEFAULTS.pattern_min_speed
-    pattern_min_samples: int = _DEFAULTS.pattern_min_samples
-    pattern_max_turn: float = _DEFAULTS.pattern_max_turn
-    pattern_time: float = _DEFAULTS.pattern_time
-    use_exits: bool = _DEFAULTS.use_exits
-    exit_radius: float = _DEFAULTS.exit_radius
-    exit_min_travel: float = _DEFAULTS.exit_min_travel
-    exit_min_count: int = _DEFAULTS.exit_min_count
-    exit_max_angle: float = _DEFAULTS.exit_max_angle
-    spread_rate: float = _DEFAULTS.spread_rate
-    spread_speed_rate: float = _DEFAULTS.spread_speed_rate
-
-    def __post_init__(self) -> None:
-        self.to_core()
-
-    def to_core(self) -> _core.PredictionParams:
-        """The C++ struct, validated (ValueError quoting the first bad value)."""
-        p = _core.PredictionParams()
-        for name, value in asdict(self).items():
-            if name in _INTEGER_FIELDS:
-                if isinstance(value, bool) or not float(value).is_integer():
-                    raise ValueError(f"{name} must be an integer, got {value}")
-                value = int(value)
-            elif name in _BOOL_FIELDS:
-                if not isinstance(value, bool | np.bool_):
-                    raise ValueError(f"{name} must be a bool, got {value!r}")
-                value = bool(value)
-            else:
-                value = float(value)
-            setattr(p, name, value)
-        p.validate()
-        return p
+PredictionParams = _core.PredictionParams
+"""Predictor parameters: the C++ struct (prediction.hpp), its fields made from its parameter
+table (``PredictionParams.fields()``; docs/parameters.md). ``PredictionParams(horizon=8.0)``,
+``p.replace(use_patterns=False)``; a bad value raises ValueError naming the field."""
 
 
 @dataclass(frozen=True)
@@ -122,7 +55,7 @@ class Predictor:
         self, params: PredictionParams | None = None, *, obstacles: ObstacleMap | None = None
     ) -> None:
         self.params = params if params is not None else PredictionParams()
-        self._impl = _core.Predictor(self.params.to_core(), obstacles._impl if obstacles else None)
+        self._impl = _core.Predictor(self.params, obstacles._impl if obstacles else None)
 
     def observe(self, time: float, ids: Any, positions: Any) -> None:
         """One frame: ids (N,) int and positions (N, 2) [m] of everyone seen at `time` [s]."""

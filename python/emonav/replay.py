@@ -221,7 +221,7 @@ def run_on_tracks(
         cfg.max_accel,
         cfg.model,
         cfg.pedestrians == "reactive",
-        navigator.to_core() if navigator is not None else None,
+        navigator,
         perceived,
     )
     return [(dict(m), np.asarray(traj)) for m, traj in results]

@@ -75,7 +75,8 @@ def test_robot_state_checks_shapes_and_finiteness() -> None:
 def test_proxemics_accepts_names_and_rejects_others() -> None:
     assert Proxemics.parse("emotion") is Proxemics.EMOTION
     assert Proxemics.parse("OFF") is Proxemics.OFF
-    assert NavigatorParams(proxemics="neutral").proxemics is Proxemics.NEUTRAL
+    assert NavigatorParams(proxemics="neutral").proxemics == Proxemics.NEUTRAL
+    assert NavigatorParams(proxemics=Proxemics.OFF).proxemics == "off"
     with pytest.raises(ValueError, match="proxemics must be one of 'emotion', 'neutral', 'off'"):
         NavigatorParams(proxemics="polite")
 
@@ -87,8 +88,14 @@ def test_params_are_validated_at_construction() -> None:
         GvoParams(resolution=2.5)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match=r"tem_matrix must be a finite \(3, 3\) matrix"):
         NavigatorParams(tem_matrix=np.eye(2))
-    with pytest.raises(ValueError, match="unknown prediction parameter 'magic'"):
+    with pytest.raises(ValueError, match="PredictionParams: unknown field 'magic'; known fields"):
         NavigatorParams(prediction={"magic": 1.0})
+    with pytest.raises(ValueError, match="GvoParams: unknown field 'horizn'; known fields are"):
+        GvoParams(horizn=3.0)
+    with pytest.raises(ValueError, match="GvoParams resume must be True or False, got 1"):
+        GvoParams(resume=1)
+    with pytest.raises(ValueError, match="gvo must be a GvoParams or a dict of its fields"):
+        NavigatorParams(gvo=3)
     with pytest.raises(ValueError, match="slowdown_distance"):
         NavigatorParams(slowdown_distance=0.0)
 
@@ -377,24 +384,33 @@ def test_package_exports_the_navigation_api() -> None:
     assert emonav.Proxemics.parse("off") is emonav.Proxemics.OFF
 
 
-def test_navigator_params_mirror_every_cpp_field() -> None:
-    """Every field of the C++ structs is reachable from the Python mirrors, and bad labels fail."""
+def test_params_classes_are_their_parameter_tables() -> None:
+    """The Params classes are the C++ structs, their fields from the parameter table: defaults,
+    docs, replace(), equality, hashing and pickling behave like frozen dataclasses."""
+    import pickle
+
     from emonav import _core
     from emonav.navigation import GvoParams, NavigatorParams
 
-    gvo_fields = {n for n in dir(_core.GvoParams()) if not n.startswith("_")}
-    assert gvo_fields == set(GvoParams.__dataclass_fields__)
-    nav_fields = {n for n in dir(_core.NavigatorParams()) if not n.startswith("_")}
-    assert nav_fields == set(NavigatorParams.__dataclass_fields__)
+    assert GvoParams is _core.GvoParams
+    names = [name for name, _, _, _ in GvoParams.fields()]
+    assert names[:3] == ["horizon", "dt", "control_dt"] and "reach_weight" in names
+    assert all(doc for _, _, _, doc in GvoParams.fields())
+    assert dict(GvoParams().to_dict()) == {name: d for name, _, d, _ in GvoParams.fields()}
+    assert "reach_weight : float = 1.5" in (GvoParams.__doc__ or "")
+    p = GvoParams(horizon=4.0)
+    q = p.replace(hold=1.0)
+    assert (p.horizon, p.hold, q.horizon, q.hold) == (4.0, 1.5, 4.0, 1.0)
+    assert p == GvoParams(horizon=4.0) != q and hash(p) == hash(GvoParams(horizon=4.0))
+    with pytest.raises(AttributeError):
+        p.horizon = 5.0  # type: ignore[misc]
     # The navigator's estimator is C++'s navigator_enkf_params(), not EnkfParams' defaults.
-    cpp_enkf = _core.NavigatorParams().enkf
-    py_enkf = NavigatorParams().enkf
-    for name in py_enkf.__dataclass_fields__:
-        assert getattr(py_enkf, name) == getattr(cpp_enkf, name), name
-    assert py_enkf.pref_speed_noise_ratio == 1.0 != _core.EnkfParams().pref_speed_noise_ratio
-    core = NavigatorParams(unconverged="neutral", comfort_margin=0.1).to_core()
-    assert core.unconverged == _core.Emotion.NEUTRAL and core.comfort_margin == 0.1
-    with pytest.raises(ValueError, match="unconverged must be one of happy, sad, angry, neutral"):
+    nav = NavigatorParams(unconverged="neutral", comfort_margin=0.1, gvo={"reach_weight": 1.0})
+    assert nav.enkf.pref_speed_noise_ratio == 1.0 != _core.EnkfParams().pref_speed_noise_ratio
+    assert (nav.unconverged, nav.comfort_margin, nav.gvo.reach_weight) == ("neutral", 0.1, 1.0)
+    assert pickle.loads(pickle.dumps(nav)) == nav
+    assert nav.replace(proxemics="off").proxemics == "off" and nav.proxemics == "emotion"
+    with pytest.raises(ValueError, match="unconverged must be one of happy, angry, sad, neutral"):
         NavigatorParams(unconverged="bored")
 
 

@@ -9,7 +9,6 @@ observation time, the estimator's P is compared with the truth. Speed: one updat
 from __future__ import annotations
 
 import time
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -115,9 +114,9 @@ def synthetic_validation(
         neighbors_estimated_radius=True,  # the truth is plain ORCA: combined radius r_i + r_j
     )
     if known_model:
-        params = replace(params, em_pref=False, floor_pref=0.03)
+        params = params.replace(em_pref=False, floor_pref=0.03)
     if overrides:
-        params = replace(params, **overrides)
+        params = params.replace(**overrides)
     rel: dict[str, list[float]] = {
         "speed": [],
         "radius": [],
@@ -129,7 +128,7 @@ def synthetic_validation(
     covered: dict[str, list[bool]] = {"speed": [], "radius": [], "tau": []}
     for seed in seeds:
         world = synthetic_crowd(n, seconds, sigma=sigma, side=side, seed=seed)
-        est = EnkfEstimator(EnkfParams(**{**params.__dict__, "seed": seed}))
+        est = EnkfEstimator(params.replace(seed=seed))
         for t, ids, xy in world["frames"]:
             est.update(t, ids, xy)
         final = est.estimates()
@@ -208,7 +207,7 @@ def perf_figures(repeats: int = 5) -> dict[str, float]:
                 share.append((after[0] - before[0]) / (after[1] - before[1]))
                 live = est.estimates()
                 per_query.append(
-                    _core._time_orca_queries(live.position, live.velocity, params.to_core(), 200)
+                    _core._time_orca_queries(live.position, live.velocity, params, 200)
                 )
     out: dict[str, float] = {}
     for name, times in per_ped.items():  # each run against the same repetition's queries

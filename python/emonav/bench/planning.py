@@ -38,7 +38,7 @@ def planning_figures(repeats: int = 5) -> tuple[dict[str, float], str]:
         "navigator_step_us_20peds": _core._time_navigator_steps(20, walls, 40 * repeats) * 1e6,
     }
     # What the look beyond the horizon costs: plans with and without it, interleaved in this run.
-    without = GvoParams(extrapolation=0.0).to_core()
+    without = GvoParams(extrapolation=0.0)
     on, off = [], []
     for _ in range(repeats):
         on.append(_core._time_gvo_plans(50, walls, 1))

@@ -260,7 +260,7 @@ def ablation_config(name: str, base: EmonavConfig | None = None) -> EmonavConfig
     cfg = base if base is not None else EmonavConfig()
     change = dict(ABLATIONS[name])
     pred = change.pop("prediction", {})
-    return replace(cfg, **change, prediction=replace(cfg.prediction, **pred))
+    return replace(cfg, **change, prediction=cfg.prediction.replace(**pred))
 
 
 def run(
@@ -286,7 +286,7 @@ def run(
         keep = np.isin(t_obs_all, groups)
         windows = Windows(windows.ped_id[keep], windows.t[keep], windows.xy[keep])
         t_obs_all = windows.t_obs
-    pred_params = replace(cfg.prediction, horizon=PREDICTED * dt, dt=dt)
+    pred_params = cfg.prediction.replace(horizon=PREDICTED * dt, dt=dt)
     predictor = Predictor(pred_params)
     observed_upto = -1
     W = len(windows)

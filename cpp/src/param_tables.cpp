@@ -1,0 +1,165 @@
+// Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
+// The parameter tables (params.hpp): every scalar field of the Params structs, by name, in the
+// struct's order, with its documentation — the one list from which the Python classes, their
+// docstrings, docs/parameters.md and the CLI's overrides are made.
+#include "emonav/params.hpp"
+
+#include "emonav/enkf.hpp"
+#include "emonav/gvo.hpp"
+#include "emonav/navigator.hpp"
+#include "emonav/prediction.hpp"
+
+namespace emonav {
+
+template <>
+const std::vector<ParamField<EnkfParams>>& param_table<EnkfParams>() {
+  using P = EnkfParams;
+  static const std::vector<ParamField<P>> table{
+      {"members", &P::members, "ensemble size M, ≥ 2"},
+      {"measurement_sigma", &P::measurement_sigma, "tracker position noise σ [m], ≥ 0 (R = σ²I)"},
+      {"em_window", &P::em_window, "frames in the EM window for Q (and for α), ≥ 1"},
+      {"converged_frames", &P::converged_frames, "updates before P counts as converged, ≥ 1"},
+      {"floor_position", &P::floor_position,
+       "per-frame standard deviation floor of the position noise [m], ≥ 0"},
+      {"floor_velocity", &P::floor_velocity, "floor of the velocity noise [m/s], ≥ 0"},
+      {"floor_pref", &P::floor_pref, "floor of the preferred-velocity noise [m/s], ≥ 0"},
+      {"floor_tau", &P::floor_tau, "floor of the planning-horizon noise [s], ≥ 0"},
+      {"floor_radius", &P::floor_radius, "floor of the effective-radius noise [m], ≥ 0"},
+      {"inflation", &P::inflation,
+       "multiplicative inflation of the predicted ensemble's deviations, in [1, 2] (1: none)"},
+      {"em_pref", &P::em_pref,
+       "EM re-estimates v_pref's noise too (false: a fixed random walk of floor_pref)"},
+      {"pref_speed_noise_ratio", &P::pref_speed_noise_ratio,
+       "v_pref's random walk along each member's preferred direction (its speed, a trait) against "
+       "across it (its heading), in [0, 1] (1: isotropic)"},
+      {"maneuver_nis", &P::maneuver_nis,
+       "χ²₂ threshold on the forecast's innovation above which half the members are re-aimed along "
+       "the observed displacement, ≥ 0 (0: off)"},
+      {"maneuver_heading_sigma", &P::maneuver_heading_sigma,
+       "heading spread of re-aimed members [rad], ≥ 0"},
+      {"init_pref_sigma", &P::init_pref_sigma, "initial spread of v_pref [m/s], ≥ 0"},
+      {"init_uniform_tau_radius", &P::init_uniform_tau_radius,
+       "prior of τ, r uniform over the bounds (false: mid-range)"},
+      {"tau_min", &P::tau_min, "lower bound of τ [s], > 0 (Table I)"},
+      {"tau_max", &P::tau_max, "upper bound of τ [s], > tau_min"},
+      {"radius_min", &P::radius_min, "lower bound of r [m], > 0"},
+      {"radius_max", &P::radius_max, "upper bound of r [m], > radius_min"},
+      {"speed_min", &P::speed_min,
+       "lower bound of the preferred speed [m/s], ≥ 0 (0, not Table I's 0.93: people stand)"},
+      {"speed_max", &P::speed_max, "upper bound of the preferred speed [m/s], > speed_min"},
+      {"bound_margin", &P::bound_margin,
+       "widen each range by this fraction of its width per side, ≥ 0"},
+      {"max_speed", &P::max_speed, "ORCA's speed limit in the transition [m/s], > 0"},
+      {"neighbor_dist", &P::neighbor_dist, "ORCA's neighbour distance in the transition [m], ≥ 0"},
+      {"max_neighbors", &P::max_neighbors, "ORCA's neighbour count in the transition, ≥ 0"},
+      {"neighbor_radius", &P::neighbor_radius,
+       "the others count in the transition by centre plus this [m], > 0"},
+      {"neighbors_estimated_radius", &P::neighbors_estimated_radius,
+       "the others count by their estimated r instead (ORCA-simulated crowds)"},
+      {"neighbor_observations", &P::neighbor_observations,
+       "with neighbors_estimated_radius: also update each r from up to this many nearest tracks' "
+       "observations, ≥ 0 (0: off)"},
+      {"neighbor_gain", &P::neighbor_gain, "factor on those updates' gain, in [0, 1]"},
+      {"seed", &P::seed, "random seed"},
+  };
+  return table;
+}
+
+template <>
+const std::vector<ParamField<PredictionParams>>& param_table<PredictionParams>() {
+  using P = PredictionParams;
+  static const std::vector<ParamField<P>> table{
+      {"horizon", &P::horizon, "how far ahead [s], > 0"},
+      {"dt", &P::dt, "step [s], > 0; steps = round(horizon / dt), at least 1"},
+      {"pref_blend", &P::pref_blend,
+       "weight of the given preferred velocity against the current velocity in the initial v_pref, "
+       "in [0, 1]"},
+      {"max_speed", &P::max_speed, "ORCA's speed limit [m/s], > 0"},
+      {"neighbor_dist", &P::neighbor_dist, "others farther than this are ignored [m], ≥ 0"},
+      {"max_neighbors", &P::max_neighbors, "at most this many nearest others, ≥ 0"},
+      {"group_speed", &P::group_speed,
+       "others inside the clearance moving within this of the agent's velocity are companions and "
+       "ignored [m/s], ≥ 0"},
+      {"orca_interval", &P::orca_interval, "time between ORCA decisions [s], ≥ 0 (0: every step)"},
+      {"neighbor_radius", &P::neighbor_radius, "others count by centre plus this [m], > 0"},
+      {"use_patterns", &P::use_patterns, "steer v_pref with the learnt heading field"},
+      {"pattern_cell", &P::pattern_cell, "the field's grid cell [m], > 0"},
+      {"pattern_sample_distance", &P::pattern_sample_distance,
+       "track displacement per heading sample [m], > 0"},
+      {"pattern_min_speed", &P::pattern_min_speed,
+       "slower displacements carry no heading [m/s], ≥ 0"},
+      {"pattern_min_samples", &P::pattern_min_samples,
+       "samples before a direction bin steers anyone, ≥ 1"},
+      {"pattern_max_turn", &P::pattern_max_turn,
+       "largest turn towards a bin's mean [rad], in (0, π]"},
+      {"pattern_time", &P::pattern_time, "time constant of turning into the field [s], > 0"},
+      {"use_exits", &P::use_exits, "steer towards learnt exit regions where the field is silent"},
+      {"exit_radius", &P::exit_radius, "exit region radius [m], > 0"},
+      {"exit_min_travel", &P::exit_min_travel, "shorter tracks mark no exit [m], ≥ 0"},
+      {"exit_min_count", &P::exit_min_count, "exits before a region is anyone's goal, ≥ 1"},
+      {"exit_max_angle", &P::exit_max_angle,
+       "largest angle between heading and goal [rad], in (0, π]"},
+      {"spread_rate", &P::spread_rate, "growth of σ per second of horizon [m/s], ≥ 0"},
+      {"spread_speed_rate", &P::spread_speed_rate,
+       "additional growth of σ per m/s of preferred speed [1/s], ≥ 0"},
+  };
+  return table;
+}
+
+template <>
+const std::vector<ParamField<GvoParams>>& param_table<GvoParams>() {
+  using P = GvoParams;
+  static const std::vector<ParamField<P>> table{
+      {"horizon", &P::horizon, "forward simulation [s], > 0"},
+      {"dt", &P::dt, "simulation step = the forecast's step [s], in (0, horizon]"},
+      {"control_dt", &P::control_dt, "the control cycle (the one-cycle sampling window) [s], > 0"},
+      {"hold", &P::hold,
+       "each control is held this long, then the robot resumes its preferred velocity (resume) or "
+       "brakes [s], > 0 (≥ horizon: held throughout)"},
+      {"resume", &P::resume, "after hold, track the preferred velocity (false: brake)"},
+      {"resolution", &P::resolution, "control sampling density, ≥ 2"},
+      {"velocity_time_constant", &P::velocity_time_constant,
+       "weight of step k's velocity error ∝ exp(−t_k / this) [s], > 0"},
+      {"reach_weight", &P::reach_weight, "cost per m·s of reachability-disc depth × time, ≥ 0"},
+      {"smooth_weight", &P::smooth_weight, "cost per unit of control change, ≥ 0"},
+      {"obstacle_margin", &P::obstacle_margin, "clearance kept from static obstacles [m], ≥ 0"},
+      {"fallback_progress_weight", &P::fallback_progress_weight,
+       "nothing feasible: controls ranked by total intrusion [m·s] + this × velocity cost, ≥ 0"},
+      {"contact_distance", &P::contact_distance,
+       "pedestrian-centre-to-body distance of physical contact [m], ≥ 0"},
+      {"contact_horizon", &P::contact_horizon,
+       "the fallback first avoids contact within this, else stops [s], ≥ 0"},
+      {"obstacle_check", &P::obstacle_check,
+       "exact FCL queries below this clearance bound [m], > obstacle_margin"},
+      {"extrapolation", &P::extrapolation,
+       "beyond the horizon, pedestrians walk on at their last forecast velocity and the robot at "
+       "its final one for this long; the intrusion there counts [s], ≥ 0 (0: off)"},
+      {"extrapolation_weight", &P::extrapolation_weight,
+       "cost per m·s of intrusion beyond the horizon, ≥ 0"},
+  };
+  return table;
+}
+
+template <>
+const std::vector<ParamField<NavigatorParams>>& param_table<NavigatorParams>() {
+  using P = NavigatorParams;
+  static const std::vector<ParamField<P>> table{
+      {"estimation_period", &P::estimation_period,
+       "frames go to the estimator this often [s], > 0"},
+      {"label_threshold", &P::label_threshold, "θ of the label rule (Eq. 2), in [0, 1]"},
+      {"bound_gamma", &P::bound_gamma, "γ of the emotion bounds (§V-A), in [0, 1)"},
+      {"pedestrian_radius", &P::pedestrian_radius, "physical radius with proxemics off [m], > 0"},
+      {"comfort_margin", &P::comfort_margin,
+       "added to every comfort distance the planner keeps [m], ≥ 0"},
+      {"slowdown_distance", &P::slowdown_distance,
+       "the preferred speed falls in proportion to the distance within this of the goal [m], > 0"},
+      {"running_mean", &P::running_mean,
+       "label from the running mean of E_t since convergence (false: this cycle's E_t)"},
+      {"constant_velocity_hypothesis", &P::constant_velocity_hypothesis,
+       "cautious planning: also keep every distance from where constant velocity puts each "
+       "pedestrian"},
+  };
+  return table;
+}
+
+}  // namespace emonav
