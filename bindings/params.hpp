@@ -205,8 +205,8 @@ py::class_<P> bind_params(py::module_& m, const char* name, const std::string& s
               out.append(py::make_tuple(e.name, "object", e.get(defaults), e.doc));
             return out;
           },
-          "[(name, type, default, doc)]: the scalar fields ('float', 'int', 'bool') then the "
-          "others ('object').")
+          "[(name, type, default, doc)]: the scalar fields ('float', 'int', 'bool'),\n"
+          "then the others ('object').")
       .def("__eq__",
            [extras](const P& a, const py::object& b) {
              if (!py::isinstance<P>(b)) return false;
@@ -243,7 +243,8 @@ py::class_<P> bind_params(py::module_& m, const char* name, const std::string& s
               detail::kept(detail::wrap(f.doc, "", 80)));
         },
         f.member);
-  for (const ParamExtra<P>& e : extras) c.def_property_readonly(e.name, e.get, e.doc);
+  for (const ParamExtra<P>& e : extras)
+    c.def_property_readonly(e.name, e.get, detail::kept(detail::wrap(e.doc, "", 80)));
   return c;
 }
 

@@ -12,11 +12,11 @@ ROOT = Path(__file__).resolve().parents[1]
 PAGE = ROOT / "docs" / "parameters.md"
 
 SECTIONS = (
-    ("EnkfParams", "emonav.enkf", "the EnKF-EM estimator (`enkf.hpp`, [model/enkf.md](model/enkf.md))"),
-    ("PredictionParams", "emonav.prediction", "the predictor (`prediction.hpp`, [model/prediction.md](model/prediction.md))"),
-    ("GvoParams", "emonav.navigation", "the GVO planner (`gvo.hpp`, [model/planner.md](model/planner.md))"),
-    ("NavigatorParams", "emonav.navigation", "the Navigator (`navigator.hpp`, [model/planner.md](model/planner.md))"),
-)  # fmt: skip
+    ("EnkfParams", "emonav.enkf", "the EnKF-EM estimator", "enkf.hpp", "enkf.md"),
+    ("PredictionParams", "emonav.prediction", "the predictor", "prediction.hpp", "prediction.md"),
+    ("GvoParams", "emonav.navigation", "the GVO planner", "gvo.hpp", "planner.md"),
+    ("NavigatorParams", "emonav.navigation", "the Navigator", "navigator.hpp", "planner.md"),
+)
 
 
 def render() -> str:
@@ -31,8 +31,9 @@ def render() -> str:
         "CLI sets the same fields by name: `--gvo NAME=VALUE`, `--navigator NAME=VALUE` (and",
         "`--navigator enkf.NAME=VALUE`); from C++, `set_param(params, name, text)`.",
     ]
-    for cls, module, what in SECTIONS:
-        lines += ["", f"## `{module}.{cls}`: {what}", "", "| field | type | default | meaning |"]
+    for cls, module, what, header, page in SECTIONS:
+        title = f"## `{module}.{cls}`: {what} (`{header}`, [model/{page}](model/{page}))"
+        lines += ["", title, "", "| field | type | default | meaning |"]
         lines.append("|---|---|---|---|")
         for name, kind, default, doc in getattr(_core, cls).fields():
             nested = kind == "object" and hasattr(default, "to_dict")

@@ -219,13 +219,17 @@ class EnkfParams:
     floor_radius : float = 0.01
         floor of the effective-radius noise [m], ≥ 0
     inflation : float = 1.08
-        multiplicative inflation of the predicted ensemble's deviations, in [1, 2] (1: none)
+        multiplicative inflation of the predicted ensemble's deviations, in [1, 2]
+        (1: none)
     em_pref : bool = True
-        EM re-estimates v_pref's noise too (false: a fixed random walk of floor_pref)
+        EM re-estimates v_pref's noise too (false: a fixed random walk of
+        floor_pref)
     pref_speed_noise_ratio : float = 0.5
-        v_pref's random walk along each member's preferred direction (its speed, a trait) against across it (its heading), in [0, 1] (1: isotropic)
+        v_pref's random walk along each member's preferred direction (its speed, a
+        trait) against across it (its heading), in [0, 1] (1: isotropic)
     maneuver_nis : float = 9.0
-        χ²₂ threshold on the forecast's innovation above which half the members are re-aimed along the observed displacement, ≥ 0 (0: off)
+        χ²₂ threshold on the forecast's innovation above which half the members
+        are re-aimed along the observed displacement, ≥ 0 (0: off)
     maneuver_heading_sigma : float = 0.3
         heading spread of re-aimed members [rad], ≥ 0
     init_pref_sigma : float = 0.2
@@ -241,7 +245,8 @@ class EnkfParams:
     radius_max : float = 0.92
         upper bound of r [m], > radius_min
     speed_min : float = 0.0
-        lower bound of the preferred speed [m/s], ≥ 0 (0, not Table I's 0.93: people stand)
+        lower bound of the preferred speed [m/s], ≥ 0 (0, not Table I's 0.93:
+        people stand)
     speed_max : float = 2.33
         upper bound of the preferred speed [m/s], > speed_min
     bound_margin : float = 0.1
@@ -257,7 +262,8 @@ class EnkfParams:
     neighbors_estimated_radius : bool = False
         the others count by their estimated r instead (ORCA-simulated crowds)
     neighbor_observations : int = 2
-        with neighbors_estimated_radius: also update each r from up to this many nearest tracks' observations, ≥ 0 (0: off)
+        with neighbors_estimated_radius: also update each r from up to this many
+        nearest tracks' observations, ≥ 0 (0: off)
     neighbor_gain : float = 0.7
         factor on those updates' gain, in [0, 1]
     seed : int = 0
@@ -266,7 +272,8 @@ class EnkfParams:
     @staticmethod
     def fields() -> list[tuple[str, str, typing.Any, str]]:
         """
-        [(name, type, default, doc)]: the scalar fields ('float', 'int', 'bool') then the others ('object').
+        [(name, type, default, doc)]: the scalar fields ('float', 'int', 'bool'),
+        then the others ('object').
         """
     def __copy__(self) -> EnkfParams: ...
     def __deepcopy__(self, arg0: typing.Any) -> EnkfParams: ...
@@ -332,7 +339,8 @@ class EnkfParams:
     @property
     def inflation(self) -> float:
         """
-        multiplicative inflation of the predicted ensemble's deviations, in [1, 2] (1: none)
+        multiplicative inflation of the predicted ensemble's deviations, in [1, 2] (1:
+        none)
         """
     @property
     def init_pref_sigma(self) -> float:
@@ -352,7 +360,8 @@ class EnkfParams:
     @property
     def maneuver_nis(self) -> float:
         """
-        χ²₂ threshold on the forecast's innovation above which half the members are re-aimed along the observed displacement, ≥ 0 (0: off)
+        χ²₂ threshold on the forecast's innovation above which half the members are
+        re-aimed along the observed displacement, ≥ 0 (0: off)
         """
     @property
     def max_neighbors(self) -> int:
@@ -387,7 +396,8 @@ class EnkfParams:
     @property
     def neighbor_observations(self) -> int:
         """
-        with neighbors_estimated_radius: also update each r from up to this many nearest tracks' observations, ≥ 0 (0: off)
+        with neighbors_estimated_radius: also update each r from up to this many nearest
+        tracks' observations, ≥ 0 (0: off)
         """
     @property
     def neighbor_radius(self) -> float:
@@ -402,7 +412,8 @@ class EnkfParams:
     @property
     def pref_speed_noise_ratio(self) -> float:
         """
-        v_pref's random walk along each member's preferred direction (its speed, a trait) against across it (its heading), in [0, 1] (1: isotropic)
+        v_pref's random walk along each member's preferred direction (its speed, a
+        trait) against across it (its heading), in [0, 1] (1: isotropic)
         """
     @property
     def radius_max(self) -> float:
@@ -427,7 +438,8 @@ class EnkfParams:
     @property
     def speed_min(self) -> float:
         """
-        lower bound of the preferred speed [m/s], ≥ 0 (0, not Table I's 0.93: people stand)
+        lower bound of the preferred speed [m/s], ≥ 0 (0, not Table I's 0.93: people
+        stand)
         """
     @property
     def tau_max(self) -> float:
@@ -471,7 +483,8 @@ class PredictionParams:
     dt : float = 0.4
         step [s], > 0; steps = round(horizon / dt), at least 1
     pref_blend : float = 0.0
-        weight of the given preferred velocity against the current velocity in the initial v_pref, in [0, 1]
+        weight of the given preferred velocity against the current velocity in the
+        initial v_pref, in [0, 1]
     max_speed : float = 3.0
         ORCA's speed limit [m/s], > 0
     neighbor_dist : float = 3.0
@@ -479,7 +492,8 @@ class PredictionParams:
     max_neighbors : int = 6
         at most this many nearest others, ≥ 0
     group_speed : float = 0.5
-        others inside the clearance moving within this of the agent's velocity are companions and ignored [m/s], ≥ 0
+        others inside the clearance moving within this of the agent's velocity are
+        companions and ignored [m/s], ≥ 0
     orca_interval : float = 0.4
         time between ORCA decisions [s], ≥ 0 (0: every step)
     neighbor_radius : float = 0.05
@@ -516,7 +530,8 @@ class PredictionParams:
     @staticmethod
     def fields() -> list[tuple[str, str, typing.Any, str]]:
         """
-        [(name, type, default, doc)]: the scalar fields ('float', 'int', 'bool') then the others ('object').
+        [(name, type, default, doc)]: the scalar fields ('float', 'int', 'bool'),
+        then the others ('object').
         """
     def __copy__(self) -> PredictionParams: ...
     def __deepcopy__(self, arg0: typing.Any) -> PredictionParams: ...
@@ -562,7 +577,8 @@ class PredictionParams:
     @property
     def group_speed(self) -> float:
         """
-        others inside the clearance moving within this of the agent's velocity are companions and ignored [m/s], ≥ 0
+        others inside the clearance moving within this of the agent's velocity are
+        companions and ignored [m/s], ≥ 0
         """
     @property
     def horizon(self) -> float:
@@ -627,7 +643,8 @@ class PredictionParams:
     @property
     def pref_blend(self) -> float:
         """
-        weight of the given preferred velocity against the current velocity in the initial v_pref, in [0, 1]
+        weight of the given preferred velocity against the current velocity in the
+        initial v_pref, in [0, 1]
         """
     @property
     def spread_rate(self) -> float:
@@ -803,7 +820,8 @@ class GvoParams:
     control_dt : float = 0.1
         the control cycle (the one-cycle sampling window) [s], > 0
     hold : float = 1.5
-        each control is held this long, then the robot resumes its preferred velocity (resume) or brakes [s], > 0 (≥ horizon: held throughout)
+        each control is held this long, then the robot resumes its preferred
+        velocity (resume) or brakes [s], > 0 (≥ horizon: held throughout)
     resume : bool = True
         after hold, track the preferred velocity (false: brake)
     resolution : int = 8
@@ -817,7 +835,8 @@ class GvoParams:
     obstacle_margin : float = 0.05
         clearance kept from static obstacles [m], ≥ 0
     fallback_progress_weight : float = 0.3
-        nothing feasible: controls ranked by total intrusion [m·s] + this × velocity cost, ≥ 0
+        nothing feasible: controls ranked by total intrusion [m·s] + this ×
+        velocity cost, ≥ 0
     contact_distance : float = 0.3
         pedestrian-centre-to-body distance of physical contact [m], ≥ 0
     contact_horizon : float = 1.5
@@ -825,14 +844,17 @@ class GvoParams:
     obstacle_check : float = 0.1
         exact FCL queries below this clearance bound [m], > obstacle_margin
     extrapolation : float = 2.0
-        beyond the horizon, pedestrians walk on at their last forecast velocity and the robot at its final one for this long; the intrusion there counts [s], ≥ 0 (0: off)
+        beyond the horizon, pedestrians walk on at their last forecast velocity and
+        the robot at its final one for this long; the intrusion there counts [s],
+        ≥ 0 (0: off)
     extrapolation_weight : float = 0.5
         cost per m·s of intrusion beyond the horizon, ≥ 0
     """
     @staticmethod
     def fields() -> list[tuple[str, str, typing.Any, str]]:
         """
-        [(name, type, default, doc)]: the scalar fields ('float', 'int', 'bool') then the others ('object').
+        [(name, type, default, doc)]: the scalar fields ('float', 'int', 'bool'),
+        then the others ('object').
         """
     def __copy__(self) -> GvoParams: ...
     def __deepcopy__(self, arg0: typing.Any) -> GvoParams: ...
@@ -873,7 +895,9 @@ class GvoParams:
     @property
     def extrapolation(self) -> float:
         """
-        beyond the horizon, pedestrians walk on at their last forecast velocity and the robot at its final one for this long; the intrusion there counts [s], ≥ 0 (0: off)
+        beyond the horizon, pedestrians walk on at their last forecast velocity and the
+        robot at its final one for this long; the intrusion there counts [s], ≥ 0 (0:
+        off)
         """
     @property
     def extrapolation_weight(self) -> float:
@@ -883,12 +907,14 @@ class GvoParams:
     @property
     def fallback_progress_weight(self) -> float:
         """
-        nothing feasible: controls ranked by total intrusion [m·s] + this × velocity cost, ≥ 0
+        nothing feasible: controls ranked by total intrusion [m·s] + this × velocity
+        cost, ≥ 0
         """
     @property
     def hold(self) -> float:
         """
-        each control is held this long, then the robot resumes its preferred velocity (resume) or brakes [s], > 0 (≥ horizon: held throughout)
+        each control is held this long, then the robot resumes its preferred velocity
+        (resume) or brakes [s], > 0 (≥ horizon: held throughout)
         """
     @property
     def horizon(self) -> float:
@@ -1008,28 +1034,35 @@ class NavigatorParams:
     comfort_margin : float = 0.0
         added to every comfort distance the planner keeps [m], ≥ 0
     slowdown_distance : float = 0.6
-        the preferred speed falls in proportion to the distance within this of the goal [m], > 0
+        the preferred speed falls in proportion to the distance within this of the
+        goal [m], > 0
     running_mean : bool = True
-        label from the running mean of E_t since convergence (false: this cycle's E_t)
+        label from the running mean of E_t since convergence (false: this cycle's
+        E_t)
     constant_velocity_hypothesis : bool = False
-        cautious planning: also keep every distance from where constant velocity puts each pedestrian
+        cautious planning: also keep every distance from where constant velocity
+        puts each pedestrian
     enkf
         the estimator's EnkfParams (or a dict of fields to change)
     prediction
-        the predictor's PredictionParams (or a dict of fields to change); horizon and step are the planner's
+        the predictor's PredictionParams (or a dict of fields to change); horizon
+        and step are the planner's
     gvo
         the planner's GvoParams (or a dict of fields to change)
     proxemics
-        'emotion' (comfort and reachability by label), 'neutral' (the neutral row for everyone) or 'off' (the physical radius, no soft cost)
+        'emotion' (comfort and reachability by label), 'neutral' (the neutral row
+        for everyone) or 'off' (the physical radius, no soft cost)
     unconverged
-        label of a pedestrian whose estimate has not converged and who shows no face: 'happy', 'angry', 'sad' (default, the most cautious) or 'neutral'
+        label of a pedestrian whose estimate has not converged and who shows no
+        face: 'happy', 'angry', 'sad' (default, the most cautious) or 'neutral'
     tem_matrix
         (3, 3) TEM matrix, rows (happy, angry, sad), columns (τ, r, s)
     """
     @staticmethod
     def fields() -> list[tuple[str, str, typing.Any, str]]:
         """
-        [(name, type, default, doc)]: the scalar fields ('float', 'int', 'bool') then the others ('object').
+        [(name, type, default, doc)]: the scalar fields ('float', 'int', 'bool'),
+        then the others ('object').
         """
     def __copy__(self) -> NavigatorParams: ...
     def __deepcopy__(self, arg0: typing.Any) -> NavigatorParams: ...
@@ -1060,7 +1093,8 @@ class NavigatorParams:
     @property
     def constant_velocity_hypothesis(self) -> bool:
         """
-        cautious planning: also keep every distance from where constant velocity puts each pedestrian
+        cautious planning: also keep every distance from where constant velocity puts
+        each pedestrian
         """
     @property
     def enkf(self) -> typing.Any:
@@ -1090,12 +1124,14 @@ class NavigatorParams:
     @property
     def prediction(self) -> typing.Any:
         """
-        the predictor's PredictionParams (or a dict of fields to change); horizon and step are the planner's
+        the predictor's PredictionParams (or a dict of fields to change); horizon and
+        step are the planner's
         """
     @property
     def proxemics(self) -> typing.Any:
         """
-        'emotion' (comfort and reachability by label), 'neutral' (the neutral row for everyone) or 'off' (the physical radius, no soft cost)
+        'emotion' (comfort and reachability by label), 'neutral' (the neutral row for
+        everyone) or 'off' (the physical radius, no soft cost)
         """
     @property
     def running_mean(self) -> bool:
@@ -1105,7 +1141,8 @@ class NavigatorParams:
     @property
     def slowdown_distance(self) -> float:
         """
-        the preferred speed falls in proportion to the distance within this of the goal [m], > 0
+        the preferred speed falls in proportion to the distance within this of the goal
+        [m], > 0
         """
     @property
     def tem_matrix(self) -> typing.Any:
@@ -1115,7 +1152,8 @@ class NavigatorParams:
     @property
     def unconverged(self) -> typing.Any:
         """
-        label of a pedestrian whose estimate has not converged and who shows no face: 'happy', 'angry', 'sad' (default, the most cautious) or 'neutral'
+        label of a pedestrian whose estimate has not converged and who shows no face:
+        'happy', 'angry', 'sad' (default, the most cautious) or 'neutral'
         """
 
 class Navigator:
