@@ -6,12 +6,14 @@ pedestrians of a frame, (N, 3).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from emonav._validate import as_float_array, per_agent
+from emonav._validate import FloatArray, as_float_array, per_agent
+from emonav.enkf import EnkfParams, Estimates, one_step_errors
 
 # TEM, the label and the bounds live in emonav.tem; this module is the one place to import every
 # emotion function from.
@@ -23,10 +25,12 @@ __all__ = [
     "PAPER_MATRIX",
     "TEM",
     "THETA",
+    "TrackEmotions",
     "bounds",
     "clamp",
     "fuse",
     "label",
+    "whole_track_emotions",
 ]
 
 
@@ -97,3 +101,36 @@ def fuse(
     use = mask & (total > 0.0)
     out[use] = (alpha[use, None] * e_t[use] + w_f[use, None] * e_f[use]) / total[use, None]
     return out
+
+
+@dataclass(frozen=True)
+class TrackEmotions:
+    """Each pedestrian's trajectory emotion from their whole recorded track (the replay
+    benchmark's evaluation labels; `emonav estimate`)."""
+
+    estimates: Estimates  #: final estimate of every pedestrian seen at least twice, by id
+    emotion: FloatArray  #: (N, 3) E_t = TEM(P), (happy, angry, sad)
+    labels: np.ndarray  #: (N,) labels of E_t
+    enkf_errors: FloatArray  #: the same run's one-step-ahead position errors [m]
+    cv_errors: FloatArray  #: constant velocity's on the same predictions [m]
+
+    def by_id(self) -> dict[int, str]:
+        """{pedestrian id: label}."""
+        return {int(i): str(lab) for i, lab in zip(self.estimates.id, self.labels, strict=True)}
+
+
+def whole_track_emotions(
+    times: FloatArray,
+    ids: np.ndarray,
+    xy: FloatArray,
+    params: EnkfParams | None = None,
+    tem: TEM | None = None,
+) -> TrackEmotions:
+    """EnKF-EM over every frame of columnar tracks (times (R,) [s], ids (R,), xy (R, 2) [m],
+    sorted by time; enkf.one_step_errors), then `tem` (default: the paper's) on each
+    pedestrian's final P, and its label."""
+    est, enkf_err, cv_err = one_step_errors(times, ids, xy, params)
+    order = np.argsort(est.id, kind="stable")
+    est = Estimates(**{k: v[order] for k, v in est.__dict__.items()})
+    emotion = (tem or TEM())(est.P) if len(est) else np.zeros((0, 3))
+    return TrackEmotions(est, emotion, label(emotion), enkf_err, cv_err)

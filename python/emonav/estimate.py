@@ -15,9 +15,10 @@ import numpy as np
 from emonav import io, plots
 from emonav._validate import FloatArray
 from emonav.datasets import Scene
-from emonav.enkf import EnkfParams, Estimates, one_step_errors
+from emonav.emotion import whole_track_emotions
+from emonav.enkf import EnkfParams, Estimates
 from emonav.figures import EMOTION_COLOURS
-from emonav.tem import EMOTIONS, TEM, label
+from emonav.tem import EMOTIONS, TEM
 
 #: Table I of the IROS paper: (min, max, mean, variance) of each parameter.
 PAPER_TABLE_I: dict[str, tuple[float, float, float, float]] = {
@@ -40,12 +41,10 @@ class SceneEstimate:
 
 
 def run(scene: Scene, params: EnkfParams | None = None, tem: TEM | None = None) -> SceneEstimate:
-    """Runs the estimator over every frame of `scene` and maps the final P through TEM."""
-    est, enkf_err, cv_err = one_step_errors(scene.t, scene.ped_id, scene.positions, params)
-    order = np.argsort(est.id, kind="stable")
-    est = Estimates(**{k: v[order] for k, v in est.__dict__.items()})
-    emotion = (tem or TEM())(est.P) if len(est) else np.zeros((0, 3))
-    return SceneEstimate(scene, est, emotion, label(emotion), enkf_err, cv_err)
+    """Runs the estimator over every frame of `scene` and maps the final P through TEM
+    (emotion.whole_track_emotions)."""
+    r = whole_track_emotions(scene.t, scene.ped_id, scene.positions, params, tem)
+    return SceneEstimate(scene, r.estimates, r.emotion, r.labels, r.enkf_errors, r.cv_errors)
 
 
 def summary(r: SceneEstimate) -> dict[str, Any]:
