@@ -88,7 +88,22 @@ void bind_replay(py::module_& m) {
           },
           py::arg("time"), "(ids (n,), positions (n, 2)) of the pedestrians present at `time`.");
 
-  m.def("planner_names", &planner_names);
+  py::class_<PlannerPreset>(m, "PlannerPreset",
+                            "A named parameter set of a registered algorithm (planner.hpp).")
+      .def_readonly("name", &PlannerPreset::name)
+      .def_readonly("algorithm", &PlannerPreset::algorithm)
+      .def_readonly("changes", &PlannerPreset::changes,
+                    "[(NAME, VALUE)] over the caller's parameters, in order")
+      .def_readonly("description", &PlannerPreset::description)
+      .def("__repr__", [](const PlannerPreset& p) {
+        return "PlannerPreset(name='" + p.name + "', algorithm='" + p.algorithm + "')";
+      });
+
+  m.def("planner_names", &planner_names,
+        "Every name make_planner takes: the presets and the algorithms, sorted.");
+  m.def("preset_names", &preset_names, "The presets' names, in the table's order.");
+  m.def("algorithm_names", &algorithm_names, "The registered algorithms, sorted.");
+  m.def("planner_presets", &planner_presets, "The presets, in the table's order.");
 
   m.def(
       "run_episodes",
@@ -146,7 +161,8 @@ void bind_replay(py::module_& m) {
       py::arg("navigator") = py::none(), py::arg("perceived") = py::none(),
       "Runs the episodes with one planner in C++; returns [(metrics dict, (T, 3) [t, x, y])].\n"
       "reactive: the pedestrians give way to the robot (replay.hpp, ReactiveCrowd).\n"
-      "navigator: the GVO planners' NavigatorParams (planner.hpp, BaselineParams::navigator).\n"
+      "navigator: the Navigator presets' NavigatorParams (planner.hpp, "
+      "BaselineParams::navigator).\n"
       "perceived: a tracker's tracks of the crowd, all the planner sees (replay.hpp, "
       "run_episode).");
 

@@ -83,26 +83,15 @@ class OrcaPlanner final : public Planner {
   std::vector<Neighbor> neighbors_;
 };
 
-// Where a NavigatorPlanner's forecast comes from.
-enum class Forecast { kPredicted, kRecorded };
-
-NavigatorParams with_proxemics(const BaselineParams& base, Proxemics mode, bool cautious = false) {
-  NavigatorParams p = base.navigator;
-  p.proxemics = mode;
-  p.constant_velocity_hypothesis = cautious;
-  return p;
-}
-
 // A Navigator behind the Planner interface; built at the first cycle of an episode (it needs the
-// robot's limits and the map, which come with the input) from `params` (its control_dt set to
-// the episode's period). With Forecast::kRecorded it plans with the recorded future.
+// robot's limits and the map, which come with the input) from `params.navigator` (its control_dt
+// set to the episode's period). With Forecast::kRecorded it plans with the recorded future.
 class NavigatorPlanner final : public Planner {
  public:
-  NavigatorPlanner(std::string name, NavigatorParams params,
-                   Forecast forecast = Forecast::kPredicted)
+  NavigatorPlanner(std::string name, const BaselineParams& params)
       : name_(std::move(name)),
-        params_(std::move(params)),
-        oracle_(forecast == Forecast::kRecorded) {}
+        params_(params.navigator),
+        oracle_(params.forecast == Forecast::kRecorded) {}
   std::string name() const override { return name_; }
   void reset() override {
     nav_.reset();
@@ -170,43 +159,120 @@ class NavigatorPlanner final : public Planner {
   std::vector<std::pair<double, std::vector<Observation>>> pending_;
 };
 
-using Factory = std::function<std::unique_ptr<Planner>(const BaselineParams&)>;
+// A planner under another name (a preset's over a user's algorithm).
+class Renamed final : public Planner {
+ public:
+  Renamed(std::unique_ptr<Planner> inner, std::string name)
+      : inner_(std::move(inner)), name_(std::move(name)) {}
+  void reset() override { inner_->reset(); }
+  void observe(double time, const std::vector<long>& ids, const std::vector<Vec2>& p) override {
+    inner_->observe(time, ids, p);
+  }
+  PlannerOutput plan(const PlannerInput& input) override { return inner_->plan(input); }
+  std::string name() const override { return name_; }
 
-std::map<std::string, Factory>& registry() {
-  static std::map<std::string, Factory> r{
-      {"straight", [](const BaselineParams& p) { return std::make_unique<StraightPlanner>(p); }},
-      {"orca", [](const BaselineParams& p) { return std::make_unique<OrcaPlanner>(p); }},
-      {"gvo",
-       [](const BaselineParams& b) {
-         return std::make_unique<NavigatorPlanner>("gvo", with_proxemics(b, Proxemics::kOff));
-       }},
-      {"proxemic",
-       [](const BaselineParams& b) {
-         return std::make_unique<NavigatorPlanner>("proxemic",
-                                                   with_proxemics(b, Proxemics::kEmotion));
-       }},
-      {"proxemic-neutral",
-       [](const BaselineParams& b) {
-         return std::make_unique<NavigatorPlanner>("proxemic-neutral",
-                                                   with_proxemics(b, Proxemics::kNeutral));
-       }},
-      {"proxemic-cautious",
-       [](const BaselineParams& b) {
-         return std::make_unique<NavigatorPlanner>(
-             "proxemic-cautious", with_proxemics(b, Proxemics::kEmotion, /*cautious=*/true));
-       }},
-      {"proxemic-oracle",
-       [](const BaselineParams& b) {
-         return std::make_unique<NavigatorPlanner>(
-             "proxemic-oracle", with_proxemics(b, Proxemics::kEmotion), Forecast::kRecorded);
+ private:
+  std::unique_ptr<Planner> inner_;
+  std::string name_;
+};
+
+using Factory = std::function<std::unique_ptr<Planner>(const BaselineParams&)>;
+// The registry's factories take the name the planner reports (the preset's or the algorithm's).
+using NamedFactory =
+    std::function<std::unique_ptr<Planner>(const std::string&, const BaselineParams&)>;
+
+std::map<std::string, NamedFactory>& registry() {
+  static std::map<std::string, NamedFactory> r{
+      {"straight", [](const std::string&,
+                      const BaselineParams& p) { return std::make_unique<StraightPlanner>(p); }},
+      {"orca", [](const std::string&,
+                  const BaselineParams& p) { return std::make_unique<OrcaPlanner>(p); }},
+      {"navigator",
+       [](const std::string& name, const BaselineParams& p) {
+         return std::make_unique<NavigatorPlanner>(name, p);
        }},
   };
   return r;
 }
 
+std::vector<PlannerPreset>& presets() {
+  static std::vector<PlannerPreset> table{
+      {"straight", "straight", {}, "to the goal at top speed; brakes for contact within 1.5 s"},
+      {"orca", "orca", {}, "the robot as an ORCA agent among the observed pedestrians"},
+      {"gvo",
+       "navigator",
+       {{"navigator.proxemics", "off"},
+        {"navigator.constant_velocity_hypothesis", "false"},
+        {"forecast", "predicted"}},
+       "the Navigator, physical radii only: the paper's baseline"},
+      {"proxemic",
+       "navigator",
+       {{"navigator.proxemics", "emotion"},
+        {"navigator.constant_velocity_hypothesis", "false"},
+        {"forecast", "predicted"}},
+       "the Navigator keeping comfort distances by emotion"},
+      {"proxemic-neutral",
+       "navigator",
+       {{"navigator.proxemics", "neutral"},
+        {"navigator.constant_velocity_hypothesis", "false"},
+        {"forecast", "predicted"}},
+       "proxemic, neutral distances for all: what emotion adds"},
+      {"proxemic-cautious",
+       "navigator",
+       {{"navigator.proxemics", "emotion"},
+        {"navigator.constant_velocity_hypothesis", "true"},
+        {"forecast", "predicted"}},
+       "proxemic, also avoiding constant velocity's forecast"},
+      {"proxemic-oracle",
+       "navigator",
+       {{"navigator.proxemics", "emotion"},
+        {"navigator.constant_velocity_hypothesis", "false"},
+        {"forecast", "recorded"}},
+       "proxemic planning with the recorded future (diagnostic)"},
+  };
+  return table;
+}
+
 std::mutex& registry_mutex() {
   static std::mutex m;
   return m;
+}
+
+// Under registry_mutex().
+const PlannerPreset* find_preset(const std::string& name) {
+  for (const PlannerPreset& p : presets())
+    if (p.name == name) return &p;
+  return nullptr;
+}
+
+std::string joined(const std::vector<std::string>& names) {
+  std::ostringstream out;
+  for (const std::string& n : names) out << (out.tellp() > 0 ? ", " : "") << n;
+  return out.str();
+}
+
+// One NAME=VALUE change of a preset (planner.hpp, PlannerPreset::changes).
+void apply_change(const std::string& name, const std::string& value, BaselineParams& p) {
+  const std::string bad = "preset change " + name + " must be ";
+  if (name == "navigator.proxemics") {
+    const std::map<std::string, Proxemics> modes{{"emotion", Proxemics::kEmotion},
+                                                 {"neutral", Proxemics::kNeutral},
+                                                 {"off", Proxemics::kOff}};
+    const auto it = modes.find(value);
+    EMONAV_CHECK(it != modes.end(), bad << "emotion, neutral or off, got '" << value << "'");
+    p.navigator.proxemics = it->second;
+  } else if (name == "navigator.constant_velocity_hypothesis") {
+    EMONAV_CHECK(value == "true" || value == "false",
+                 bad << "true or false, got '" << value << "'");
+    p.navigator.constant_velocity_hypothesis = value == "true";
+  } else if (name == "forecast") {
+    EMONAV_CHECK(value == "predicted" || value == "recorded",
+                 bad << "predicted or recorded, got '" << value << "'");
+    p.forecast = value == "recorded" ? Forecast::kRecorded : Forecast::kPredicted;
+  } else {
+    const char* known = "forecast, navigator.constant_velocity_hypothesis, navigator.proxemics";
+    EMONAV_CHECK(false, "unknown preset change '" << name << "': known changes are " << known);
+  }
 }
 
 }  // namespace
@@ -221,33 +287,86 @@ void validate(const BaselineParams& p) {
   validate(p.navigator);
 }
 
-std::vector<std::string> planner_names() {
+BaselineParams apply_preset(const PlannerPreset& preset, BaselineParams params) {
+  for (const auto& [name, value] : preset.changes) apply_change(name, value, params);
+  return params;
+}
+
+std::vector<std::string> algorithm_names() {
   std::lock_guard<std::mutex> lock(registry_mutex());
   std::vector<std::string> names;
   for (const auto& [name, f] : registry()) names.push_back(name);
   return names;
 }
 
+std::vector<PlannerPreset> planner_presets() {
+  std::lock_guard<std::mutex> lock(registry_mutex());
+  return presets();
+}
+
+std::vector<std::string> preset_names() {
+  std::vector<std::string> names;
+  for (const PlannerPreset& p : planner_presets()) names.push_back(p.name);
+  return names;
+}
+
+std::vector<std::string> planner_names() {
+  std::vector<std::string> names = algorithm_names();
+  for (const std::string& n : preset_names())
+    if (std::find(names.begin(), names.end(), n) == names.end()) names.push_back(n);
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
 std::unique_ptr<Planner> make_planner(const std::string& name, const BaselineParams& params) {
   validate(params);
-  Factory f;
+  NamedFactory f;
+  BaselineParams p = params;
   {
     std::lock_guard<std::mutex> lock(registry_mutex());
-    const auto it = registry().find(name);
+    std::string algorithm = name;
+    if (const PlannerPreset* preset = find_preset(name)) {
+      algorithm = preset->algorithm;
+      p = apply_preset(*preset, p);
+    }
+    const auto it = registry().find(algorithm);
     if (it != registry().end()) f = it->second;
   }
-  if (!f) {
-    std::ostringstream known;
-    for (const std::string& n : planner_names()) known << (known.tellp() > 0 ? ", " : "") << n;
-    EMONAV_CHECK(false, "unknown planner '" << name << "': known planners are " << known.str());
-  }
-  return f(params);
+  EMONAV_CHECK(f,
+               "unknown planner '" << name << "': known planners are " << joined(planner_names()));
+  return f(name, p);
 }
 
 void register_planner(const std::string& name, Factory factory) {
   EMONAV_CHECK(!name.empty() && factory, "register_planner needs a name and a factory");
   std::lock_guard<std::mutex> lock(registry_mutex());
-  registry()[name] = std::move(factory);
+  if (const PlannerPreset* preset = find_preset(name))
+    EMONAV_CHECK(preset->algorithm == name, "'" << name << "' is a preset of the "
+                                                << preset->algorithm
+                                                << " algorithm: register yours under another name");
+  registry()[name] = [factory = std::move(factory)](const std::string& as,
+                                                    const BaselineParams& p) {
+    std::unique_ptr<Planner> planner = factory(p);
+    EMONAV_CHECK(planner, "the factory of planner '" << as << "' returned no planner");
+    if (planner->name() == as) return planner;
+    return std::unique_ptr<Planner>(std::make_unique<Renamed>(std::move(planner), as));
+  };
+}
+
+void register_preset(PlannerPreset preset) {
+  EMONAV_CHECK(!preset.name.empty(), "register_preset needs a name");
+  apply_preset(preset, BaselineParams{});  // a change it cannot apply fails here
+  std::lock_guard<std::mutex> lock(registry_mutex());
+  EMONAV_CHECK(registry().count(preset.algorithm) == 1,
+               "preset '" << preset.name << "': unknown algorithm '" << preset.algorithm << "'");
+  EMONAV_CHECK(preset.name == preset.algorithm || registry().count(preset.name) == 0,
+               "preset '" << preset.name << "' has the name of another algorithm");
+  for (PlannerPreset& p : presets())
+    if (p.name == preset.name) {
+      p = std::move(preset);
+      return;
+    }
+  presets().push_back(std::move(preset));
 }
 
 }  // namespace emonav

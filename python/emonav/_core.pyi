@@ -38,6 +38,7 @@ __all__: list[str] = [
     "Perception",
     "PerceptionParams",
     "PixelOrder",
+    "PlannerPreset",
     "PredictionParams",
     "Predictor",
     "Proxemics",
@@ -47,6 +48,7 @@ __all__: list[str] = [
     "Tracker",
     "TrackerParams",
     "VideoInfo",
+    "algorithm_names",
     "calibrate",
     "detector_names",
     "emotion_bounds",
@@ -59,6 +61,8 @@ __all__: list[str] = [
     "opencv_threads",
     "orca_velocity",
     "planner_names",
+    "planner_presets",
+    "preset_names",
     "robot_names",
     "run_episodes",
     "save_calibration",
@@ -812,6 +816,23 @@ class PedestrianTracks:
     @property
     def start_time(self) -> float: ...
 
+class PlannerPreset:
+    """
+    A named parameter set of a registered algorithm (planner.hpp).
+    """
+    def __repr__(self) -> str: ...
+    @property
+    def algorithm(self) -> str: ...
+    @property
+    def changes(self) -> list[tuple[str, str]]:
+        """
+        [(NAME, VALUE)] over the caller's parameters, in order
+        """
+    @property
+    def description(self) -> str: ...
+    @property
+    def name(self) -> str: ...
+
 class HogParams:
     """
     HOG people detector parameters (see detection.hpp).
@@ -1437,6 +1458,11 @@ def _time_tracker(
     dt: typing.SupportsFloat | typing.SupportsIndex,
     repeats: typing.SupportsInt | typing.SupportsIndex,
 ) -> float: ...
+def algorithm_names() -> list[str]:
+    """
+    The registered algorithms, sorted.
+    """
+
 def calibrate(
     image_px: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
     ground_m: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
@@ -1507,7 +1533,21 @@ def orca_velocity(
     obstacles: ObstacleMap | None,
     time_step: typing.SupportsFloat | typing.SupportsIndex,
 ) -> OrcaResult: ...
-def planner_names() -> list[str]: ...
+def planner_names() -> list[str]:
+    """
+    Every name make_planner takes: the presets and the algorithms, sorted.
+    """
+
+def planner_presets() -> list[PlannerPreset]:
+    """
+    The presets, in the table's order.
+    """
+
+def preset_names() -> list[str]:
+    """
+    The presets' names, in the table's order.
+    """
+
 def robot_names() -> list[str]: ...
 def run_episodes(
     tracks: PedestrianTracks,
@@ -1529,7 +1569,7 @@ def run_episodes(
     """
     Runs the episodes with one planner in C++; returns [(metrics dict, (T, 3) [t, x, y])].
     reactive: the pedestrians give way to the robot (replay.hpp, ReactiveCrowd).
-    navigator: the GVO planners' NavigatorParams (planner.hpp, BaselineParams::navigator).
+    navigator: the Navigator presets' NavigatorParams (planner.hpp, BaselineParams::navigator).
     perceived: a tracker's tracks of the crowd, all the planner sees (replay.hpp, run_episode).
     """
 

@@ -1,6 +1,7 @@
 """The replay benchmark's Python side (C++ `replay.hpp`, `planner.hpp`): robot episodes on a
 real scene — generated deterministically, saved and reloaded as JSON so that every planner runs
-the same ones — and running them with a planner from the registry, in C++.
+the same ones — and running them in C++ with a planner by name: a preset (a named parameter set
+of an algorithm, planner_presets()) or an algorithm of the registry.
 """
 
 from __future__ import annotations
@@ -174,9 +175,10 @@ def run_planner(
 ) -> list[tuple[dict[str, Any], FloatArray]]:
     """Runs every episode of `scene` with `planner` (a name from planner_names()) in C++;
     returns, per episode, its metrics and the robot's trajectory (T, 3) [t, x, y]. `tracks`
-    (from tracks_of) may be passed to save rebuilding them. `navigator`: the GVO planners'
-    parameters (default NavigatorParams(); each planner sets proxemics and
-    constant_velocity_hypothesis from its name, the control period from `robot`). `perceived`
+    (from tracks_of) may be passed to save rebuilding them. `navigator`: the Navigator's
+    parameters (default NavigatorParams(); each Navigator preset sets proxemics and
+    constant_velocity_hypothesis over them, the episode the control period from `robot`; the
+    `navigator` algorithm takes them as they are). `perceived`
     (tracks_of a tracker's output of the same crowd): all the planner sees, while the metrics
     are judged against the scene's own tracks."""
     walls = walls_of(scene)
@@ -228,5 +230,29 @@ def run_on_tracks(
 
 
 def planner_names() -> list[str]:
-    """The planners in the C++ registry."""
+    """Every planner name run_planner (and `emonav bench nav --planners`) takes: the presets and
+    the algorithms of the C++ registry, sorted."""
     return list(_core.planner_names())
+
+
+@dataclass(frozen=True)
+class PlannerPreset:
+    """A named parameter set of an algorithm (C++ planner.hpp, PlannerPreset)."""
+
+    name: str  #: what run_planner and --planners take, and the name in the report
+    algorithm: str  #: the registered algorithm it runs
+    changes: tuple[tuple[str, str], ...]  #: (NAME, VALUE) over the caller's parameters, in order
+    description: str  #: one line
+
+
+def planner_presets() -> list[PlannerPreset]:
+    """The presets of the C++ table, in its order."""
+    return [
+        PlannerPreset(p.name, p.algorithm, tuple((n, v) for n, v in p.changes), p.description)
+        for p in _core.planner_presets()
+    ]
+
+
+def algorithm_names() -> list[str]:
+    """The algorithms of the C++ registry (the presets run them), sorted."""
+    return list(_core.algorithm_names())

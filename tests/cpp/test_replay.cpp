@@ -3,9 +3,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -197,6 +199,74 @@ TEST(Replay, TheOracleSeesWhatNoForecastCan) {
             "only, not on responding ones");
 }
 
+TEST(Replay, APresetIsItsAlgorithmWithItsParametersSetByHand) {
+  // Each Navigator preset against `navigator` with the same fields set by hand, on an episode
+  // through a small crowd: the same trajectory, step for step, and the preset's name.
+  const PedestrianTracks crowd({0.0, 0.0, 0.0, 8.0, 8.0, 8.0}, {1, 2, 3, 1, 2, 3},
+                               {{3, 2.5}, {2, -2}, {6, 0.5}, {3, -3.5}, {2, 3}, {-1, 0.5}});
+  const Episode ep{{-1, 0}, {7, 0}, 1.0, 30.0};
+  const std::map<long, Emotion> labels{{1, Emotion::kSad}, {2, Emotion::kNeutral}};
+  struct ByHand {
+    std::string preset;
+    Proxemics proxemics;
+    bool cautious;
+    Forecast forecast;
+  };
+  for (const ByHand& h :
+       {ByHand{"gvo", Proxemics::kOff, false, Forecast::kPredicted},
+        ByHand{"proxemic", Proxemics::kEmotion, false, Forecast::kPredicted},
+        ByHand{"proxemic-neutral", Proxemics::kNeutral, false, Forecast::kPredicted},
+        ByHand{"proxemic-cautious", Proxemics::kEmotion, true, Forecast::kPredicted},
+        ByHand{"proxemic-oracle", Proxemics::kEmotion, false, Forecast::kRecorded}}) {
+    BaselineParams by_hand;
+    by_hand.navigator.proxemics = h.proxemics;
+    by_hand.navigator.constant_velocity_hypothesis = h.cautious;
+    by_hand.forecast = h.forecast;
+    auto preset = make_planner(h.preset);
+    auto algorithm = make_planner("navigator", by_hand);
+    EXPECT_EQ(preset->name(), h.preset);
+    EXPECT_EQ(algorithm->name(), "navigator");
+    const EpisodeResult a = run_episode(crowd, ObstacleMap{}, labels, ep, *preset, {});
+    const EpisodeResult b = run_episode(crowd, ObstacleMap{}, labels, ep, *algorithm, {});
+    EXPECT_EQ(a.positions, b.positions) << h.preset;
+    EXPECT_EQ(a.metrics.comfort_intrusions, b.metrics.comfort_intrusions) << h.preset;
+    EXPECT_EQ(a.metrics.time_s, b.metrics.time_s) << h.preset;
+  }
+  // A preset sets its fields over the caller's: the caller's proxemics does not count.
+  BaselineParams off;
+  off.navigator.proxemics = Proxemics::kOff;
+  auto mine = make_planner("proxemic", off);
+  auto plain = make_planner("proxemic");
+  EXPECT_EQ(run_episode(crowd, ObstacleMap{}, labels, ep, *mine, {}).positions,
+            run_episode(crowd, ObstacleMap{}, labels, ep, *plain, {}).positions);
+}
+
+TEST(Replay, ThePresetTableNamesItsAlgorithmsAndChanges) {
+  EXPECT_EQ(algorithm_names(), (std::vector<std::string>{"navigator", "orca", "straight"}));
+  EXPECT_EQ(preset_names(),
+            (std::vector<std::string>{"straight", "orca", "gvo", "proxemic", "proxemic-neutral",
+                                      "proxemic-cautious", "proxemic-oracle"}));
+  for (const PlannerPreset& p : planner_presets()) {
+    EXPECT_FALSE(p.description.empty()) << p.name;
+    EXPECT_EQ(p.algorithm == "navigator", !p.changes.empty()) << p.name;
+  }
+  const BaselineParams neutral = apply_preset(planner_presets()[4], {});
+  EXPECT_EQ(neutral.navigator.proxemics, Proxemics::kNeutral);
+  EXPECT_EQ(
+      error_of([] { apply_preset({"x", "navigator", {{"navigator.proxemics", "loud"}}, ""}, {}); }),
+      "preset change navigator.proxemics must be emotion, neutral or off, got 'loud'");
+  EXPECT_EQ(error_of([] { register_preset({"x", "navigator", {{"gvo.horizon", "2"}}, ""}); }),
+            "unknown preset change 'gvo.horizon': known changes are forecast, "
+            "navigator.constant_velocity_hypothesis, navigator.proxemics");
+  EXPECT_EQ(error_of([] { register_preset({"x", "teleport", {}, ""}); }),
+            "preset 'x': unknown algorithm 'teleport'");
+  EXPECT_EQ(error_of([] {
+              register_planner("gvo",
+                               [](const BaselineParams& p) { return make_planner("straight", p); });
+            }),
+            "'gvo' is a preset of the navigator algorithm: register yours under another name");
+}
+
 TEST(Replay, StraightBrakesForAnOncomingPedestrianAndOrcaGoesAround) {
   const PedestrianTracks oncoming({0.0, 20.0}, {1, 1}, {{6, 0}, {-14, 0}});  // 1 m/s towards it
   auto straight = make_planner("straight");
@@ -248,7 +318,7 @@ TEST(Replay, RobotDynamicsRespectLimitsAndNeverActOnNaN) {
 
 TEST(Replay, BadInputIsRejectedNamingIt) {
   EXPECT_EQ(error_of([] { make_planner("teleport"); }),
-            "unknown planner 'teleport': known planners are gvo, orca, proxemic, "
+            "unknown planner 'teleport': known planners are gvo, navigator, orca, proxemic, "
             "proxemic-cautious, proxemic-neutral, proxemic-oracle, straight");
   EXPECT_EQ(error_of([] { PedestrianTracks({0.4, 0.0}, {1, 1}, {{0, 0}, {1, 1}}); }),
             "track rows must be sorted by time: row 1 has 0 after 0.4");
@@ -381,6 +451,25 @@ TEST(Replay, AnUnknownRobotModelIsRejectedNamingIt) {
   params.robot_model = "hovercraft";
   EXPECT_EQ(testing::error_of([&] { replay_robot(params); }),
             "unknown robot model 'hovercraft': known models are holonomic, unicycle, bicycle");
+}
+
+TEST(Replay, AUserAlgorithmAndItsPresetsRegister) {
+  // Last in this file: it adds to the registry every later test would see.
+  register_planner("test-constant", [](const BaselineParams& p) {
+    return std::make_unique<Constant>(Vec2{p.pedestrian_radius, 0.0});
+  });
+  register_preset({"test-constant-slow", "test-constant", {}, "the constant planner, slowly"});
+  auto algorithm = make_planner("test-constant");
+  auto preset = make_planner("test-constant-slow");
+  EXPECT_EQ(algorithm->name(), "test-constant");
+  EXPECT_EQ(preset->name(), "test-constant-slow");
+  const PedestrianTracks nobody = standing({100, 100});
+  const Episode ep{{0, 0}, {1, 0}, 0.0, 10.0};
+  EXPECT_EQ(run_episode(nobody, ObstacleMap{}, {}, ep, *preset, {}).positions,
+            run_episode(nobody, ObstacleMap{}, {}, ep, *algorithm, {}).positions);
+  const std::vector<std::string> names = planner_names();
+  EXPECT_NE(std::find(names.begin(), names.end(), "test-constant"), names.end());
+  EXPECT_NE(std::find(names.begin(), names.end(), "test-constant-slow"), names.end());
 }
 
 }  // namespace

@@ -1,11 +1,13 @@
 // Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
 #pragma once
 /// @file
-/// The planner interface of the replay benchmark, a registry by name, the two baselines
-/// `straight` and `orca`, and the GVO planners, each a Navigator (navigator.hpp) for the episode's
-/// robot model: `gvo` (physical radii only: the paper's baseline), `proxemic` (distances from each
-/// pedestrian's emotion), `proxemic-neutral` (neutral distances for everyone: the ablation that
-/// shows what emotion adds), `proxemic-cautious` (proxemic with
+/// The planner interface of the replay benchmark, a registry of planning algorithms by name, and
+/// a table of named presets — parameter sets of those algorithms — which is what the benchmark's
+/// `--planners` takes. The algorithms: `straight` and `orca` (the two baselines) and `navigator`
+/// (a Navigator, navigator.hpp, for the episode's robot model). The presets: `straight`, `orca`,
+/// and the Navigator's `gvo` (physical radii only: the paper's baseline), `proxemic` (distances
+/// from each pedestrian's emotion), `proxemic-neutral` (neutral distances for everyone: the
+/// ablation that shows what emotion adds), `proxemic-cautious` (proxemic with
 /// NavigatorParams::constant_velocity_hypothesis) and `proxemic-oracle` (proxemic planning with
 /// the recorded future as its forecast: a diagnostic, the bound of what better prediction could
 /// give; replay only).
@@ -13,6 +15,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "emonav/navigator.hpp"
@@ -70,8 +73,14 @@ class Planner {
   virtual std::string name() const = 0;
 };
 
-/// Parameters of the registry's planners: the baselines' fields, and `navigator` for the GVO
-/// planners.
+/// Where the `navigator` algorithm's forecast of the pedestrians comes from.
+enum class Forecast {
+  kPredicted,  ///< its own predictor, from the past and the present only (a real planner)
+  kRecorded,   ///< the recorded future (past a track's end, its last velocity): replay only
+};
+
+/// Parameters of the registry's algorithms: the baselines' fields, and `navigator` and
+/// `forecast` for the Navigator.
 struct BaselineParams {
   double pedestrian_radius = 0.25;  ///< body radius assumed for pedestrians [m], > 0
   double brake_horizon = 1.5;  ///< straight: brake when contact is predicted within this [s], > 0
@@ -79,21 +88,50 @@ struct BaselineParams {
   double obstacle_time_horizon = 1.0;  ///< orca: τ against obstacles [s], > 0
   double neighbor_dist = 6.0;          ///< orca: [m], > 0
   int max_neighbors = 10;              ///< orca: ≥ 1
-  /// The GVO planners' Navigator (its GvoParams in `navigator.gvo`): each planner sets
-  /// `proxemics` and `constant_velocity_hypothesis` from its name, the episode's control period
-  /// as `gvo.control_dt`, and keeps the rest — to tune the planners on the benchmark.
+  /// The Navigator's parameters (its GvoParams in `navigator.gvo`); the episode's control period
+  /// becomes `gvo.control_dt`. The Navigator presets set `proxemics` and
+  /// `constant_velocity_hypothesis` and keep the rest — to tune them on the benchmark.
   NavigatorParams navigator;
+  Forecast forecast = Forecast::kPredicted;  ///< navigator: where its forecast comes from
 };
 
 void validate(const BaselineParams& params);
 
-/// Names known to make_planner().
+/// A named parameter set of a registered algorithm (what make_planner() and the benchmark's
+/// `--planners` take, and the name the planner reports).
+struct PlannerPreset {
+  std::string name;       ///< e.g. "proxemic-neutral"
+  std::string algorithm;  ///< the registered algorithm it runs, e.g. "navigator"
+  /// Its parameter changes, NAME=VALUE, applied in order over the caller's BaselineParams:
+  /// `navigator.proxemics` (emotion, neutral, off), `navigator.constant_velocity_hypothesis`
+  /// (true, false), `forecast` (predicted, recorded).
+  std::vector<std::pair<std::string, std::string>> changes;
+  std::string description;  ///< one line, for `emonav bench nav --help`
+};
+
+/// The registered algorithms: "navigator", "orca", "straight" and any added by
+/// register_planner(), sorted.
+std::vector<std::string> algorithm_names();
+/// The presets, in the table's order (the built-in ones first, then any added by
+/// register_preset()).
+std::vector<PlannerPreset> planner_presets();
+/// The presets' names, in the table's order.
+std::vector<std::string> preset_names();
+/// Every name make_planner() takes — the presets and the algorithms — sorted.
 std::vector<std::string> planner_names();
-/// A new planner by name ("gvo", "orca", "proxemic", "proxemic-cautious", "proxemic-neutral",
-/// "proxemic-oracle", "straight"); throws invalid_argument listing the known names.
+/// `params` with the preset's changes applied; throws invalid_argument naming a change it cannot
+/// apply.
+BaselineParams apply_preset(const PlannerPreset& preset, BaselineParams params);
+/// A new planner by name: a preset (its algorithm with its changes over `params`), else an
+/// algorithm with `params` as given; it reports `name`. Throws invalid_argument listing the known
+/// names.
 std::unique_ptr<Planner> make_planner(const std::string& name, const BaselineParams& params = {});
-/// Adds a planner to the registry (the GVO planners register here).
+/// Adds an algorithm to the registry (or replaces the one of that name). Throws invalid_argument
+/// for the name of a preset of another algorithm.
 void register_planner(const std::string& name,
                       std::function<std::unique_ptr<Planner>(const BaselineParams&)> factory);
+/// Adds a preset to the table (or replaces the one of that name). Throws invalid_argument for an
+/// unknown algorithm, a change apply_preset() cannot apply, or the name of another algorithm.
+void register_preset(PlannerPreset preset);
 
 }  // namespace emonav
