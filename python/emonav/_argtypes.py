@@ -26,3 +26,11 @@ def positive_float(text: str) -> float:
     if not value > 0:
         raise argparse.ArgumentTypeError(f"expected a positive number, got {value}")
     return value
+
+
+def names(text: str) -> list[str]:
+    """Comma-separated names, at least one (spaces around each dropped)."""
+    found = [s.strip() for s in text.split(",") if s.strip()]
+    if not found:
+        raise argparse.ArgumentTypeError(f"expected names like straight,orca, got {text!r}")
+    return found
