@@ -28,24 +28,116 @@ def metric(success: bool, t: float, comfort: int = 0, reach: int = 0) -> dict[st
 def test_paired_figures_on_known_numbers() -> None:
     base = [metric(True, 10.0, 2, 3), metric(True, 20.0, 1, 1), metric(False, 40.0, 5, 5)]
     other = [metric(True, 11.0, 0, 1), metric(True, 22.0, 0, 0), metric(True, 30.0, 0, 0)]
-    p = nav.paired(base, other)
-    assert p["both_succeeded"] == 2
-    assert p["additional_time_pct"] == pytest.approx(10.0)  # (33 − 30) / 30
-    assert p["intrusions_avoided"] == 17 - 1
-    assert p["comfort_intrusions_avoided"] == 8
+    p = nav.paired(base, other, baseline="base")
+    assert p.both_succeeded == 2
+    assert p.additional_time_pct == pytest.approx(10.0)  # (33 − 30) / 30
+    assert p.intrusions_avoided == 17 - 1
+    assert p.comfort_intrusions_avoided == 8
     agg = nav.aggregate(base)
-    assert agg["success_rate"] == pytest.approx(2 / 3)
-    assert agg["mean_time_s"] == pytest.approx(15.0)  # successful episodes only
-    assert agg["comfort_intrusions"] == 8
+    assert agg.success_rate == pytest.approx(2 / 3)
+    assert agg.mean_time_s == pytest.approx(15.0)  # successful episodes only
+    assert agg.comfort_intrusions == 8
+
+
+def test_the_typed_figures_give_the_reports_keys_in_its_order() -> None:
+    """Aggregate, Paired and BoundReport.to_json are the report's entries (docs/benchmarks.md,
+    "JSON"): these keys, in this order, with plain int, float and str values."""
+    base = [metric(True, 10.0, 2, 3), metric(False, 40.0, 5, 5)]
+    agg = nav.aggregate(base).to_json()
+    assert list(agg) == [
+        "episodes", "success_rate", "collisions", "collisions_standing", "comfort_intrusions",
+        "comfort_appeared", "comfort_braking", "collisions_moving_appeared",
+        "collisions_moving_braking", "comfort_time_s", "reachability_intrusions",
+        "reachability_time_s", "mean_time_s", "mean_path_m", "min_distance_m", "mean_accel",
+        "max_accel", "mean_jerk", "braked_episodes",
+    ]  # fmt: skip
+    assert agg["episodes"] == 2 and agg["success_rate"] == 0.5 and agg["mean_time_s"] == 10.0
+    assert all(type(v) in (int, float) for v in agg.values())
+    p = nav.paired(base, base, baseline="gvo").to_json()
+    assert list(p) == [
+        "baseline", "both_succeeded", "additional_time_pct", "intrusions_avoided",
+        "comfort_intrusions_avoided",
+    ]  # fmt: skip
+    assert p == {"baseline": "gvo", "both_succeeded": 1, "additional_time_pct": 0.0,
+                 "intrusions_avoided": 0, "comfort_intrusions_avoided": 0}  # fmt: skip
+    b = nav.bound_report(np.array([9.0, np.nan]), {"gvo": base}).to_json()
+    assert list(b) == ["episodes_free", "episodes", "arrival_s", "planners"]
+    assert b["arrival_s"] == [9.0, None]
+    assert b["planners"]["gvo"] == {
+        "both": 1, "time_over_bound_pct": pytest.approx(100 / 9), "comfort_where_avoidable": 2,
+        "comfort_where_avoidable_appeared": 0, "comfort_where_unavoidable": 5,
+    }  # fmt: skip
+    assert list(b["planners"]["gvo"]) == [
+        "both", "time_over_bound_pct", "comfort_where_avoidable",
+        "comfort_where_avoidable_appeared", "comfort_where_unavoidable",
+    ]  # fmt: skip
 
 
 def test_planner_registry_and_unknown_names() -> None:
     assert {"straight", "orca"} <= set(replay.planner_names())
-    with pytest.raises(ValueError, match="unknown planner 'teleport': known planners are"):
+    known = ", ".join(replay.planner_names())
+    with pytest.raises(
+        ValueError, match=f"unknown planner 'teleport': known planners are {known}$"
+    ):
         _core.run_episodes(
             _core.PedestrianTracks(np.zeros(1), np.zeros(1, np.int64), np.zeros((1, 2))), None, {},
             np.zeros((1, 6)) + [0, 0, 1, 0, 0, 5], "teleport", 0.1, 0.5, 0.25, 0.3, 0.83, 1.0,
         )  # fmt: skip
+
+
+def test_the_presets_name_parameter_sets_of_the_algorithms(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """The registry names algorithms; the presets are named parameter sets of them, and every
+    name `--planners` takes is one or the other; `bench nav --help` lists the presets with their
+    descriptions."""
+    presets = {p.name: p for p in replay.planner_presets()}
+    assert list(presets) == [
+        "straight", "orca", "gvo", "proxemic", "proxemic-neutral", "proxemic-cautious",
+        "proxemic-oracle",
+    ]  # fmt: skip
+    assert replay.algorithm_names() == ["navigator", "orca", "straight"]
+    assert replay.planner_names() == sorted({*presets, *replay.algorithm_names()})
+    assert presets["proxemic-neutral"].algorithm == "navigator"
+    assert dict(presets["proxemic-neutral"].changes)["navigator.proxemics"] == "neutral"
+    assert dict(presets["proxemic-oracle"].changes)["forecast"] == "recorded"
+    assert presets["orca"].changes == () and presets["orca"].algorithm == "orca"
+    with pytest.raises(SystemExit):
+        cli.main(["bench", "nav", "--help"])
+    help_text = capsys.readouterr().out
+    for p in presets.values():
+        assert p.description and p.name in help_text and p.description in help_text, p.name
+
+
+def test_a_preset_runs_as_its_algorithm_with_its_parameters_set_by_hand() -> None:
+    """`proxemic-neutral` is `navigator` with proxemics neutral, `gvo` with proxemics off,
+    `proxemic-cautious` with constant_velocity_hypothesis (the oracle's forecast is C++'s to set:
+    tests/cpp/test_replay.cpp): the same metrics, episode for episode, on a synthetic crossing."""
+    from emonav.navigation import NavigatorParams
+
+    # one walking towards the robot, one crossing its way, one standing beside it
+    walkers = {
+        1: lambda t: (6 - 0.5 * t, 0.3),
+        2: lambda t: (3.0, -4 + 1.2 * t),
+        3: lambda t: (1, 1),
+    }
+    rows = np.array([(t, i, *at(t)) for t in np.arange(0, 20, 0.4) for i, at in walkers.items()])
+    tracks = _core.PedestrianTracks(rows[:, 0], rows[:, 1].astype(np.int64), rows[:, 2:])
+    episodes = [replay.Episode((-2.0, 0.0), (8.0, 0.0), 4.0, 40.0)]
+    labels = {1: "sad", 2: "angry", 3: "neutral"}
+    for preset, by_hand in [
+        ("gvo", NavigatorParams(proxemics="off")),
+        ("proxemic", NavigatorParams()),
+        ("proxemic-neutral", NavigatorParams(proxemics="neutral")),
+        ("proxemic-cautious", NavigatorParams(constant_velocity_hypothesis=True)),
+    ]:
+        ((a, ta),) = replay.run_on_tracks(tracks, episodes, preset, labels)
+        ((b, tb),) = replay.run_on_tracks(tracks, episodes, "navigator", labels, navigator=by_hand)
+        assert a == b, preset
+        np.testing.assert_array_equal(ta, tb)
+    ((plain, _),) = replay.run_on_tracks(tracks, episodes, "proxemic", labels)
+    ((off, _),) = replay.run_on_tracks(tracks, episodes, "gvo", labels)
+    assert plain != off, "the scene is too easy to tell the presets apart"
 
 
 @pytest.mark.usefixtures("data")
