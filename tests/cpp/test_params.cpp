@@ -51,14 +51,17 @@ TEST(Params, SetParamNamesTheFieldAndTheBadValue) {
   EXPECT_NE(unknown.find("--gvo: unknown field 'horizn'; known fields are horizon, dt"),
             std::string::npos)
       << unknown;
-  EXPECT_NE(testing::error_of([&] { set_param(p, "horizon", "3 m", "--gvo"); })
-                .find("--gvo horizon must be a number, got '3 m'"),
+  EXPECT_NE(testing::error_of([&] {
+              set_param(p, "horizon", "3 m", "--gvo");
+            }).find("--gvo horizon must be a number, got '3 m'"),
             std::string::npos);
-  EXPECT_NE(testing::error_of([&] { set_param(p, "resolution", "2.5"); })
-                .find("resolution must be an integer, got '2.5'"),
+  EXPECT_NE(testing::error_of([&] {
+              set_param(p, "resolution", "2.5");
+            }).find("resolution must be an integer, got '2.5'"),
             std::string::npos);
-  EXPECT_NE(testing::error_of([&] { set_param(p, "resume", "yes"); })
-                .find("resume must be true or false, got 'yes'"),
+  EXPECT_NE(testing::error_of([&] {
+              set_param(p, "resume", "yes");
+            }).find("resume must be true or false, got 'yes'"),
             std::string::npos);
   EXPECT_EQ(p.horizon, GvoParams{}.horizon);  // a failed set changes nothing
 }
