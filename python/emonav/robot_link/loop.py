@@ -1,0 +1,185 @@
+"""The control loop: :func:`run_navigation` runs tracker → robot state → :meth:`Navigator.step`
+→ command every ``period`` and says how it ended in a :class:`NavigationSummary`."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from emonav.navigation import Navigator, NavigatorStep, RobotState
+from emonav.robot_link.link import Clock, RobotLink, RobotLinkError, _positive
+
+
+@dataclass(frozen=True)
+class NavigationSummary:
+    """How a :func:`run_navigation` ended.
+
+    time : from start to stop [s]; reached : the goal was reached; reason : ``"goal"``,
+    ``"timeout"`` (max_time passed), ``"blocked"`` (max_time passed while someone stood at the
+    goal: the robot was waiting outside their comfort distance) or ``"interrupted"``
+    (KeyboardInterrupt); steps : control cycles run; blocked_steps : of which the goal was
+    blocked; min_pedestrian_distance : smallest pedestrian-centre-to-body distance seen at a
+    cycle [m] (inf: nobody was tracked); dropped : tracker rows dropped for non-finite positions;
+    final_state : the robot's last state read.
+    """
+
+    time: float
+    reached: bool
+    reason: str
+    steps: int
+    blocked_steps: int
+    min_pedestrian_distance: float
+    dropped: int
+    final_state: RobotState | None
+
+
+def _unpack_frame(frame: Any) -> tuple[Any, Any, Mapping[int, Any] | None]:
+    if not isinstance(frame, tuple | list) or len(frame) not in (2, 3):
+        raise ValueError(
+            f"tracker must return (ids, positions) or (ids, positions, faces), got {frame!r}"
+        )
+    faces = frame[2] if len(frame) == 3 else None
+    return frame[0], frame[1], faces
+
+
+def _drop_non_finite(
+    ids: Any, positions: Any, faces: Mapping[int, Any] | None
+) -> tuple[Any, Any, Mapping[int, Any] | None, int]:
+    """DESIGN.md: inside the running loop a pedestrian with a non-finite position is dropped."""
+    p = np.asarray(positions, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1:] != (2,) or p.shape[0] == 0:
+        return ids, positions, faces, 0
+    good = np.isfinite(p).all(axis=1)
+    if good.all():
+        return ids, positions, faces, 0
+    i = np.asarray(ids)
+    if i.shape != (p.shape[0],):
+        return ids, positions, faces, 0  # let Navigator.step name the shape error
+    kept = set(i[good].tolist())
+    kept_faces = None if faces is None else {k: v for k, v in faces.items() if k in kept}
+    return i[good], p[good], kept_faces, int((~good).sum())
+
+
+def run_navigation(
+    link: RobotLink,
+    navigator: Navigator,
+    tracker: Callable[[float], Any],
+    goal: Any,
+    *,
+    period: float = 0.1,
+    tolerance: float = 0.3,
+    max_time: float = 120.0,
+    clock: Clock = time.monotonic,
+    sleep: Callable[[float], None] = time.sleep,
+    watchdog_thread: bool = True,
+    on_step: Callable[[float, RobotState, NavigatorStep], None] | None = None,
+) -> NavigationSummary:
+    """Drives `link` to `goal` with `navigator`, one control cycle every `period` [s].
+
+    Each cycle: ``tracker(t)`` with t = ``clock()`` → ``(ids, positions[, faces])`` (world frame;
+    rows with non-finite positions are dropped and counted); ``link.read_state()``;
+    ``navigator.step(t, ...)``; ``link.send_velocity(*step.control)``; ``on_step(t, state,
+    step)`` if given; then ``sleep`` the rest of the period. The navigator's robot must be
+    holonomic (its control is a world velocity) and `period` shorter than the link's
+    command_timeout. With `watchdog_thread` the link's background watchdog runs during the loop
+    (started and ended here unless it was already running).
+
+    The robot is stopped when the goal is reached, when `max_time` [s] passes, on
+    KeyboardInterrupt (all three return a :class:`NavigationSummary`) and on any other exception,
+    which is re-raised after stopping (a dropped link or a latched watchdog raises
+    :class:`RobotLinkError`).
+    """
+    if not isinstance(link, RobotLink):
+        raise ValueError(f"link must be a RobotLink, got {link!r}")
+    if not isinstance(navigator, Navigator):
+        raise ValueError(f"navigator must be an emonav Navigator, got {navigator!r}")
+    if navigator.robot.name != "holonomic":
+        raise ValueError(
+            f"run_navigation sends world velocities: the navigator's robot must be holonomic, "
+            f"got {navigator.robot.name!r}"
+        )
+    if not callable(tracker):
+        raise ValueError(f"tracker must be callable (time -> frame), got {tracker!r}")
+    per = _positive(period, "period")
+    limit = _positive(max_time, "max_time")
+    if per >= link.command_timeout:
+        raise ValueError(
+            f"period ({per} s) must be shorter than the link's command_timeout "
+            f"({link.command_timeout} s), or the watchdog stops the robot every cycle"
+        )
+    if link.stopped:
+        raise RobotLinkError(f"the link is stopped ({link.stop_reason}): call reset() first")
+    navigator.set_goal(goal, tolerance=tolerance)
+
+    own_thread = watchdog_thread and not link.watchdog_running
+    if own_thread:
+        link.start_watchdog()
+    start = clock()
+    steps = 0
+    blocked_steps = 0
+    blocked = False
+    dropped = 0
+    nearest = math.inf
+    state: RobotState | None = None
+    reason = "timeout"
+    try:
+        while True:
+            t = clock()
+            if t - start > limit:
+                reason = "blocked" if blocked else "timeout"
+                break
+            if link.check():
+                raise RobotLinkError(f"the link stopped: {link.stop_reason}")
+            ids, positions, faces = _unpack_frame(tracker(t))
+            ids, positions, faces, n_bad = _drop_non_finite(ids, positions, faces)
+            dropped += n_bad
+            state = link.read_state()
+            step = navigator.step(t, ids, positions, state, faces)
+            steps += 1
+            blocked = step.goal_blocked
+            blocked_steps += int(blocked)
+            for p in np.asarray(positions, dtype=np.float64).reshape(-1, 2):
+                d = navigator.robot.distance_to_body(state, (float(p[0]), float(p[1])))
+                nearest = min(nearest, d)
+            if on_step is not None:
+                on_step(t, state, step)
+            if step.at_goal:
+                reason = "goal"
+                break
+            link.send_velocity(step.control[0], step.control[1], 0.0)
+            rest = per - (clock() - t)
+            if rest > 0:
+                sleep(rest)
+    except KeyboardInterrupt:
+        reason = "interrupted"
+    except BaseException:
+        try:
+            link.stop()
+        except RobotLinkError:
+            pass  # the original error says more; the link is latched and says why
+        raise
+    finally:
+        if own_thread:
+            link.stop_watchdog()
+    link.stop()
+    return NavigationSummary(
+        time=clock() - start,
+        reached=reason == "goal",
+        reason=reason,
+        steps=steps,
+        blocked_steps=blocked_steps,
+        min_pedestrian_distance=nearest,
+        dropped=dropped,
+        final_state=state,
+    )
+
+
+__all__ = [
+    "NavigationSummary",
+    "run_navigation",
+]
