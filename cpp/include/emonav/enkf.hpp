@@ -3,10 +3,11 @@
 /// @file
 /// EnKF-EM motion-parameter estimation (after BRVO, Kim et al., IJRR 2015, and §IV of the IROS
 /// paper): one ensemble Kalman filter per tracked pedestrian, all pedestrians of a frame updated
-/// in one call, with the process noise re-estimated by EM.
+/// in one call, with the process noise re-estimated by EM. docs/model/enkf.md states the model
+/// and why each choice was made; docs/experiments/enkf.md keeps the figures that chose them.
 ///
-/// Model (DESIGN.md, "EnKF-EM"):
-/// - State x = [p (2), v (2), v_pref (2), τ, r] in the world frame; measurement z = p, H = [I₂ 0].
+/// - State x = [p (2), v (2), v_pref (2), τ, r] in the world frame; measurement z = p, H = [I₂ 0],
+///   R = σ²I. Reported per pedestrian: P = (τ, r, s = |v_pref|), its covariance, and α.
 /// - Transition f: v' = ORCA(p, v, v_pref; τ, r) among the other pedestrians held at their current
 ///   posterior means (position, velocity; radius: `neighbor_radius`, or their estimated r);
 ///   p' = p + v'·Δt; v_pref, τ, r a random walk.
@@ -14,52 +15,35 @@
 ///   obstacle_time_horizon = τ). The neighbours (the max_neighbors nearest within neighbor_dist)
 ///   and the obstacle edges (within the largest range any member can have) are selected once
 ///   per pedestrian, at its mean position, and shared by its members.
-/// - Predict x̂ⁱ = f(xⁱ) + qⁱ, qⁱ ~ N(0, Q); update with perturbed observations
-///   xⁱ ← x̂ⁱ + K(z + rⁱ − H x̂ⁱ), K = Σ̂Hᵀ(HΣ̂Hᵀ + R)⁻¹, R = σ²I.
+/// - Predict x̂ⁱ = f(xⁱ) + qⁱ, qⁱ ~ N(0, Q), the deviations from the mean then scaled by
+///   `inflation`; update with perturbed observations xⁱ ← x̂ⁱ + K(z + rⁱ − H x̂ⁱ),
+///   K = Σ̂Hᵀ(HΣ̂Hᵀ + R)⁻¹.
 /// - EM: Q = mean over the last `em_window` frames of e eᵀ, e = x̄_k − f(x̄_{k−1}) (posterior
 ///   means), plus diag(floor²) so that it never collapses. Until the window holds two residuals,
 ///   Q = diag((2 · floor)²). EM re-estimates the kinematic block (p, v and, with `em_pref`,
-///   v_pref); τ and r keep a fixed random walk of their floors: re-estimated from filtered
-///   increments (which are a neutral fixed point of this EM: any level sustains itself) their
-///   noise stayed as large as the corrections, and the filter forgot what interactions had
-///   taught it (synthetic crowds: r error 22 % with EM on τ, r, 15 % without).
+///   v_pref); τ and r keep a fixed random walk of their floors (chosen on synthetic truth, see
+///   docs/experiments/enkf.md).
 /// - The random walk of v_pref is anisotropic: its component along each member's preferred
 ///   direction (the speed) is scaled by `pref_speed_noise_ratio`, the heading's is not.
-/// - Manoeuvres: a person who reaches a goal turns, often sharply; a random walk of v_pref
-///   cannot follow, and the linear update then "explains" the turn by shrinking |v_pref| (a
-///   chord through the origin), a speed error that lasts. When the forecast's innovation has a
-///   normalised square above `maneuver_nis` (χ²₂: 9 is exceeded with probability 1.1 % when the
-///   model holds), the forecast is redone with every other member's v_pref turned to the
-///   heading of the observed displacement since the last posterior mean (± maneuver_heading_sigma),
-///   each keeping its own preferred speed; the update then picks whichever explains the
-///   observation. Synthetic crowds (random goals): s error 8.0 % → 5.7 %, r 22 % → 14 %.
-/// - Neighbours' observations (with neighbors_estimated_radius): in an ORCA crowd a pair's
-///   avoidance depends on the combined radius r_i + r_j, so j's walk carries as much about r_i
-///   as i's own does. Each member m of j's forecast sees its neighbour i with the radius of i's
-///   member m (members paired by index), which gives the ensemble a covariance between r_i and
-///   j's forecast position; after i's own update, r_i is updated from j's observation through
-///   it, for the `neighbor_observations` nearest such j, one after the other (their forecast
-///   positions, carried as augmented state, are updated with each observation before the next,
-///   so that none counts twice), with the gain × `neighbor_gain`. Only r is updated so: j's walk
-///   does not depend on i's τ, v or v_pref. `emonav bench enkf` (30 crowds; and 100 others,
-///   seeds 30–129), r's median relative error and its 90 % interval's coverage: own
-///   observations only 15.9 % (16.5 %), 0.94 (0.93); 1 neighbour at full gain 14.4 % (15.3 %);
-///   2 at gain 0.7 (the defaults) 14.5 % (14.4 %), 0.91 (0.91); 2 at 0.5 14.8 % (14.2 %), 0.95;
-///   3 at 0.5 14.8 % (14.7 %), 0.91; 10 at 0.2 14.3 % (15.0 %); at full gain 3 give 16.7 % with
-///   coverage 0.72 and 6 19.3 % with 0.48 (spurious covariances shrink the spread). Pairing
-///   the members without these updates was worse than the neighbours' means (16.6 % against
-///   16.5 %, seeds 30–129): alone it only adds their spread to the forecast.
+/// - Manoeuvres: when the forecast's innovation has a normalised square above `maneuver_nis`, the
+///   forecast is redone with every other member's v_pref turned to the heading of the observed
+///   displacement since the last posterior mean (± maneuver_heading_sigma), each keeping its own
+///   preferred speed; the update then picks whichever explains the observation.
+/// - Neighbours' observations (with neighbors_estimated_radius): each member m of j's forecast
+///   sees its neighbour i with the radius of i's member m (members paired by index); after i's
+///   own update, r_i is updated from j's observation through that covariance, for the
+///   `neighbor_observations` nearest such j, one after the other (their forecast positions,
+///   carried as augmented state, are updated with each observation before the next, so that
+///   none counts twice), with the gain × `neighbor_gain`. Only r is updated so.
 /// - Bounds: τ, r and |v_pref| are kept inside the paper's Table I ranges widened by
-///   `bound_margin` of each range's width on both sides (default 10 %), except that the preferred
-///   speed may go down to 0 (see speed_min): after every predict and every update each member is
-///   clamped (|v_pref| by rescaling).
+///   `bound_margin` of each range's width on both sides, except that the preferred speed may go
+///   down to speed_min: after every predict and every update each member is clamped (|v_pref| by
+///   rescaling).
 /// - Initialisation from the first two observations: p = z₂, v = (z₂ − z₁)/Δt, v_pref = v rescaled
 ///   into the speed bounds (direction +x if v = 0); members spread by N(0, σ²) in p, N(0, 2σ²/Δt²)
 ///   in v, N(0, init_pref_sigma²) in v_pref, τ and r uniform over their bounds (a flat prior).
 /// - Convergence: a pedestrian's parameters are reported as converged after `converged_frames`
-///   updates (default 8, i.e. 3.2 s at 0.4 s — the observation length of the standard prediction
-///   protocol, and long enough for the EM window to hold several residuals and for v_pref to
-///   settle after a turn).
+///   updates.
 /// - Tracking confidence α ∈ [0, 1]: with NIS_k = νᵀS⁻¹ν (ν the innovation, S = HΣ̂Hᵀ + R), whose
 ///   expectation is 2 when observations agree with the model, α = min(1, 2 / mean NIS over the
 ///   last `em_window` updates); α = 1 until the first update. A track whose innovations are ten
@@ -94,26 +78,25 @@ struct EnkfParams {
   double floor_tau = 0.03;       ///< planning horizon τ [s], ≥ 0
   double floor_radius = 0.01;    ///< effective radius r [m], ≥ 0
   /// Multiplicative inflation of the predicted ensemble's deviations from its mean, in [1, 2]
-  /// (1: none). Counters the EnKF's tendency to grow over-confident with a small ensemble:
-  /// with 1.08 the 90 % intervals cover the truth of synthetic crowds 88 % of the time (65 %
-  /// without), at no cost in one-step error on the real scenes.
+  /// (1: none). Counters the EnKF's tendency to grow over-confident with a small ensemble
+  /// (chosen on the coverage of synthetic truth, see docs/experiments/enkf.md).
   double inflation = 1.08;
   /// EM re-estimates v_pref's noise as well (true: real people change pace and heading all the
-  /// time, and this follows them; one-step error on eth 0.1133 m with it, 0.1233 m without).
-  /// false: v_pref keeps a random walk of floor_pref, the right model for a crowd whose
-  /// preferences are constant but for turns (such as `emonav bench enkf`'s synthetic truth).
+  /// time, and this follows them; chosen on the real scenes' one-step error, see
+  /// docs/experiments/enkf.md). false: v_pref keeps a random walk of floor_pref, the right model
+  /// for a crowd whose preferences are constant but for turns (such as `emonav bench enkf`'s
+  /// synthetic truth).
   bool em_pref = true;
   /// The preferred speed is a person's trait (Table I's s), the heading follows their goal:
   /// each member's v_pref increment (drawn from Q, EM-estimated or the floor) keeps its
   /// component across the member's preferred direction and has the one along it scaled by
   /// this ratio, in [0, 1] (1: isotropic, 0: only a turn changes the speed, by the update).
-  /// 0.5 against 1 (`emonav bench enkf`, 30 synthetic crowds): s error 6.6 % → 4.6 % (free
-  /// walkers 3.9 → 2.8 %, held up 12.2 → 7.7 %), r 15.8 → 15.9 %; real scenes' one-step error
-  /// +1.2 % (eth), +1.7 % (hotel), +12 % (zara01, whose piecewise-linear tracks change pace at
-  /// every annotated point). The Navigator keeps 1 (navigator_enkf_params).
+  /// 0.5 chosen on `emonav bench enkf`, see docs/experiments/enkf.md; the Navigator keeps 1
+  /// (navigator_enkf_params).
   double pref_speed_noise_ratio = 0.5;
   /// Manoeuvre threshold on the forecast's normalised innovation squared (χ² with 2 degrees of
-  /// freedom), > 0; 0 turns manoeuvre handling off.
+  /// freedom: 9 is exceeded with probability 1.1 % when the model holds), > 0; 0 turns manoeuvre
+  /// handling off.
   double maneuver_nis = 9.0;
   double maneuver_heading_sigma = 0.3;  ///< heading spread of re-aimed members [rad], ≥ 0
   double init_pref_sigma = 0.2;         ///< initial spread of v_pref [m/s], ≥ 0
@@ -126,7 +109,7 @@ struct EnkfParams {
   double radius_max = 0.92;  ///< [m], > radius_min
   /// Lower bound of the preferred speed [m/s], ≥ 0. Table I says 0.93, a statistic of people
   /// walking; real scenes have people standing (the hotel's tram stop), whom a 0.93 m/s floor
-  /// drives into motion: their one-step error was 6× constant velocity's. 0 admits them.
+  /// drives into motion. 0 admits them (measured on real scenes, see docs/experiments/enkf.md).
   double speed_min = 0.0;
   double speed_max = 2.33;    ///< preferred speed [m/s], > speed_min
   double bound_margin = 0.1;  ///< widen each range by this fraction of its width per side, ≥ 0
@@ -136,7 +119,7 @@ struct EnkfParams {
   int max_neighbors = 10;      ///< ≥ 0
   /// The others count in the transition by their centres plus this radius [m], > 0: r is the
   /// clearance a pedestrian keeps (its effective radius), and adding the neighbour's own r as well
-  /// would count personal space twice (measured: one-step errors 10–20 % higher on eth and hotel).
+  /// would count personal space twice (measured on real scenes, see docs/experiments/enkf.md).
   double neighbor_radius = 0.05;
   /// Use each neighbour's estimated r instead (the model of ORCA-simulated crowds, where the
   /// combined radius is r_i + r_j), e.g. for validation against synthetic truth.
@@ -144,11 +127,11 @@ struct EnkfParams {
   /// With neighbors_estimated_radius: each track's r is also updated from the observations of
   /// up to this many of the nearest tracks whose forecasts used it (their motion depends on
   /// r_i + r_j as much as its own does), ≥ 0 (0: its own observations only). See the file's
-  /// comment ("Neighbours' observations").
+  /// comment ("Neighbours' observations"); chosen on synthetic truth, see docs/experiments/enkf.md.
   int neighbor_observations = 2;
   /// Factor on the gain of those updates, in [0, 1]: their covariances rest on 64 members and a
   /// weak dependence, and at full gain the spurious part shrinks the spread without information
-  /// (see the file's comment for the figures).
+  /// (chosen with neighbor_observations, see docs/experiments/enkf.md).
   double neighbor_gain = 0.7;
   std::uint64_t seed = 0;  ///< random seed
 };

@@ -6,26 +6,24 @@
 /// DESIGN.md "Prediction"): every
 /// pedestrian is rolled forward together with ORCA, each with its own (clamped) motion parameters
 /// P = (τ, r, s), and preferred velocities are steered by global movement patterns that the
-/// predictor learns online from the tracks seen so far in the scene.
-///
-/// Measured (README, "Path prediction"): below constant velocity in ADE and FDE on eth, hotel
-/// and zara01, originals and Social-GAN files; the heading field gives most of the gain, the
-/// ORCA reactions cost 1–3 % (they are kept: people on a collision course are predicted to
-/// avoid each other rather than to walk through each other, which the planner relies on).
+/// predictor learns online from the tracks seen so far in the scene. docs/model/prediction.md
+/// states the model and why; docs/experiments/prediction.md keeps the benchmark's figures and
+/// the ablations that chose the defaults.
 ///
 /// Local model (the roll-out), per step of length dt, in lock-step as Crowd::step:
 /// - v_pref at the start: (1 − pref_blend) · velocity + pref_blend · pref_velocity. The EnKF's
 ///   v_pref is a slowly varying estimate; the current velocity reacts faster. pref_blend
-///   weights them (1: the estimator's v_pref alone, 0: constant-velocity intent). Default 0:
-///   on the ETH/UCY protocol (`emonav bench predict --ablations`) 0.3 was better on eth (ADE
-///   0.785 × cv against 0.801) and worse on the other five files (by 0.4–2.5 %).
+///   weights them (1: the estimator's v_pref alone, 0: constant-velocity intent; default 0,
+///   chosen on the ETH/UCY ablations, `emonav bench predict --ablations`).
 /// - Each agent's ORCA query (OrcaSolver::solve, RVO2 semantics) sees its `max_neighbors` nearest
 ///   others within `neighbor_dist`, each counted by its centre plus `neighbor_radius` (the agent's
 ///   own r is the clearance it keeps; adding the other's r too counts personal space twice, as in
 ///   the EnKF), with time horizon τ against agents and obstacles, max speed `max_speed`.
 ///   An agent with nobody in range and no obstacle edge in range takes v_pref clipped to
 ///   max_speed directly: exactly what ORCA's program returns without half-planes, without
-///   building one.
+///   building one. The ORCA reactions are kept although they cost a little ADE on the benchmark:
+///   people on a collision course are predicted to avoid each other rather than to walk through
+///   each other, which the planner relies on.
 /// - Groups: people walking side by side are often closer than the clearance r that the EnKF
 ///   estimates against strangers; ORCA would push them apart within one step. A neighbour inside
 ///   the clearance whose velocity differs from the agent's by less than `group_speed` is taken
@@ -69,7 +67,8 @@
 /// grows about linearly with time, and faster for faster walkers (a heading error of δ rad moves a
 /// walker at s by s·δ·t). The ensemble alternative (rolling every EnKF member forward) costs
 /// members × the roll-out, which does not fit a control cycle; the defaults are a priori figures
-/// (about 0.1 m/s plus 15 % of the speed per second), not fitted to the benchmark.
+/// (about 0.1 m/s plus 15 % of the speed per second), not fitted to the benchmark (a fit did not
+/// transfer between scenes, see docs/experiments/prediction.md).
 
 #include <cstddef>
 #include <cstdint>
@@ -119,9 +118,8 @@ struct PredictionParams {
   int pattern_min_samples = 5;           ///< samples in a bin before it steers anyone, ≥ 1
   double pattern_max_turn = 0.7854;  ///< largest angle between d and a bin's mean [rad], (0, π]
   double pattern_time = 2.0;         ///< time constant of turning into the field [s], > 0
-  /// Steer towards exit regions where the field is silent. Off by default: measured on the
-  /// ETH/UCY protocol it changed ADE by −0.0 to +0.5 % with the field, and alone (without the
-  /// field) it was worse than no patterns on zara01 (ADE 1.12 × cv against 1.04).
+  /// Steer towards exit regions where the field is silent. Off by default: no gain on the ETH/UCY
+  /// protocol, see docs/experiments/prediction.md.
   bool use_exits = false;
   double exit_radius = 1.5;        ///< exit region radius [m], finite, > 0
   double exit_min_travel = 3.0;    ///< tracks that travelled less mark no exit [m], finite, ≥ 0

@@ -34,9 +34,8 @@ struct UnicycleLimits {
   double radius = 0.3;      ///< body radius [m], > 0
   double max_speed = 0.83;  ///< forward [m/s], > 0
   /// Backward speed allowed [m/s], ≥ 0 (0: never backs up). Backing out is how a robot that
-  /// cannot turn on the spot without sweeping its body gets out of a closing gap: replay
-  /// benchmark (hotel / eth / zara01, 50 episodes), proxemic success 0.94 / 0.98 / 1.00 with 0,
-  /// 0.98 / 0.98 / 1.00 with 0.3 (the car: 0.86 / 0.92 / 0.88 → 0.98 / 0.96 / 0.96).
+  /// cannot turn on the spot without sweeping its body gets out of a closing gap (0.3 chosen on
+  /// the replay benchmark, see docs/experiments/gvo.md).
   double max_reverse = 0.3;
   double max_accel = 1.0;      ///< linear [m/s²], > 0
   double max_yaw_rate = 1.5;   ///< [rad/s], > 0
