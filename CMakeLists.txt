@@ -40,6 +40,8 @@ add_library(emonav STATIC
   cpp/src/detection.cpp
   cpp/src/emotion.cpp
   cpp/src/enkf.cpp
+  cpp/src/enkf_forecast.cpp
+  cpp/src/enkf_update.cpp
   cpp/src/gvo.cpp
   cpp/src/kdtree.cpp
   cpp/src/navgrid.cpp

@@ -58,6 +58,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "emonav/obstacles.hpp"
@@ -204,8 +205,20 @@ class EnkfEstimator {
 
  private:
   struct Track;
+  // A frame's stages (enkf.cpp).
+  void start_track(const Observation& o, double time, const std::pair<double, Vec2>& first);
+  void update_predicted_tracks();
+  // The forecast (enkf_forecast.cpp).
   void predict(Track& track, const Vec2& z, double dt);
+  void forecast_members(Track& track, double dt);
+  void reaim_members(Track& track, const Vec2& z);
+  void inflate(Track& track);
+  // The update (enkf_update.cpp).
   void update_track(Track& track);
+  std::size_t gather_observers(Track& track);
+  void update_with_own_observation(Track& track, std::size_t observers);
+  void update_radius_from_observers(Track& track, std::size_t observers);
+  void reestimate_noise(Track& track);
   bool neighbor_observations_used() const {
     return params_.neighbors_estimated_radius && params_.neighbor_observations > 0;
   }
