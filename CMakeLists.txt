@@ -37,6 +37,7 @@ add_library(emonav STATIC
   cpp/src/assignment.cpp
   cpp/src/camera.cpp
   cpp/src/collision.cpp
+  cpp/src/crowd.cpp
   cpp/src/detection.cpp
   cpp/src/emotion.cpp
   cpp/src/enkf.cpp
@@ -48,6 +49,8 @@ add_library(emonav STATIC
   cpp/src/navigator.cpp
   cpp/src/obstacles.cpp
   cpp/src/orca.cpp
+  cpp/src/orca_lp.cpp
+  cpp/src/orca_obstacles.cpp
   cpp/src/perception.cpp
   cpp/src/planner.cpp
   cpp/src/prediction.cpp
