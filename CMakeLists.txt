@@ -39,6 +39,9 @@ add_library(emonav STATIC
   cpp/src/collision.cpp
   cpp/src/crowd.cpp
   cpp/src/detection.cpp
+  cpp/src/detection_hog.cpp
+  cpp/src/detection_mog2.cpp
+  cpp/src/detection_onnx.cpp
   cpp/src/emotion.cpp
   cpp/src/enkf.cpp
   cpp/src/enkf_forecast.cpp
