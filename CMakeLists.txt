@@ -36,6 +36,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio objdete
 add_library(emonav STATIC
   cpp/src/assignment.cpp
   cpp/src/camera.cpp
+  cpp/src/camera_io.cpp
   cpp/src/collision.cpp
   cpp/src/crowd.cpp
   cpp/src/detection.cpp
