@@ -21,7 +21,7 @@ _EXPORTS = {
     "VideoOut": "overlay",
     "evaluate_tracks": "evaluate",
     "evaluate_sequence": "evaluate",
-    "TrackMetrics": "evaluate",
+    "TrackMetrics": "track_metrics",
     "MotBoxes": "mot_io",
     "read_gt": "mot_io",
     "read_tracks": "mot_io",
