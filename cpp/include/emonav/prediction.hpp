@@ -3,36 +3,27 @@
 /// @file
 /// Path prediction, GLMP-style (after Bera, Kim, Randhavane, Pratapa, Manocha, "GLMP: realtime
 /// pedestrian path prediction using global and local movement patterns", ICRA 2016, and
-/// DESIGN.md "Prediction"): every
-/// pedestrian is rolled forward together with ORCA, each with its own (clamped) motion parameters
-/// P = (τ, r, s), and preferred velocities are steered by global movement patterns that the
-/// predictor learns online from the tracks seen so far in the scene. docs/model/prediction.md
-/// states the model and why; docs/experiments/prediction.md keeps the benchmark's figures and
-/// the ablations that chose the defaults.
+/// DESIGN.md "Prediction"): every pedestrian is rolled forward together with ORCA, each with its
+/// own (clamped) motion parameters P = (τ, r, s), and preferred velocities are steered by global
+/// movement patterns that the predictor learns online from the tracks seen so far in the scene.
+/// docs/model/prediction.md states the model and why; docs/experiments/prediction.md keeps the
+/// benchmark's figures and the ablations that chose the defaults.
 ///
 /// Local model (the roll-out), per step of length dt, in lock-step as Crowd::step:
-/// - v_pref at the start: (1 − pref_blend) · velocity + pref_blend · pref_velocity. The EnKF's
-///   v_pref is a slowly varying estimate; the current velocity reacts faster. pref_blend
-///   weights them (1: the estimator's v_pref alone, 0: constant-velocity intent; default 0,
-///   chosen on the ETH/UCY ablations, `emonav bench predict --ablations`).
+/// - v_pref at the start: (1 − pref_blend) · velocity + pref_blend · pref_velocity (1: the
+///   estimator's v_pref alone, 0: constant-velocity intent; default 0, chosen on the ETH/UCY
+///   ablations, `emonav bench predict --ablations`).
 /// - Each agent's ORCA query (OrcaSolver::solve, RVO2 semantics) sees its `max_neighbors` nearest
-///   others within `neighbor_dist`, each counted by its centre plus `neighbor_radius` (the agent's
-///   own r is the clearance it keeps; adding the other's r too counts personal space twice, as in
-///   the EnKF), with time horizon τ against agents and obstacles, max speed `max_speed`.
-///   An agent with nobody in range and no obstacle edge in range takes v_pref clipped to
-///   max_speed directly: exactly what ORCA's program returns without half-planes, without
-///   building one. The ORCA reactions are kept although they cost a little ADE on the benchmark:
-///   people on a collision course are predicted to avoid each other rather than to walk through
-///   each other, which the planner relies on.
-/// - Groups: people walking side by side are often closer than the clearance r that the EnKF
-///   estimates against strangers; ORCA would push them apart within one step. A neighbour inside
-///   the clearance whose velocity differs from the agent's by less than `group_speed` is taken
-///   for a companion and left out of the agent's query.
+///   others within `neighbor_dist`, each counted by its centre plus `neighbor_radius` (as in the
+///   EnKF), with time horizon τ against agents and obstacles, max speed `max_speed`. An agent with
+///   nobody and no obstacle edge in range takes v_pref clipped to max_speed directly (what ORCA's
+///   program returns without half-planes). The reactions are kept although they cost a little
+///   ADE: the planner relies on people on a collision course being predicted to avoid each other.
+/// - Groups: a neighbour already inside the agent's clearance whose velocity differs from its own
+///   by less than `group_speed` is a companion (people walking side by side) and is left out of
+///   the agent's query.
 /// - Decisions every `orca_interval`: velocities (and the pattern steering) are recomputed every
-///   max(1, round(orca_interval / dt)) steps and held in between, p ← p + v·dt every step. With
-///   the benchmark's 0.4 s step that is every step; at the planner's 0.1 s it is every fourth,
-///   which keeps the cost of a fine step that of a 0.4 s roll-out (people do not re-decide ten
-///   times a second, and the EnKF fits ORCA at the 0.4 s of the annotations).
+///   max(1, round(orca_interval / dt)) steps and held in between, p ← p + v·dt every step.
 /// - Nothing is allocated per step after the first call with as many agents.
 ///
 /// Global patterns (learnt by observe(), used by predict()):
@@ -63,12 +54,9 @@
 ///
 /// Spread (1-σ per axis of an isotropic Gaussian, in metres) of agent i's predicted position at
 /// time t after the start: σ(t) = sqrt(σ₀² + ((spread_rate + spread_speed_rate · s) · t)²), with σ₀
-/// the agent's position_sigma and s its initial preferred speed: the error of a walker's forecast
-/// grows about linearly with time, and faster for faster walkers (a heading error of δ rad moves a
-/// walker at s by s·δ·t). The ensemble alternative (rolling every EnKF member forward) costs
-/// members × the roll-out, which does not fit a control cycle; the defaults are a priori figures
-/// (about 0.1 m/s plus 15 % of the speed per second), not fitted to the benchmark (a fit did not
-/// transfer between scenes, see docs/experiments/prediction.md).
+/// the agent's position_sigma and s its initial preferred speed (a heading error of δ rad moves a
+/// walker at s by s·δ·t). The defaults are a priori, not fitted (a fit did not transfer between
+/// scenes, see docs/experiments/prediction.md).
 
 #include <cstddef>
 #include <cstdint>
