@@ -36,17 +36,26 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio objdete
 add_library(emonav STATIC
   cpp/src/assignment.cpp
   cpp/src/camera.cpp
+  cpp/src/camera_io.cpp
   cpp/src/collision.cpp
+  cpp/src/crowd.cpp
   cpp/src/detection.cpp
+  cpp/src/detection_hog.cpp
+  cpp/src/detection_mog2.cpp
+  cpp/src/detection_onnx.cpp
   cpp/src/emotion.cpp
-  cpp/src/goal_router.cpp
   cpp/src/enkf.cpp
+  cpp/src/enkf_forecast.cpp
+  cpp/src/enkf_update.cpp
+  cpp/src/goal_router.cpp
   cpp/src/gvo.cpp
   cpp/src/kdtree.cpp
   cpp/src/navgrid.cpp
   cpp/src/navigator.cpp
   cpp/src/obstacles.cpp
   cpp/src/orca.cpp
+  cpp/src/orca_lp.cpp
+  cpp/src/orca_obstacles.cpp
   cpp/src/param_tables.cpp
   cpp/src/perception.cpp
   cpp/src/planner.cpp
