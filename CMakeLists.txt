@@ -105,6 +105,10 @@ if(EMONAV_BUILD_EXAMPLES)
   add_executable(bench_orca benchmarks/bench_orca.cpp)
   target_link_libraries(bench_orca PRIVATE emonav)
   target_compile_options(bench_orca PRIVATE ${EMONAV_WARNINGS})
+  # Differential dump of the planner's results (not a test: compare its output across a change).
+  add_executable(gvo_dump tests/cpp/gvo_dump.cpp)
+  target_link_libraries(gvo_dump PRIVATE emonav)
+  target_compile_options(gvo_dump PRIVATE ${EMONAV_WARNINGS})
 endif()
 
 if(BUILD_TESTING AND NOT SKBUILD)
