@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "emonav/error.hpp"
 #include "geometry.hpp"
@@ -313,11 +314,14 @@ PlanResult GvoPlanner::plan(const GvoProblem& pb) {
   if (!out.feasible && fallback_touch) out.control = stop;
   const Evaluation e = evaluate(out.control, kInf, true);
   out.cost = e.cost;
-  out.min_margin = std::isfinite(e.worst) ? e.worst : 1e9;
+  auto finite_or_none = [](double v) {
+    return std::isfinite(v) ? std::optional<double>(v) : std::nullopt;
+  };
+  out.min_margin = finite_or_none(e.worst);
   out.binding = e.binding;
   out.binding_id = e.binding == Binding::kPedestrian ? who(e.who) : -1;
-  out.min_pedestrian_distance = std::isfinite(e.min_ped) ? e.min_ped : 1e9;
-  out.min_obstacle_clearance = std::isfinite(e.min_obs) ? e.min_obs : 1e9;
+  out.min_pedestrian_distance = finite_or_none(e.min_ped);
+  out.min_obstacle_clearance = finite_or_none(e.min_obs);
   out.trajectory.assign(states_.begin(), states_.end());
   return out;
 }

@@ -322,6 +322,10 @@ class NavigatorParams:
         return p
 
 
+def _optional_float(value: Any) -> float | None:
+    return None if value is None else float(value)
+
+
 @dataclass(frozen=True)
 class PlanResult:
     """One planning cycle's outcome.
@@ -331,7 +335,8 @@ class PlanResult:
     binding : ``"none"``, ``"pedestrian"`` or ``"obstacle"`` — the constraint with the smallest
     margin on the plan; binding_id : its pedestrian id (or index), −1 for none; min_margin :
     smallest distance minus required distance on the plan [m]; min_pedestrian_distance :
-    smallest pedestrian-centre-to-body distance [m]; min_obstacle_clearance [m]; cost; samples,
+    smallest pedestrian-centre-to-body distance [m]; min_obstacle_clearance [m] — each None when
+    nothing of its kind was within reach on the plan; cost; samples,
     feasible_samples : controls evaluated, of which feasible; trajectory : (K, 2) the robot's
     simulated positions over the horizon [m].
     """
@@ -341,9 +346,9 @@ class PlanResult:
     braking: bool
     binding: str
     binding_id: int
-    min_margin: float
-    min_pedestrian_distance: float
-    min_obstacle_clearance: float
+    min_margin: float | None
+    min_pedestrian_distance: float | None
+    min_obstacle_clearance: float | None
     cost: float
     samples: int
     feasible_samples: int
@@ -358,9 +363,9 @@ class PlanResult:
             braking=bool(d["braking"]),
             binding=str(d["binding"]),
             binding_id=int(d["binding_id"]),
-            min_margin=float(d["min_margin"]),
-            min_pedestrian_distance=float(d["min_pedestrian_distance"]),
-            min_obstacle_clearance=float(d["min_obstacle_clearance"]),
+            min_margin=_optional_float(d["min_margin"]),
+            min_pedestrian_distance=_optional_float(d["min_pedestrian_distance"]),
+            min_obstacle_clearance=_optional_float(d["min_obstacle_clearance"]),
             cost=float(d["cost"]),
             samples=int(d["samples"]),
             feasible_samples=int(d["feasible_samples"]),

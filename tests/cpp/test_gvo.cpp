@@ -198,7 +198,7 @@ TEST_P(EveryRobotPlans, InvariantsOnRandomScenes) {
     pb.forecast = cv_forecast(p, v, K, 0.1);
     const PlanResult r = planner.plan(pb);
     ASSERT_TRUE(std::isfinite(r.control.u1) && std::isfinite(r.control.u2));
-    ASSERT_TRUE(std::isfinite(r.min_margin) && std::isfinite(r.cost));
+    ASSERT_TRUE((!r.min_margin || std::isfinite(*r.min_margin)) && std::isfinite(r.cost));
     ASSERT_EQ(r.trajectory.size(), K);
     const RobotState next = robot->step(pb.robot, r.control, 0.1);
     ASSERT_TRUE(robot->respects_limits(pb.robot, next, 0.1)) << GetParam() << " scene " << scene;

@@ -128,11 +128,13 @@ TEST(Navigator, PlansWithAGivenForecastAndRejectsABadOneNamingIt) {
   const std::vector<Observation> frame{{9, {2.0, 5.0}}};
   const NavigatorCommand a = own.step(0.0, frame, {}, {});
   const NavigatorCommand b = told.step(0.0, frame, {}, {}, &f);
-  EXPECT_GT(a.plan.min_pedestrian_distance, 4.0);
+  // Its own forecast keeps the pedestrian, seen once, standing 5.4 m away: out of reach.
+  EXPECT_FALSE(a.plan.min_pedestrian_distance.has_value());
   ASSERT_EQ(b.prediction.ids, std::vector<long>{9});
   EXPECT_EQ(b.prediction.positions[K - 1], (Vec2{2.0, 3.0 - 0.2 * static_cast<double>(K)}));
-  EXPECT_GE(b.plan.min_pedestrian_distance, proxemic_distances(Emotion::kSad).comfort - 1e-9);
-  EXPECT_LT(b.plan.min_pedestrian_distance, 2.0);
+  ASSERT_TRUE(b.plan.min_pedestrian_distance.has_value());
+  EXPECT_GE(*b.plan.min_pedestrian_distance, proxemic_distances(Emotion::kSad).comfort - 1e-9);
+  EXPECT_LT(*b.plan.min_pedestrian_distance, 2.0);
   Prediction bad = f;
   bad.dt = 0.4;
   EXPECT_EQ(error_of([&] { told.step(0.1, frame, {}, {}, &bad); }),

@@ -61,6 +61,7 @@
 
 #include <cstddef>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "emonav/collision.hpp"
@@ -133,14 +134,18 @@ struct GvoProblem {
 };
 
 struct PlanResult {
-  Control control;                     ///< the command for this cycle
-  bool feasible = false;               ///< some sample kept every hard constraint
-  bool braking = false;                ///< nothing was feasible: the fallback
-  Binding binding = Binding::kNone;    ///< the constraint with the smallest margin on the plan
-  long binding_id = -1;                ///< its pedestrian id (or index when ids are absent), −1
-  double min_margin = 0;               ///< smallest (distance − required) on the plan [m]
-  double min_pedestrian_distance = 0;  ///< smallest pedestrian-centre-to-body distance [m]
-  double min_obstacle_clearance = 0;   ///< smallest obstacle clearance (lower bound ≥ check) [m]
+  Control control;                   ///< the command for this cycle
+  bool feasible = false;             ///< some sample kept every hard constraint
+  bool braking = false;              ///< nothing was feasible: the fallback
+  Binding binding = Binding::kNone;  ///< the constraint with the smallest margin on the plan
+  long binding_id = -1;              ///< its pedestrian id (or index when ids are absent), −1
+  /// Smallest (distance − required) on the plan [m]; empty: no pedestrian or obstacle in reach.
+  std::optional<double> min_margin;
+  /// Smallest pedestrian-centre-to-body distance on the plan [m]; empty: nobody in reach.
+  std::optional<double> min_pedestrian_distance;
+  /// Smallest obstacle clearance on the plan (a lower bound where ≥ obstacle_check) [m]; empty:
+  /// no obstacle in reach.
+  std::optional<double> min_obstacle_clearance;
   double cost = 0;
   std::size_t samples = 0;  ///< controls evaluated
   /// Of which found feasible. Once one is feasible, a sample is abandoned as soon as it violates
