@@ -41,6 +41,7 @@ add_library(emonav STATIC
   cpp/src/emotion.cpp
   cpp/src/enkf.cpp
   cpp/src/gvo.cpp
+  cpp/src/gvo_stages.cpp
   cpp/src/kdtree.cpp
   cpp/src/navgrid.cpp
   cpp/src/navigator.cpp
