@@ -121,6 +121,7 @@ if(BUILD_TESTING AND NOT SKBUILD)
     tests/cpp/test_detection.cpp
     tests/cpp/test_enkf.cpp
     tests/cpp/test_gvo.cpp
+    tests/cpp/test_gvo_stages.cpp
     tests/cpp/test_kdtree.cpp
     tests/cpp/test_navigator.cpp
     tests/cpp/test_obstacles.cpp
