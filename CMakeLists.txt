@@ -49,6 +49,7 @@ add_library(emonav STATIC
   cpp/src/enkf_update.cpp
   cpp/src/goal_router.cpp
   cpp/src/gvo.cpp
+  cpp/src/gvo_stages.cpp
   cpp/src/kdtree.cpp
   cpp/src/navgrid.cpp
   cpp/src/navigator.cpp
@@ -118,6 +119,10 @@ if(EMONAV_BUILD_EXAMPLES)
   add_executable(bench_orca benchmarks/bench_orca.cpp)
   target_link_libraries(bench_orca PRIVATE emonav)
   target_compile_options(bench_orca PRIVATE ${EMONAV_WARNINGS})
+  # Differential dump of the planner's results (not a test: compare its output across a change).
+  add_executable(gvo_dump tests/cpp/gvo_dump.cpp)
+  target_link_libraries(gvo_dump PRIVATE emonav)
+  target_compile_options(gvo_dump PRIVATE ${EMONAV_WARNINGS})
 endif()
 
 if(BUILD_TESTING AND NOT SKBUILD)
@@ -129,6 +134,7 @@ if(BUILD_TESTING AND NOT SKBUILD)
     tests/cpp/test_detection.cpp
     tests/cpp/test_enkf.cpp
     tests/cpp/test_gvo.cpp
+    tests/cpp/test_gvo_stages.cpp
     tests/cpp/test_kdtree.cpp
     tests/cpp/test_navigator.cpp
     tests/cpp/test_obstacles.cpp
