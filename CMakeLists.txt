@@ -98,6 +98,7 @@ if(EMONAV_BUILD_PYTHON)
     bindings/bind_perception.cpp
     bindings/bind_prediction.cpp
     bindings/bind_replay.cpp
+    bindings/bind_results.cpp
     bindings/bind_tracking.cpp
   )
   target_link_libraries(_core PRIVATE emonav)

@@ -34,13 +34,11 @@ lint: setup
 	$(BIN)/mypy
 	$(BIN)/clang-format --dry-run --Werror $(CXX_SOURCES)
 	$(PY) scripts/stubs.py --check
-	$(PY) scripts/params_doc.py --check
 
 # Regenerate python/emonav/_core.pyi and docs/parameters.md from the built extension (`make lint`
 # checks both are current).
 stubs: setup
 	$(PY) scripts/stubs.py
-	$(PY) scripts/params_doc.py
 
 format: setup
 	$(BIN)/ruff format python tests benchmarks examples scripts

@@ -14,40 +14,11 @@
 #include "emonav/navigator.hpp"
 #include "emonav/robot.hpp"
 #include "params.hpp"
+#include "results.hpp"
 
 namespace emonav::bindings {
 
 namespace {
-
-const char* binding_name(Binding b) {
-  switch (b) {
-    case Binding::kPedestrian:
-      return "pedestrian";
-    case Binding::kObstacle:
-      return "obstacle";
-    case Binding::kNone:
-    default:
-      return "none";
-  }
-}
-
-py::typing::Dict<py::str, py::object> plan_dict(const PlanResult& r) {
-  py::typing::Dict<py::str, py::object> d;
-  d["control"] = py::make_tuple(r.control.u1, r.control.u2);
-  d["feasible"] = r.feasible;
-  d["braking"] = r.braking;
-  d["binding"] = binding_name(r.binding);
-  d["binding_id"] = r.binding_id;
-  d["min_margin"] = r.min_margin;
-  d["min_pedestrian_distance"] = r.min_pedestrian_distance;
-  d["min_obstacle_clearance"] = r.min_obstacle_clearance;
-  d["cost"] = r.cost;
-  d["samples"] = r.samples;
-  d["feasible_samples"] = r.feasible_samples;
-  d["trajectory"] =
-      to_array(r.trajectory.size(), [&](std::size_t k) { return r.trajectory[k].position; });
-  return d;
-}
 
 Vec2 vec(const std::pair<double, double>& p, const char* name) {
   const Vec2 v{p.first, p.second};
@@ -164,9 +135,23 @@ std::vector<ParamExtra<NavigatorParams>> navigator_extras() {
   };
 }
 
-}  // namespace
+// A forecast given to Navigator.step: (N, K, 2) rows in the order of the frame's ids.
+Prediction given_forecast(const DoubleArray& f, const std::vector<Observation>& frame, double dt) {
+  EMONAV_CHECK(
+      f.ndim() == 3 && f.shape(0) == static_cast<py::ssize_t>(frame.size()) && f.shape(2) == 2,
+      "forecast must have shape (" << frame.size() << ", K, 2), got " << shape_of(f));
+  Prediction given;
+  given.dt = dt;
+  given.steps = static_cast<std::size_t>(f.shape(1));
+  for (const Observation& o : frame) given.ids.push_back(o.id);
+  auto r = f.unchecked<3>();
+  for (py::ssize_t i = 0; i < f.shape(0); ++i)
+    for (py::ssize_t k = 0; k < f.shape(1); ++k)
+      given.positions.push_back({r(i, k, 0), r(i, k, 1)});
+  return given;
+}
 
-void bind_navigation(py::module_& m) {
+void bind_robots(py::module_& m) {
   py::class_<RobotState>(m, "RobotState", "A robot's state (see robot.hpp).")
       .def(py::init([](std::pair<double, double> p, std::pair<double, double> v, double heading,
                        double turn) {
@@ -234,7 +219,9 @@ void bind_navigation(py::module_& m) {
           py::arg("state"),
           "((left centre), (right centre), radius) of the tightest turns from `state` [m];\n"
           "radius 0 for a model that turns on the spot.");
+}
 
+void bind_robot_factory(py::module_& m) {
   m.def(
       "make_robot",
       [](const std::string& name,
@@ -274,7 +261,9 @@ void bind_navigation(py::module_& m) {
       },
       py::arg("name"), py::arg("limits") = std::map<std::string, double>{});
   m.def("robot_names", &robot_names);
+}
 
+void bind_planner(py::module_& m) {
   bind_params<GvoParams>(m, "GvoParams", "Parameters of the GVO planner (gvo.hpp).",
                          [](const GvoParams& p) { validate(p); });
 
@@ -304,17 +293,15 @@ void bind_navigation(py::module_& m) {
             pb.hard = values(hard, "hard", n);
             pb.soft = values(soft, "soft", n);
             if (ids) pb.ids = *ids;
-            PlanResult r;
-            {
-              py::gil_scoped_release release;
-              r = planner.plan(pb);
-            }
-            return plan_dict(r);
+            py::gil_scoped_release release;
+            return planner.plan(pb);
           },
           py::arg("robot"), py::arg("preferred_velocity"), py::arg("forecast"), py::arg("hard"),
           py::arg("soft"), py::arg("ids") = py::none(),
           py::arg("previous_control") = std::make_pair(0.0, 0.0));
+}
 
+void bind_navigator(py::module_& m) {
   py::enum_<Proxemics>(m, "Proxemics")
       .value("EMOTION", Proxemics::kEmotion)
       .value("NEUTRAL", Proxemics::kNeutral)
@@ -352,63 +339,13 @@ void bind_navigation(py::module_& m) {
             for (const auto& [id, e] : faces) fs.push_back({id, e});
             NavigatorCommand c;
             const auto frame = observations(ids, positions);
-            Prediction given;  // (N, K, 2) in the order of ids
-            if (forecast) {
-              const DoubleArray& f = *forecast;
-              EMONAV_CHECK(
-                  f.ndim() == 3 && f.shape(0) == static_cast<py::ssize_t>(frame.size()) &&
-                      f.shape(2) == 2,
-                  "forecast must have shape (" << frame.size() << ", K, 2), got " << shape_of(f));
-              given.dt = n.params().gvo.dt;
-              given.steps = static_cast<std::size_t>(f.shape(1));
-              for (const Observation& o : frame) given.ids.push_back(o.id);
-              auto r = f.unchecked<3>();
-              for (py::ssize_t i = 0; i < f.shape(0); ++i)
-                for (py::ssize_t k = 0; k < f.shape(1); ++k)
-                  given.positions.push_back({r(i, k, 0), r(i, k, 1)});
-            }
+            const Prediction given =
+                forecast ? given_forecast(*forecast, frame, n.params().gvo.dt) : Prediction{};
             {
               py::gil_scoped_release release;
               c = n.step(time, frame, fs, robot, forecast ? &given : nullptr);
             }
-            py::typing::Dict<py::str, py::object> d;
-            d["control"] = py::make_tuple(c.control.u1, c.control.u2);
-            d["velocity"] = py::make_tuple(c.velocity.x, c.velocity.y);
-            d["feasible"] = c.feasible;
-            d["braking"] = c.braking;
-            d["at_goal"] = c.at_goal;
-            d["goal_blocked"] = c.goal_blocked;
-            d["preferred_velocity"] =
-                py::make_tuple(c.preferred_velocity.x, c.preferred_velocity.y);
-            d["plan"] = plan_dict(c.plan);
-            py::list peds;
-            for (const PedestrianState& p : c.pedestrians) {
-              py::dict q;
-              q["id"] = p.id;
-              q["E"] = py::make_tuple(p.e[0], p.e[1], p.e[2]);
-              q["label"] = to_string(p.label);
-              q["converged"] = p.converged;
-              q["face"] = p.face;
-              q["alpha"] = p.alpha;
-              q["tau"] = p.tau;
-              q["radius"] = p.radius;
-              q["speed"] = p.speed;
-              q["hard"] = p.hard;
-              q["soft"] = p.soft;
-              q["velocity"] = py::make_tuple(p.velocity.x, p.velocity.y);
-              peds.append(q);
-            }
-            d["pedestrians"] = peds;
-            const Prediction& pr = c.prediction;
-            py::array_t<double> fc({static_cast<py::ssize_t>(pr.ids.size()),
-                                    static_cast<py::ssize_t>(pr.steps), py::ssize_t{2}});
-            double* w = fc.mutable_data();
-            for (std::size_t i = 0; i < pr.positions.size(); ++i) {
-              w[2 * i] = pr.positions[i].x;
-              w[2 * i + 1] = pr.positions[i].y;
-            }
-            d["forecast"] = fc;
-            return d;
+            return NavigatorStepResult(std::move(c));
           },
           py::arg("time"), py::arg("ids"), py::arg("positions"), py::arg("robot"),
           py::arg("faces") = std::map<long, std::array<double, 3>>{},
@@ -416,6 +353,15 @@ void bind_navigation(py::module_& m) {
       .def("reset", &Navigator::reset)
       .def_property_readonly("forecast_steps", &Navigator::forecast_steps,
                              "Steps K of a forecast given to step(), one every gvo.dt.");
+}
+
+}  // namespace
+
+void bind_navigation(py::module_& m) {
+  bind_robots(m);
+  bind_robot_factory(m);
+  bind_planner(m);
+  bind_navigator(m);
 }
 
 }  // namespace emonav::bindings

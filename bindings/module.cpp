@@ -17,6 +17,7 @@ void bind_orca(py::module_& m);
 void bind_perception(py::module_& m);
 void bind_prediction(py::module_& m);
 void bind_replay(py::module_& m);
+void bind_results(py::module_& m);
 void bind_tracking(py::module_& m);
 }  // namespace emonav::bindings
 
@@ -28,6 +29,7 @@ PYBIND11_MODULE(_core, m) {
   emonav::bindings::bind_enkf(m);
   emonav::bindings::bind_prediction(m);
   emonav::bindings::bind_emotion(m);
+  emonav::bindings::bind_results(m);
   emonav::bindings::bind_navigation(m);  // before replay: run_episodes takes NavigatorParams
   emonav::bindings::bind_replay(m);
   emonav::bindings::bind_detection(m);

@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <list>
 #include <sstream>
 #include <string>
@@ -58,7 +59,10 @@ T scalar(py::handle h, const std::string& what) {
       }
     }
     if constexpr (std::is_integral_v<T>) {
-      EMONAV_CHECK(ok && std::isfinite(v) && v == std::floor(v) && (std::is_signed_v<T> || v >= 0),
+      // Whole and within T's range (a cast of 1e30 to int is undefined).
+      EMONAV_CHECK(ok && std::isfinite(v) && v == std::floor(v) &&
+                       v >= static_cast<double>(std::numeric_limits<T>::min()) &&
+                       v <= static_cast<double>(std::numeric_limits<T>::max()),
                    what << " must be " << (std::is_signed_v<T> ? "an integer" : "an integer >= 0")
                         << ", got " << repr_of(h));
       return static_cast<T>(v);

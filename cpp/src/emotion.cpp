@@ -100,14 +100,16 @@ MotionParams clamp(const MotionParams& p, const MotionParams& lo, const MotionPa
   return out;
 }
 
+void validate(const EmotionStageParams& p) {
+  validate(p.tem);
+  EMONAV_CHECK(std::isfinite(p.label_threshold) && p.label_threshold >= 0 && p.label_threshold <= 1,
+               "label_threshold must be in [0, 1], got " << p.label_threshold);
+  EMONAV_CHECK(std::isfinite(p.bound_gamma) && p.bound_gamma >= 0 && p.bound_gamma < 1,
+               "bound_gamma must be in [0, 1), got " << p.bound_gamma);
+}
+
 EmotionStage::EmotionStage(const EmotionStageParams& params) : params_(params) {
-  validate(params_.tem);
-  EMONAV_CHECK(std::isfinite(params_.label_threshold) && params_.label_threshold >= 0 &&
-                   params_.label_threshold <= 1,
-               "label_threshold must be in [0, 1], got " << params_.label_threshold);
-  EMONAV_CHECK(
-      std::isfinite(params_.bound_gamma) && params_.bound_gamma >= 0 && params_.bound_gamma < 1,
-      "bound_gamma must be in [0, 1), got " << params_.bound_gamma);
+  validate(params_);
 }
 
 EmotionVector EmotionStage::trajectory_emotion(const EmotionInput& in) {

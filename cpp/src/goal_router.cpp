@@ -24,8 +24,13 @@ GoalRouter::GoalRouter(std::shared_ptr<const RobotModel> robot, const GoalRouter
     : robot_(std::move(robot)),
       params_(params),
       grid_(obstacles, grid_params(params.grid, *robot_)) {
-  check_positive(params_.slowdown_distance, "navigator slowdown_distance");
-  check_positive(params_.horizon, "goal router horizon");
+  validate(params_);
+}
+
+void validate(const GoalRouterParams& p) {
+  validate(p.grid);
+  check_positive(p.slowdown_distance, "slowdown_distance");
+  check_positive(p.horizon, "goal router horizon");
 }
 
 void GoalRouter::set_goal(const Vec2& goal, double tolerance) {

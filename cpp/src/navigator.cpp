@@ -25,17 +25,12 @@ GoalRouterParams router_params(const NavigatorParams& p) {
 void validate(const NavigatorParams& p) {
   validate(p.enkf);
   check_positive(p.estimation_period, "navigator estimation_period");
-  validate(p.tem);
-  EMONAV_CHECK(std::isfinite(p.label_threshold) && p.label_threshold >= 0 && p.label_threshold <= 1,
-               "navigator label_threshold must be in [0, 1], got " << p.label_threshold);
-  EMONAV_CHECK(std::isfinite(p.bound_gamma) && p.bound_gamma >= 0 && p.bound_gamma < 1,
-               "navigator bound_gamma must be in [0, 1), got " << p.bound_gamma);
+  validate(emotion_params(p));
   check_non_negative(p.comfort_margin, "navigator comfort_margin");
   check_positive(p.pedestrian_radius, "navigator pedestrian_radius");
   validate(p.prediction);
   validate(p.gvo);
-  validate(p.grid);
-  check_positive(p.slowdown_distance, "navigator slowdown_distance");
+  validate(router_params(p));
 }
 
 Navigator::Navigator(std::shared_ptr<const RobotModel> robot, const NavigatorParams& params,

@@ -113,29 +113,29 @@ const std::vector<ParamField<GvoParams>>& param_table<GvoParams>() {
       {"horizon", &P::horizon, "forward simulation [s], > 0"},
       {"dt", &P::dt, "simulation step = the forecast's step [s], in (0, horizon]"},
       {"control_dt", &P::control_dt, "the control cycle (the one-cycle sampling window) [s], > 0"},
+      {"resolution", &P::resolution, "control sampling density, ≥ 2"},
       {"hold", &P::hold,
        "each control is held this long, then the robot resumes its preferred velocity (resume) or "
        "brakes [s], > 0 (≥ horizon: held throughout)"},
       {"resume", &P::resume, "after hold, track the preferred velocity (false: brake)"},
-      {"resolution", &P::resolution, "control sampling density, ≥ 2"},
+      {"obstacle_margin", &P::obstacle_margin, "clearance kept from static obstacles [m], ≥ 0"},
+      {"obstacle_check", &P::obstacle_check,
+       "exact FCL queries below this clearance bound [m], > obstacle_margin"},
       {"velocity_time_constant", &P::velocity_time_constant,
        "weight of step k's velocity error ∝ exp(−t_k / this) [s], > 0"},
       {"reach_weight", &P::reach_weight, "cost per m·s of reachability-disc depth × time, ≥ 0"},
       {"smooth_weight", &P::smooth_weight, "cost per unit of control change, ≥ 0"},
-      {"obstacle_margin", &P::obstacle_margin, "clearance kept from static obstacles [m], ≥ 0"},
+      {"extrapolation", &P::extrapolation,
+       "beyond the horizon, pedestrians walk on at their last forecast velocity and the robot at "
+       "its final one for this long; the intrusion there counts [s], ≥ 0 (0: off)"},
+      {"extrapolation_weight", &P::extrapolation_weight,
+       "cost per m·s of intrusion beyond the horizon, ≥ 0"},
       {"fallback_progress_weight", &P::fallback_progress_weight,
        "nothing feasible: controls ranked by total intrusion [m·s] + this × velocity cost, ≥ 0"},
       {"contact_distance", &P::contact_distance,
        "pedestrian-centre-to-body distance of physical contact [m], ≥ 0"},
       {"contact_horizon", &P::contact_horizon,
        "the fallback first avoids contact within this, else stops [s], ≥ 0"},
-      {"obstacle_check", &P::obstacle_check,
-       "exact FCL queries below this clearance bound [m], > obstacle_margin"},
-      {"extrapolation", &P::extrapolation,
-       "beyond the horizon, pedestrians walk on at their last forecast velocity and the robot at "
-       "its final one for this long; the intrusion there counts [s], ≥ 0 (0: off)"},
-      {"extrapolation_weight", &P::extrapolation_weight,
-       "cost per m·s of intrusion beyond the horizon, ≥ 0"},
   };
   return table;
 }

@@ -31,13 +31,16 @@ __all__: list[str] = [
     "Mog2Params",
     "Navigator",
     "NavigatorParams",
+    "NavigatorStep",
     "ObstacleMap",
     "OnnxParams",
     "OrcaResult",
     "PedestrianTracks",
+    "Pedestrians",
     "Perception",
     "PerceptionParams",
     "PixelOrder",
+    "PlanResult",
     "PlannerPreset",
     "PredictionParams",
     "Predictor",
@@ -744,6 +747,112 @@ class Emotion:
     @property
     def value(self) -> int: ...
 
+class PlanResult:
+    """
+    One planning cycle's outcome (gvo.hpp, PlanResult).
+
+    control : the command for this cycle; feasible : some sample kept every hard constraint;
+    braking : nothing was feasible, the fallback ranker's choice; binding : 'none',
+    'pedestrian' or 'obstacle', the constraint with the smallest margin on the plan;
+    binding_id : its pedestrian id (or index), -1 for none; min_margin : smallest distance
+    minus required distance on the plan [m]; min_pedestrian_distance : smallest
+    pedestrian-centre-to-body distance [m]; min_obstacle_clearance [m] -- each None when
+    nothing of its kind was within reach; cost; samples, feasible_samples : controls
+    evaluated, of which feasible; trajectory : (K, 2) the robot's simulated positions [m].
+    """
+    @property
+    def binding(self) -> str: ...
+    @property
+    def binding_id(self) -> int: ...
+    @property
+    def braking(self) -> bool: ...
+    @property
+    def control(self) -> tuple[float, float]: ...
+    @property
+    def cost(self) -> float: ...
+    @property
+    def feasible(self) -> bool: ...
+    @property
+    def feasible_samples(self) -> int: ...
+    @property
+    def min_margin(self) -> float | None: ...
+    @property
+    def min_obstacle_clearance(self) -> float | None: ...
+    @property
+    def min_pedestrian_distance(self) -> float | None: ...
+    @property
+    def samples(self) -> int: ...
+    @property
+    def trajectory(self) -> numpy.typing.NDArray[numpy.float64]: ...
+
+class Pedestrians:
+    """
+    What the navigator made of each pedestrian this cycle, in the order of the input ids.
+
+    id : (N,) int; emotion : (N, 3) joint emotion (happy, angry, sad); label : (N,) str;
+    converged : (N,) bool, the estimate has converged; face : (N,) bool, a face contributed;
+    alpha : (N,) tracking confidence; tau, radius, speed : (N,) P after clamping [s, m, m/s];
+    hard, soft : (N,) the distances the planner kept [m]; velocity : (N, 2) [m/s].
+    """
+    def __len__(self) -> int: ...
+    @property
+    def alpha(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def converged(self) -> numpy.typing.NDArray[numpy.bool]: ...
+    @property
+    def emotion(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def face(self) -> numpy.typing.NDArray[numpy.bool]: ...
+    @property
+    def hard(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def id(self) -> numpy.typing.NDArray[numpy.int64]: ...
+    @property
+    def label(self) -> numpy.ndarray: ...
+    @property
+    def radius(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def soft(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def speed(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def tau(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def velocity(self) -> numpy.typing.NDArray[numpy.float64]: ...
+
+class NavigatorStep:
+    """
+    One control cycle's command and what it was based on.
+
+    control : the command for the robot model (robot.step(state, control, dt)); velocity :
+    (2,) the world velocity the robot will have after this cycle [m/s]; feasible, braking : as
+    in PlanResult; at_goal : within the goal tolerance (the command is stop); goal_blocked :
+    the goal lies within the comfort distance of someone standing, so the robot heads for a
+    point 0.3 m outside it and waits (never with proxemics 'off'); preferred_velocity : (2,)
+    [m/s]; plan : PlanResult; pedestrians : Pedestrians; forecast : (N, K, 2) the predicted
+    centres the plan used [m].
+    """
+    @property
+    def at_goal(self) -> bool: ...
+    @property
+    def braking(self) -> bool: ...
+    @property
+    def control(self) -> tuple[float, float]: ...
+    @property
+    def feasible(self) -> bool: ...
+    @property
+    def forecast(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def goal_blocked(self) -> bool: ...
+    @property
+    def pedestrians(self) -> Pedestrians: ...
+    @property
+    def plan(self) -> PlanResult: ...
+    @property
+    def preferred_velocity(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def velocity(self) -> numpy.typing.NDArray[numpy.float64]: ...
+
 class RobotState:
     """
     A robot's state (see robot.hpp).
@@ -823,21 +932,29 @@ class GvoParams:
         simulation step = the forecast's step [s], in (0, horizon]
     control_dt : float = 0.1
         the control cycle (the one-cycle sampling window) [s], > 0
+    resolution : int = 8
+        control sampling density, ≥ 2
     hold : float = 1.5
         each control is held this long, then the robot resumes its preferred
         velocity (resume) or brakes [s], > 0 (≥ horizon: held throughout)
     resume : bool = True
         after hold, track the preferred velocity (false: brake)
-    resolution : int = 8
-        control sampling density, ≥ 2
+    obstacle_margin : float = 0.05
+        clearance kept from static obstacles [m], ≥ 0
+    obstacle_check : float = 0.1
+        exact FCL queries below this clearance bound [m], > obstacle_margin
     velocity_time_constant : float = 1.0
         weight of step k's velocity error ∝ exp(−t_k / this) [s], > 0
     reach_weight : float = 1.5
         cost per m·s of reachability-disc depth × time, ≥ 0
     smooth_weight : float = 0.1
         cost per unit of control change, ≥ 0
-    obstacle_margin : float = 0.05
-        clearance kept from static obstacles [m], ≥ 0
+    extrapolation : float = 2.0
+        beyond the horizon, pedestrians walk on at their last forecast velocity and
+        the robot at its final one for this long; the intrusion there counts [s],
+        ≥ 0 (0: off)
+    extrapolation_weight : float = 0.5
+        cost per m·s of intrusion beyond the horizon, ≥ 0
     fallback_progress_weight : float = 0.3
         nothing feasible: controls ranked by total intrusion [m·s] + this ×
         velocity cost, ≥ 0
@@ -845,14 +962,6 @@ class GvoParams:
         pedestrian-centre-to-body distance of physical contact [m], ≥ 0
     contact_horizon : float = 1.5
         the fallback first avoids contact within this, else stops [s], ≥ 0
-    obstacle_check : float = 0.1
-        exact FCL queries below this clearance bound [m], > obstacle_margin
-    extrapolation : float = 2.0
-        beyond the horizon, pedestrians walk on at their last forecast velocity and
-        the robot at its final one for this long; the intrusion there counts [s],
-        ≥ 0 (0: off)
-    extrapolation_weight : float = 0.5
-        cost per m·s of intrusion beyond the horizon, ≥ 0
     """
     @staticmethod
     def fields() -> list[tuple[str, str, typing.Any, str]]:
@@ -981,7 +1090,7 @@ class GvoPlanner:
         previous_control: tuple[
             typing.SupportsFloat | typing.SupportsIndex, typing.SupportsFloat | typing.SupportsIndex
         ] = (0.0, 0.0),
-    ) -> dict[str, typing.Any]: ...
+    ) -> PlanResult: ...
     @property
     def steps(self) -> int: ...
 
@@ -1195,7 +1304,7 @@ class Navigator:
             ],
         ] = {},
         forecast: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None,
-    ) -> dict[str, typing.Any]: ...
+    ) -> NavigatorStep: ...
     @property
     def forecast_steps(self) -> int:
         """

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
 from enum import Enum
 from typing import Any
 
@@ -179,55 +178,8 @@ and ``gvo`` (:class:`GvoParams`), each given as an instance or a dict of the fie
 (``NavigatorParams.fields()``; docs/parameters.md)."""
 
 
-def _optional_float(value: Any) -> float | None:
-    return None if value is None else float(value)
-
-
-@dataclass(frozen=True)
-class PlanResult:
-    """One planning cycle's outcome.
-
-    control : the command for this cycle (see the module docstring); feasible : some sample kept
-    every hard constraint; braking : nothing was feasible, the fallback (largest worst margin);
-    binding : ``"none"``, ``"pedestrian"`` or ``"obstacle"`` — the constraint with the smallest
-    margin on the plan; binding_id : its pedestrian id (or index), −1 for none; min_margin :
-    smallest distance minus required distance on the plan [m]; min_pedestrian_distance :
-    smallest pedestrian-centre-to-body distance [m]; min_obstacle_clearance [m] — each None when
-    nothing of its kind was within reach on the plan; cost; samples,
-    feasible_samples : controls evaluated, of which feasible; trajectory : (K, 2) the robot's
-    simulated positions over the horizon [m].
-    """
-
-    control: tuple[float, float]
-    feasible: bool
-    braking: bool
-    binding: str
-    binding_id: int
-    min_margin: float | None
-    min_pedestrian_distance: float | None
-    min_obstacle_clearance: float | None
-    cost: float
-    samples: int
-    feasible_samples: int
-    trajectory: FloatArray
-
-    @classmethod
-    def _from_core(cls, d: Mapping[str, Any]) -> PlanResult:
-        u1, u2 = d["control"]
-        return cls(
-            control=(float(u1), float(u2)),
-            feasible=bool(d["feasible"]),
-            braking=bool(d["braking"]),
-            binding=str(d["binding"]),
-            binding_id=int(d["binding_id"]),
-            min_margin=_optional_float(d["min_margin"]),
-            min_pedestrian_distance=_optional_float(d["min_pedestrian_distance"]),
-            min_obstacle_clearance=_optional_float(d["min_obstacle_clearance"]),
-            cost=float(d["cost"]),
-            samples=int(d["samples"]),
-            feasible_samples=int(d["feasible_samples"]),
-            trajectory=np.asarray(d["trajectory"], dtype=np.float64).reshape(-1, 2),
-        )
+PlanResult = _core.PlanResult
+"""One planning cycle's outcome: the C++ struct (gvo.hpp); see its docstring for the fields."""
 
 
 class GvoPlanner:
@@ -309,7 +261,7 @@ class GvoPlanner:
         result = self._impl.plan(
             state, pref, np.ascontiguousarray(f), h, s, ids=id_list, previous_control=prev
         )
-        return PlanResult._from_core(result)
+        return result
 
 
 def _distances(value: Any, name: str, n: int) -> FloatArray:
@@ -345,78 +297,13 @@ def _frame(ids: Any, positions: Any) -> tuple[IntArray, FloatArray]:
     return i, as_points(p, "positions", len(i))
 
 
-@dataclass(frozen=True)
-class Pedestrians:
-    """What the navigator made of each pedestrian this cycle, in the order of the input ids.
+Pedestrians = _core.Pedestrians
+"""What the navigator made of each pedestrian this cycle: columns (numpy arrays) built in C++,
+one row per input track; see its docstring for the fields."""
 
-    id : (N,) int; emotion : (N, 3) joint emotion E = (happy, angry, sad); label : (N,) str,
-    "happy", "angry", "sad" or "neutral"; converged : (N,) bool, the estimate has converged;
-    face : (N,) bool, a face contributed; alpha : (N,) tracking confidence in [0, 1]; tau,
-    radius, speed : (N,) P after clamping [s, m, m/s]; hard, soft : (N,) the distances the
-    planner kept [m]; velocity : (N, 2) estimated velocity [m/s].
-    """
-
-    id: IntArray
-    emotion: FloatArray
-    label: NDArray[np.str_]
-    converged: NDArray[np.bool_]
-    face: NDArray[np.bool_]
-    alpha: FloatArray
-    tau: FloatArray
-    radius: FloatArray
-    speed: FloatArray
-    hard: FloatArray
-    soft: FloatArray
-    velocity: FloatArray
-
-    def __len__(self) -> int:
-        return len(self.id)
-
-    @classmethod
-    def _from_core(cls, rows: list[Mapping[str, Any]]) -> Pedestrians:
-        def col(key: str) -> FloatArray:
-            return np.array([r[key] for r in rows], dtype=np.float64)
-
-        return cls(
-            id=np.array([r["id"] for r in rows], dtype=np.int64),
-            emotion=np.array([r["E"] for r in rows], dtype=np.float64).reshape(-1, 3),
-            label=np.array([r["label"] for r in rows], dtype=np.str_),
-            converged=np.array([r["converged"] for r in rows], dtype=bool),
-            face=np.array([r["face"] for r in rows], dtype=bool),
-            alpha=col("alpha"),
-            tau=col("tau"),
-            radius=col("radius"),
-            speed=col("speed"),
-            hard=col("hard"),
-            soft=col("soft"),
-            velocity=np.array([r["velocity"] for r in rows], dtype=np.float64).reshape(-1, 2),
-        )
-
-
-@dataclass(frozen=True)
-class NavigatorStep:
-    """One control cycle's command and what it was based on.
-
-    control : the command for the robot model (``robot.step(state, control, dt)``); velocity :
-    (2,) the world velocity the robot will have after this cycle [m/s]; feasible, braking : as
-    in :class:`PlanResult`; at_goal : within the goal tolerance (the command is stop);
-    goal_blocked : the goal lies within the comfort distance (plus the robot's radius) of someone
-    standing: the robot heads for the nearest point 0.3 m outside it and waits there (never
-    with proxemics "off");
-    preferred_velocity : (2,) [m/s]; plan : the :class:`PlanResult`; pedestrians :
-    :class:`Pedestrians`; forecast : (N, K, 2) the predicted centres the plan used [m].
-    """
-
-    control: tuple[float, float]
-    velocity: FloatArray
-    feasible: bool
-    braking: bool
-    at_goal: bool
-    goal_blocked: bool
-    preferred_velocity: FloatArray
-    plan: PlanResult
-    pedestrians: Pedestrians
-    forecast: FloatArray
+NavigatorStep = _core.NavigatorStep
+"""One control cycle's command and what it was based on (navigator.hpp, NavigatorCommand); see
+its docstring for the fields."""
 
 
 class Navigator:
@@ -528,19 +415,7 @@ class Navigator:
             if f.ndim != 3 or f.shape[0] != len(i) or f.shape[2] != 2:
                 raise ValueError(f"forecast must have shape ({len(i)}, K, 2), got {f.shape}")
             f = np.ascontiguousarray(f)
-        d = self._impl.step(t, i, p, state, face_map, f)
-        return NavigatorStep(
-            control=(float(d["control"][0]), float(d["control"][1])),
-            velocity=np.array(d["velocity"], dtype=np.float64),
-            feasible=bool(d["feasible"]),
-            braking=bool(d["braking"]),
-            at_goal=bool(d["at_goal"]),
-            goal_blocked=bool(d["goal_blocked"]),
-            preferred_velocity=np.array(d["preferred_velocity"], dtype=np.float64),
-            plan=PlanResult._from_core(d["plan"]),
-            pedestrians=Pedestrians._from_core(d["pedestrians"]),
-            forecast=np.asarray(d["forecast"], dtype=np.float64),
-        )
+        return self._impl.step(t, i, p, state, face_map, f)
 
     def reset(self) -> None:
         """Forgets every pedestrian, the movement patterns and the goal."""

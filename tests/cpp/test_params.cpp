@@ -63,6 +63,11 @@ TEST(Params, SetParamNamesTheFieldAndTheBadValue) {
               set_param(p, "resume", "yes");
             }).find("resume must be true or false, got 'yes'"),
             std::string::npos);
+  EnkfParams e;
+  EXPECT_NE(testing::error_of([&] {
+              set_param(e, "seed", "-1");
+            }).find("seed must be an integer, got '-1'"),
+            std::string::npos);               // not read as the largest seed
   EXPECT_EQ(p.horizon, GvoParams{}.horizon);  // a failed set changes nothing
 }
 

@@ -92,6 +92,8 @@ def test_params_are_validated_at_construction() -> None:
         NavigatorParams(prediction={"magic": 1.0})
     with pytest.raises(ValueError, match="GvoParams: unknown field 'horizn'; known fields are"):
         GvoParams(horizn=3.0)
+    with pytest.raises(ValueError, match="GvoParams resolution must be an integer, got 1e"):
+        GvoParams(resolution=1e30)  # out of int's range: refused, not cast
     with pytest.raises(ValueError, match="GvoParams resume must be True or False, got 1"):
         GvoParams(resume=1)
     with pytest.raises(ValueError, match="gvo must be a GvoParams or a dict of its fields"):

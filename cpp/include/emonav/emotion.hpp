@@ -69,6 +69,9 @@ struct EmotionStageParams {
   bool running_mean = true;
 };
 
+/// Throws invalid_argument naming the first bad setting.
+void validate(const EmotionStageParams& params);
+
 /// One pedestrian as the emotion chain sees it this cycle.
 struct EmotionInput {
   long id = 0;

@@ -30,6 +30,9 @@ struct GoalRouterParams {
   bool avoid_blocked_goal = true;  ///< wait outside a standing pedestrian's disc round the goal
 };
 
+/// Throws invalid_argument naming the first bad setting.
+void validate(const GoalRouterParams& params);
+
 /// Someone the goal may lie too close to: where they are, their velocity, the distance to keep.
 struct Bystander {
   Vec2 position, velocity;

@@ -74,7 +74,9 @@ void set_param(P& p, const std::string& name, const std::string& text, const cha
           p.*member = text == "true" || text == "1";
         } else {
           T value{};
-          EMONAV_CHECK((in >> value) && (in >> std::ws).eof(),
+          // An unsigned count must not read "-1" as its largest value.
+          const bool negative = std::is_unsigned_v<T> && text.find('-') != std::string::npos;
+          EMONAV_CHECK(!negative && (in >> value) && (in >> std::ws).eof(),
                        what << " " << name << " must be "
                             << (std::is_integral_v<T> ? "an integer" : "a number") << ", got '"
                             << text << "'");
