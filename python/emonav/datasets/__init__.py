@@ -29,13 +29,22 @@ from emonav.datasets.opentraj import (
     read_map_xml,
     read_obsmat,
 )
-from emonav.datasets.registry import KNOWN_SCENES, detect_format, find_data_root, load_scene
+from emonav.datasets.registry import (
+    DEV_SCENES,
+    DEV_SCENES_SGAN,
+    KNOWN_SCENES,
+    detect_format,
+    find_data_root,
+    load_scene,
+)
 from emonav.datasets.scene import Scene, SceneObstacles
 from emonav.datasets.sgan import load_sgan
 from emonav.datasets.tracks import load_tracks
 from emonav.datasets.ucy import Spline, load_vsp, read_vsp
 
 __all__ = [
+    "DEV_SCENES",
+    "DEV_SCENES_SGAN",
     "KNOWN_SCENES",
     "ROW_COL",
     "Scene",

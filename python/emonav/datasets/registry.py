@@ -26,8 +26,17 @@ KNOWN_SCENES: dict[str, tuple[str, str]] = {
     "eth-sgan": ("sgan", "trajectories/sgan/biwi_eth.txt"),
     "hotel-sgan": ("sgan", "trajectories/sgan/biwi_hotel.txt"),
     "zara01-sgan": ("sgan", "trajectories/sgan/crowds_zara01.txt"),
+    "zara03": ("sgan", "trajectories/sgan/crowds_zara03.txt"),
+    "students01": ("sgan", "trajectories/sgan/students001.txt"),
     "pets09": ("mot", "video/PETS09-S2L1"),
 }
+
+#: The five development scenes (`--suite dev` of the benchmarks): every parameter is chosen on
+#: them, by leaving one out to report it. The planner's benchmark takes eth, hotel and zara01 in
+#: their obsmat form (with their maps).
+DEV_SCENES: tuple[str, ...] = ("eth", "hotel", "zara01", "zara03", "students01")
+#: The same five in their Social-GAN form, the files trajectory-prediction papers report on.
+DEV_SCENES_SGAN: tuple[str, ...] = ("eth-sgan", "hotel-sgan", "zara01-sgan", "zara03", "students01")
 
 #: Format → loader(path, name, fps); fps None: the format's own (file, seqinfo.ini or default).
 _LOADERS: dict[str, Callable[[Path, str | None, float | None], Scene]] = {
@@ -109,7 +118,8 @@ def load_scene(
     name_or_path: str | Path, *, data_root: str | Path | None = None, fps: float | None = None
 ) -> Scene:
     """A scene by known name (see KNOWN_SCENES: ``eth``, ``hotel``, ``zara01``,
-    ``zara01-vsp``, ``eth-sgan``, ``hotel-sgan``, ``zara01-sgan``, ``pets09``) under the data
+    ``zara01-vsp``, ``eth-sgan``, ``hotel-sgan``, ``zara01-sgan``, ``zara03``, ``students01``,
+    ``pets09``) under the data
     folder (:func:`find_data_root`), or from a file or folder in any supported format
     (:func:`detect_format`), a tracker's output (``emonav track --out tracks.txt``,
     :func:`~emonav.datasets.tracks.load_tracks`) included; a relative path is tried from the
