@@ -64,6 +64,7 @@ add_library(emonav STATIC
   cpp/src/proxemics.cpp
   cpp/src/replay.cpp
   cpp/src/robot.cpp
+  cpp/src/spacetime.cpp
   cpp/src/tracking.cpp
   cpp/src/video.cpp
 )
@@ -145,6 +146,7 @@ if(BUILD_TESTING AND NOT SKBUILD)
     tests/cpp/test_prediction.cpp
     tests/cpp/test_replay.cpp
     tests/cpp/test_robot.cpp
+    tests/cpp/test_spacetime.cpp
     tests/cpp/test_stages.cpp
     tests/cpp/test_tracking.cpp
     tests/cpp/test_video.cpp

@@ -23,6 +23,7 @@
 #include "emonav/proxemics.hpp"
 #include "emonav/replay.hpp"
 #include "emonav/robot.hpp"
+#include "emonav/spacetime.hpp"
 #include "emonav/tracking.hpp"
 #include "emonav/vec2.hpp"
 #include "emonav/version.hpp"

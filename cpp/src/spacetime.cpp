@@ -1,0 +1,406 @@
+// Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
+#include "emonav/spacetime.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "emonav/error.hpp"
+
+namespace emonav {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kSlack = 1e-9;
+}  // namespace
+
+void validate(const SpaceTimeParams& p) {
+  check_positive(p.horizon, "space-time horizon");
+  check_positive(p.dt, "space-time dt");
+  check_positive(p.cell, "space-time cell");
+  EMONAV_CHECK(p.directions >= 4, "space-time directions must be >= 4, got " << p.directions);
+  check_non_negative(p.contact_distance, "space-time contact_distance");
+  check_non_negative(p.contact_weight, "space-time contact_weight");
+  check_non_negative(p.comfort_weight, "space-time comfort_weight");
+  check_non_negative(p.reach_weight, "space-time reach_weight");
+  check_non_negative(p.sigma_scale, "space-time sigma_scale");
+  check_non_negative(p.clearance, "space-time clearance");
+  check_non_negative(p.extrapolation, "space-time extrapolation");
+  EMONAV_CHECK(p.beam >= 1, "space-time beam must be >= 1");
+  EMONAV_CHECK(std::round(p.horizon / p.dt) <= 1000,
+               "space-time horizon / dt must be at most 1000 layers, got " << p.horizon / p.dt);
+}
+
+Vec2 SpaceTimePath::at(double t) const {
+  if (positions.empty()) return {};
+  if (t <= 0 || positions.size() == 1) return positions.front();
+  const double s = t / dt;
+  const auto k = static_cast<std::size_t>(std::floor(s));
+  if (k + 1 >= positions.size()) return positions.back();
+  const double w = s - static_cast<double>(k);
+  return positions[k] * (1 - w) + positions[k + 1] * w;
+}
+
+SpaceTimePlanner::SpaceTimePlanner(const SpaceTimeParams& params, ObstacleMap obstacles)
+    : params_((validate(params), params)), obstacles_(std::move(obstacles)) {
+  steps_ =
+      std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(params_.horizon / params_.dt)));
+  extra_ = static_cast<std::size_t>(std::lround(params_.extrapolation / params_.dt));
+  moves_.push_back({0, 0});  // wait
+  for (double speed : {1.0, 0.5})
+    for (int d = 0; d < params_.directions; ++d) {
+      const double a = 2 * kPi * d / params_.directions;
+      moves_.push_back({speed * std::cos(a), speed * std::sin(a)});
+    }
+}
+
+void SpaceTimePlanner::check(const SpaceTimeProblem& pb) const {
+  EMONAV_CHECK(is_finite(pb.start) && is_finite(pb.goal),
+               "space-time start and goal must be finite, got (" << pb.start.x << ", " << pb.start.y
+                                                                 << ") and (" << pb.goal.x << ", "
+                                                                 << pb.goal.y << ")");
+  check_positive(pb.goal_tolerance, "space-time goal_tolerance");
+  check_positive(pb.max_speed, "space-time max_speed");
+  check_non_negative(pb.robot_radius, "space-time robot_radius");
+  const std::size_t n = pb.comfort.size(), K = steps_;
+  EMONAV_CHECK(pb.reach.size() == n, "space-time problem has " << n << " comfort distances but "
+                                                               << pb.reach.size() << " reach ones");
+  EMONAV_CHECK(pb.forecast.size() == n * K, "space-time forecast holds "
+                                                << pb.forecast.size() << " positions, expected "
+                                                << n << " pedestrians x " << K << " steps");
+  EMONAV_CHECK(pb.sigma.empty() || pb.sigma.size() == n * K,
+               "space-time sigma holds " << pb.sigma.size() << " values, expected 0 or " << n * K);
+  for (std::size_t i = 0; i < n; ++i) {
+    EMONAV_CHECK(std::isfinite(pb.comfort[i]) && pb.comfort[i] >= 0 && std::isfinite(pb.reach[i]) &&
+                     pb.reach[i] >= 0,
+                 "space-time pedestrian " << i << " has distances " << pb.comfort[i] << ", "
+                                          << pb.reach[i] << " (must be finite and >= 0)");
+    for (std::size_t k = 0; k < K; ++k) {
+      EMONAV_CHECK(is_finite(pb.forecast[i * K + k]),
+                   "space-time forecast of pedestrian " << i << " is not finite at step " << k + 1);
+      EMONAV_CHECK(
+          pb.sigma.empty() || (std::isfinite(pb.sigma[i * K + k]) && pb.sigma[i * K + k] >= 0),
+          "space-time sigma of pedestrian " << i << " at step " << k + 1 << " is "
+                                            << pb.sigma[i * K + k]);
+    }
+  }
+  EMONAV_CHECK(std::isfinite(pb.warm_age) && pb.warm_age >= 0,
+               "space-time warm_age must be finite and >= 0, got " << pb.warm_age);
+  for (const Vec2& w : pb.warm_positions)
+    EMONAV_CHECK(is_finite(w), "space-time warm start has a non-finite position");
+}
+
+void SpaceTimePlanner::prepare_layers(const SpaceTimeProblem& pb) {
+  const std::size_t n = pb.comfort.size(), K = steps_, W = steps_ + extra_;
+  // The forecast, and beyond it everyone walking on at their last velocity.
+  crowd_.resize(n * W);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec2* f = &pb.forecast[i * K];
+    const Vec2 v = K > 1 ? f[K - 1] - f[K - 2] : Vec2{};
+    for (std::size_t k = 0; k < W; ++k)
+      crowd_[i * W + k] = k < K ? f[k] : f[K - 1] + v * static_cast<double>(k + 1 - K);
+  }
+  layers_.resize(W + 1);
+  for (std::size_t k = 1; k <= W; ++k) {
+    Layer& L = layers_[k];
+    L.comfort.assign(n, 0);
+    L.reach.assign(n, 0);
+    L.scale.assign(n, 1);
+    double reach_max = 0;
+    Vec2 lo{kInf, kInf}, hi{-kInf, -kInf};
+    for (std::size_t i = 0; i < n; ++i) {
+      const double sigma = pb.sigma.empty() ? 0.0 : pb.sigma[i * K + std::min(k, K) - 1];
+      const double widen = params_.sigma_scale * sigma;
+      const double c = pb.comfort[i];
+      L.comfort[i] = c + widen;
+      L.reach[i] = pb.reach[i] > 0 ? pb.reach[i] + widen : 0.0;
+      L.scale[i] = c + widen > 0 ? (c / (c + widen)) * (c / (c + widen)) : 1.0;
+      reach_max = std::max({reach_max, L.comfort[i], L.reach[i], params_.contact_distance});
+      const Vec2& q = crowd_[i * W + k - 1];
+      lo = {std::min(lo.x, q.x), std::min(lo.y, q.y)};
+      hi = {std::max(hi.x, q.x), std::max(hi.y, q.y)};
+    }
+    L.bucket = reach_max + pb.robot_radius + 1e-6;
+    L.origin = n ? lo : Vec2{};
+    L.nx = n ? static_cast<long>(std::floor((hi.x - lo.x) / L.bucket)) + 1 : 0;
+    L.ny = n ? static_cast<long>(std::floor((hi.y - lo.y) / L.bucket)) + 1 : 0;
+    // Counting sort of the pedestrians into buckets.
+    const auto buckets = static_cast<std::size_t>(L.nx * L.ny);
+    L.start.assign(buckets + 1, 0);
+    L.items.assign(n, 0);
+    std::vector<std::size_t> of(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec2& q = crowd_[i * W + k - 1];
+      const long bx = static_cast<long>((q.x - L.origin.x) / L.bucket);
+      const long by = static_cast<long>((q.y - L.origin.y) / L.bucket);
+      of[i] = static_cast<std::size_t>(std::min(bx, L.nx - 1) * L.ny + std::min(by, L.ny - 1));
+      ++L.start[of[i] + 1];
+    }
+    for (std::size_t b = 0; b < buckets; ++b) L.start[b + 1] += L.start[b];
+    std::vector<std::uint32_t> fill(L.start.begin(), L.start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) L.items[fill[of[i]]++] = static_cast<std::uint32_t>(i);
+  }
+}
+
+double SpaceTimePlanner::rate(const SpaceTimeProblem& pb, std::size_t k, const Vec2& p,
+                              double& contact, double& comfort, double& reach) const {
+  contact = comfort = reach = 0;
+  const Layer& L = layers_[k];
+  if (L.nx == 0) return 1.0;
+  const long bx = static_cast<long>(std::floor((p.x - L.origin.x) / L.bucket));
+  const long by = static_cast<long>(std::floor((p.y - L.origin.y) / L.bucket));
+  const std::size_t W = steps_ + extra_;
+  for (long x = std::max(0L, bx - 1); x <= std::min(L.nx - 1, bx + 1); ++x)
+    for (long y = std::max(0L, by - 1); y <= std::min(L.ny - 1, by + 1); ++y) {
+      const auto b = static_cast<std::size_t>(x * L.ny + y);
+      for (std::uint32_t e = L.start[b]; e < L.start[b + 1]; ++e) {
+        const std::uint32_t i = L.items[e];
+        const double d = norm(p - crowd_[i * W + k - 1]) - pb.robot_radius;
+        if (d < params_.contact_distance) contact = 1;
+        if (d < L.comfort[i]) comfort += (L.comfort[i] - d) * L.scale[i];
+        if (d < L.reach[i]) reach += (L.reach[i] - d) * L.scale[i];
+      }
+    }
+  return 1.0 + params_.contact_weight * contact + params_.comfort_weight * comfort +
+         params_.reach_weight * reach;
+}
+
+double SpaceTimePlanner::to_go(const SpaceTimeProblem& pb, const Vec2& p) const {
+  const double d = pb.cost_to_go ? pb.cost_to_go(p) : norm(pb.goal - p);
+  return std::max(0.0, d - pb.goal_tolerance) / pb.max_speed;
+}
+
+void SpaceTimePlanner::rasterize(const SpaceTimeProblem& pb) {
+  // The lattice: every position reachable within the horizon, `cell` apart.
+  const double h = params_.cell, span = pb.max_speed * params_.horizon + h;
+  side_ = 2 * static_cast<long>(std::ceil(span / h)) + 2;
+  origin_ = pb.start - Vec2{span + h / 2, span + h / 2};  // the start at a cell's centre
+  const auto cells = static_cast<std::size_t>(side_ * side_);
+  const std::size_t n = pb.comfort.size(), W = steps_ + extra_;
+  lattice_cost_.assign(cells * W, 0.0F);
+  // A cell's rate is judged at its centre, contact with the distance grown by half the cell's
+  // diagonal: no point of a cell that looks contact-free is in contact.
+  const double grow = h * 0.7071067811865476;
+  for (std::size_t k = 1; k <= W; ++k) {
+    const Layer& L = layers_[k];
+    float* cost = &lattice_cost_[(k - 1) * cells];
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec2& c = crowd_[i * W + k - 1];
+      const double far =
+          std::max({L.comfort[i], L.reach[i], params_.contact_distance + grow}) + pb.robot_radius;
+      const long x0 = std::max(0L, static_cast<long>(std::floor((c.x - far - origin_.x) / h)));
+      const long x1 =
+          std::min(side_ - 1, static_cast<long>(std::floor((c.x + far - origin_.x) / h)));
+      const long y0 = std::max(0L, static_cast<long>(std::floor((c.y - far - origin_.y) / h)));
+      const long y1 =
+          std::min(side_ - 1, static_cast<long>(std::floor((c.y + far - origin_.y) / h)));
+      for (long x = x0; x <= x1; ++x)
+        for (long y = y0; y <= y1; ++y) {
+          const Vec2 centre = origin_ + Vec2{(static_cast<double>(x) + 0.5) * h,
+                                             (static_cast<double>(y) + 0.5) * h};
+          const double d = norm(centre - c) - pb.robot_radius;
+          if (d >= far - pb.robot_radius) continue;
+          double r = 0;
+          if (d < params_.contact_distance + grow) r += params_.contact_weight;
+          if (d < L.comfort[i]) r += params_.comfort_weight * (L.comfort[i] - d) * L.scale[i];
+          if (d < L.reach[i]) r += params_.reach_weight * (L.reach[i] - d) * L.scale[i];
+          cost[x * side_ + y] += static_cast<float>(r);
+        }
+    }
+  }
+}
+
+long SpaceTimePlanner::cell_of(const Vec2& p) const {
+  const long cx = static_cast<long>(std::floor((p.x - origin_.x) / params_.cell));
+  const long cy = static_cast<long>(std::floor((p.y - origin_.y) / params_.cell));
+  if (cx < 0 || cy < 0 || cx >= side_ || cy >= side_) return -1;
+  return cx * side_ + cy;
+}
+
+double SpaceTimePlanner::lattice_rate(const SpaceTimeProblem& pb, std::size_t k,
+                                      const Vec2& p) const {
+  const long c = cell_of(p);
+  if (c < 0) {
+    double contact, comfort, reach;
+    return rate(pb, k, p, contact, comfort, reach);
+  }
+  return 1.0 + static_cast<double>(lattice_cost_[(k - 1) * static_cast<std::size_t>(side_ * side_) +
+                                                 static_cast<std::size_t>(c)]);
+}
+
+double SpaceTimePlanner::look(const SpaceTimeProblem& pb, std::size_t k, const Vec2& p) const {
+  double cost = to_go(pb, p);
+  const Vec2 way = pb.goal - p;
+  const double left = norm(way) - pb.goal_tolerance, step = pb.max_speed * params_.dt;
+  if (left <= 0) return cost;
+  const std::size_t last = std::max(k, steps_) + extra_;
+  for (std::size_t j = 1; k + j <= last && static_cast<double>(j - 1) * step < left; ++j) {
+    const Vec2 q = p + way * (std::min(left, static_cast<double>(j) * step) / norm(way));
+    cost += params_.dt * (lattice_rate(pb, k + j, q) - 1.0);
+  }
+  return cost;
+}
+
+bool SpaceTimePlanner::clear_of_walls(const Vec2& p) const {
+  return obstacles_.empty() || obstacles_.distance(p) >= params_.clearance;
+}
+
+bool SpaceTimePlanner::move_ok(const Vec2& a, const Vec2& b) const {
+  if (obstacles_.empty()) return true;
+  if (!clear_of_walls(b)) return false;
+  // Two free ends closer than twice the clearance cannot straddle an edge.
+  return norm(b - a) < 2 * params_.clearance || !obstacles_.intersects(a, b);
+}
+
+bool SpaceTimePlanner::warm_path(const SpaceTimeProblem& pb, SpaceTimePath& out) {
+  if (pb.warm_positions.size() < 2) return false;
+  SpaceTimePath old;
+  old.dt = params_.dt;
+  old.positions = pb.warm_positions;
+  out = {};
+  out.dt = params_.dt;
+  out.positions.push_back(pb.start);
+  const double step = pb.max_speed * params_.dt * (1 + 1e-6);
+  double contact, comfort, reach;
+  for (std::size_t k = 1; k <= steps_; ++k) {
+    const Vec2 p = old.at(pb.warm_age + static_cast<double>(k) * params_.dt);
+    if (norm(p - out.positions.back()) > step || !move_ok(out.positions.back(), p)) return false;
+    out.cost += params_.dt * lattice_rate(pb, k, p);
+    rate(pb, k, p, contact, comfort, reach);
+    out.contact_s += params_.dt * contact;
+    out.comfort_ms += params_.dt * comfort;
+    out.reach_ms += params_.dt * reach;
+    out.positions.push_back(p);
+    if (norm(p - pb.goal) <= pb.goal_tolerance) {
+      out.reaches_goal = true;
+      return true;
+    }
+  }
+  out.cost += look(pb, steps_, out.positions.back());
+  return true;
+}
+
+SpaceTimePath SpaceTimePlanner::trace(const SpaceTimeProblem& pb, std::int32_t node, bool goal) {
+  SpaceTimePath out;
+  out.dt = params_.dt;
+  out.reaches_goal = goal;
+  out.cost = nodes_[static_cast<std::size_t>(node)].g;
+  const Node& end = nodes_[static_cast<std::size_t>(node)];
+  if (!goal)
+    out.cost +=
+        static_cast<std::size_t>(end.layer) == steps_ ? look(pb, steps_, end.p) : to_go(pb, end.p);
+  for (std::int32_t n = node; n >= 0; n = nodes_[static_cast<std::size_t>(n)].parent)
+    out.positions.push_back(nodes_[static_cast<std::size_t>(n)].p);
+  std::reverse(out.positions.begin(), out.positions.end());
+  double contact, comfort, reach;
+  for (std::size_t k = 1; k < out.positions.size(); ++k) {
+    rate(pb, k, out.positions[k], contact, comfort, reach);
+    out.contact_s += params_.dt * contact;
+    out.comfort_ms += params_.dt * comfort;
+    out.reach_ms += params_.dt * reach;
+  }
+  return out;
+}
+
+std::int32_t SpaceTimePlanner::layered(const SpaceTimeProblem& pb, std::size_t beam, double& bound,
+                                       Search& stats) {
+  const auto cells = static_cast<std::size_t>(side_ * side_);
+  const double dt = params_.dt, step = pb.max_speed * dt;
+  nodes_.clear();
+  nodes_.push_back({pb.start, 0.0, -1, 0});
+  if (norm(pb.start - pb.goal) <= pb.goal_tolerance) {
+    bound = 0;
+    return 0;
+  }
+  std::vector<std::int32_t> now{0}, next;
+  holder_.assign(cells, -1);
+  std::int32_t end = -1;
+  for (std::size_t k = 0; k < steps_ && !now.empty(); ++k) {
+    next.clear();
+    for (const std::int32_t id : now) {
+      const Node node = nodes_[static_cast<std::size_t>(id)];
+      ++stats.expansions;
+      for (const Vec2& m : moves_) {
+        const Vec2 q = node.p + m * step;
+        const long c = cell_of(q);
+        if (c < 0 || !move_ok(node.p, q)) continue;
+        const double g = node.g + dt * lattice_rate(pb, k + 1, q);
+        const double f = g + to_go(pb, q);
+        if (f >= bound) continue;
+        const Node child{q, g, id, static_cast<std::int32_t>(k + 1)};
+        if (norm(q - pb.goal) <= pb.goal_tolerance) {  // arrived: final
+          end = static_cast<std::int32_t>(nodes_.size());
+          nodes_.push_back(child);
+          bound = g;
+          continue;
+        }
+        // Within a cell the least cost + time to go stays (in free space a layer's costs tie,
+        // and the one nearer the goal should stay).
+        std::int32_t& h = holder_[static_cast<std::size_t>(c)];
+        if (h < 0) {
+          h = static_cast<std::int32_t>(nodes_.size());
+          nodes_.push_back(child);
+          next.push_back(h);
+        } else if (const Node& old = nodes_[static_cast<std::size_t>(h)];
+                   f < old.g + to_go(pb, old.p)) {
+          nodes_[static_cast<std::size_t>(h)] = child;
+        }
+      }
+    }
+    now.clear();
+    ranked_.clear();
+    for (const std::int32_t id : next) {
+      const Node& n = nodes_[static_cast<std::size_t>(id)];
+      holder_[static_cast<std::size_t>(cell_of(n.p))] = -1;
+      if (n.g + to_go(pb, n.p) < bound) now.push_back(id);
+    }
+    if (now.size() > beam) {  // the beam: least cost so far + the straight look's
+      for (const std::int32_t id : now) {
+        const Node& n = nodes_[static_cast<std::size_t>(id)];
+        ranked_.push_back({n.g + look(pb, k + 1, n.p), id});
+      }
+      std::nth_element(ranked_.begin(), ranked_.begin() + static_cast<long>(beam), ranked_.end());
+      now.clear();
+      for (std::size_t r = 0; r < beam; ++r) now.push_back(ranked_[r].second);
+      stats.pruned = true;
+    }
+  }
+  for (const std::int32_t id : now) {  // the last layer ends with the look beyond the horizon
+    const Node& n = nodes_[static_cast<std::size_t>(id)];
+    if (static_cast<std::size_t>(n.layer) != steps_) continue;
+    const double total = n.g + look(pb, steps_, n.p);
+    if (total < bound) {
+      bound = total;
+      end = id;
+    }
+  }
+  return end;
+}
+
+SpaceTimePath SpaceTimePlanner::plan(const SpaceTimeProblem& pb) {
+  check(pb);
+  prepare_layers(pb);
+  rasterize(pb);
+  // Candidates, cheapest kept: the warm start, the greedy path (a beam of one), the beam's.
+  SpaceTimePath best;
+  double bound = kInf;
+  if (warm_path(pb, best)) {
+    best.warm = true;
+    bound = best.cost;
+  }
+  Search stats;
+  for (const std::size_t beam : {std::size_t{1}, params_.beam}) {
+    const double before = bound;
+    const std::int32_t end = layered(pb, beam, bound, stats);
+    if (end >= 0 && bound < before)
+      best = trace(pb, end,
+                   norm(nodes_[static_cast<std::size_t>(end)].p - pb.goal) <= pb.goal_tolerance);
+  }
+  if (best.positions.empty()) best = trace(pb, 0, false);  // nowhere to go: stay
+  best.pruned = stats.pruned;
+  best.expansions = stats.expansions;
+  return best;
+}
+
+}  // namespace emonav
