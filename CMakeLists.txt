@@ -51,6 +51,7 @@ add_library(emonav STATIC
   cpp/src/gvo.cpp
   cpp/src/gvo_stages.cpp
   cpp/src/kdtree.cpp
+  cpp/src/look_ahead.cpp
   cpp/src/navgrid.cpp
   cpp/src/navigator.cpp
   cpp/src/obstacles.cpp

@@ -97,6 +97,9 @@ std::vector<ParamExtra<NavigatorParams>> navigator_extras() {
       {"gvo", "the planner's GvoParams (or a dict of fields to change)",
        [](const P& p) { return py::cast(p.gvo); },
        [](P& p, py::handle h) { p.gvo = nested(h, p.gvo, "gvo", "GvoParams"); }},
+      {"search", "the look-ahead's SpaceTimeParams (or a dict of fields to change)",
+       [](const P& p) { return py::cast(p.search); },
+       [](P& p, py::handle h) { p.search = nested(h, p.search, "search", "SpaceTimeParams"); }},
       {"proxemics",
        "'emotion' (comfort and reachability by label), 'neutral' (the neutral row for everyone) "
        "or 'off' (the physical radius, no soft cost)",
@@ -266,6 +269,9 @@ void bind_robot_factory(py::module_& m) {
 void bind_planner(py::module_& m) {
   bind_params<GvoParams>(m, "GvoParams", "Parameters of the GVO planner (gvo.hpp).",
                          [](const GvoParams& p) { validate(p); });
+  bind_params<SpaceTimeParams>(m, "SpaceTimeParams",
+                               "Parameters of the look-ahead's space-time search (spacetime.hpp).",
+                               [](const SpaceTimeParams& p) { validate(p); });
 
   py::class_<GvoPlanner>(m, "GvoPlanner", "The proxemic GVO planner (see gvo.hpp).")
       .def(py::init([](std::shared_ptr<RobotModel> robot, const GvoParams& p,

@@ -64,7 +64,9 @@ constexpr const char* kStepDoc =
     "the goal lies within the comfort distance of someone standing, so the robot heads for a\n"
     "point 0.3 m outside it and waits (never with proxemics 'off'); preferred_velocity : (2,)\n"
     "[m/s]; plan : PlanResult; pedestrians : Pedestrians; forecast : (N, K, 2) the predicted\n"
-    "centres the plan used [m].";
+    "centres the plan used [m]; path : (L, 2) the look-ahead's path the preferred velocity\n"
+    "tracks, positions every search.dt from path_time [s] (empty without look-ahead);\n"
+    "recovering : recovering from a stall (caution 0, half speed).";
 
 void bind_plan_result(py::module_& m) {
   py::class_<PlanResult>(m, "PlanResult", kPlanDoc)
@@ -118,6 +120,13 @@ void bind_step_result(py::module_& m) {
       .def_property_readonly(
           "plan", [](const S& s) -> const PlanResult& { return s.command.plan; },
           py::return_value_policy::reference_internal)
+      .def_property_readonly("path",
+                             [](const S& s) {
+                               const std::vector<Vec2>& p = s.command.path.positions;
+                               return to_array(p.size(), [&](std::size_t i) { return p[i]; });
+                             })
+      .def_property_readonly("path_time", [](const S& s) { return s.command.path_time; })
+      .def_property_readonly("recovering", [](const S& s) { return s.command.recovering; })
       .def_readonly("pedestrians", &S::pedestrians)
       .def_readonly("forecast", &S::forecast);
 }

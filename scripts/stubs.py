@@ -41,6 +41,13 @@ SECTIONS = (
     ("PredictionParams", "emonav.prediction", "the predictor", "prediction.hpp", "prediction.md"),
     ("GvoParams", "emonav.navigation", "the GVO planner", "gvo.hpp", "planner.md"),
     ("NavigatorParams", "emonav.navigation", "the Navigator", "navigator.hpp", "planner.md"),
+    (
+        "SpaceTimeParams",
+        "emonav.navigation",
+        "the look-ahead's space-time search",
+        "spacetime.hpp",
+        "planner.md",
+    ),
 )
 
 

@@ -44,6 +44,10 @@ void GoalRouter::set_goal(const Vec2& goal, double tolerance) {
   clearing_turn_ = false;
 }
 
+double GoalRouter::cost_to_go(const Vec2& p) const {
+  return grid_ready_ ? grid_.cost_to_go(p) : norm(goal_ - p);
+}
+
 void GoalRouter::clear() { has_goal_ = grid_ready_ = clearing_turn_ = false; }
 
 Route GoalRouter::route(const RobotState& robot, const std::vector<Bystander>& bystanders) {
@@ -56,6 +60,7 @@ Route GoalRouter::route(const RobotState& robot, const std::vector<Bystander>& b
   const std::optional<Vec2> stand_in_goal = stand_in(bystanders);
   out.goal_blocked = stand_in_goal.has_value();
   const Vec2 reachable = stand_in_goal.value_or(goal_);
+  out.target = reachable;
   const double approach = norm(reachable - robot.position);
   // Near a blocked goal, straight for its stand-in (the grid's path leads into the disc).
   Vec2 heading = out.goal_blocked && approach < kBlockedApproach && approach > 1e-9

@@ -22,6 +22,10 @@ GoalRouterParams router_params(const NavigatorParams& p) {
 }
 }  // namespace
 
+LookAheadParams look_ahead_params(const NavigatorParams& p) {
+  return {p.search, p.replan_period, p.track_lead, p.stall_time, p.stall_progress, p.recovery_time};
+}
+
 void validate(const NavigatorParams& p) {
   validate(p.enkf);
   check_positive(p.estimation_period, "navigator estimation_period");
@@ -31,6 +35,9 @@ void validate(const NavigatorParams& p) {
   validate(p.prediction);
   validate(p.gvo);
   validate(router_params(p));
+  EMONAV_CHECK(std::isfinite(p.caution) && p.caution >= 0 && p.caution <= 1,
+               "navigator caution must be in [0, 1], got " << p.caution);
+  validate(look_ahead_params(p));
 }
 
 Navigator::Navigator(std::shared_ptr<const RobotModel> robot, const NavigatorParams& params,
@@ -40,7 +47,8 @@ Navigator::Navigator(std::shared_ptr<const RobotModel> robot, const NavigatorPar
       obstacles_(obstacles),
       emotion_(emotion_params(params)),
       router_(robot_, router_params(params), obstacles),
-      planner_(robot_, params.gvo, obstacles) {
+      planner_(robot_, params.gvo, obstacles),
+      look_(look_ahead_params(params), obstacles) {
   reset();
 }
 
@@ -53,6 +61,7 @@ void Navigator::reset() {
   predictor_ = std::make_unique<Predictor>(params_.prediction, obstacles_);
   emotion_.reset();
   router_.clear();
+  look_.clear();
   has_time_ = has_fed_ = false;
   last_positions_.clear();
   fed_now_.clear();
@@ -60,7 +69,10 @@ void Navigator::reset() {
   previous_ = {};
 }
 
-void Navigator::set_goal(const Vec2& goal, double tolerance) { router_.set_goal(goal, tolerance); }
+void Navigator::set_goal(const Vec2& goal, double tolerance) {
+  router_.set_goal(goal, tolerance);
+  look_.clear();
+}
 
 NavigatorCommand Navigator::step(double time, const std::vector<Observation>& tracks,
                                  const std::vector<FaceEmotion>& faces, const RobotState& robot,
@@ -83,6 +95,10 @@ NavigatorCommand Navigator::step(double time, const std::vector<Observation>& tr
   out.prediction = forecast == nullptr  // 5. prediction
                        ? predictor_->predict(seen.agents, params_.gvo.horizon, params_.gvo.dt)
                        : in_track_order(*forecast, input.forecast_row, tracks);
+  if (params_.look_ahead && router_.has_goal() && !out.at_goal &&
+      robot_->turning_circles(robot).radius <= 0)
+    look_ahead(time, robot, route, seen, out);  // 5b. look-ahead
+  apply_caution(out);
   out.plan = planner_.plan(problem(robot, out, tracks));  // 6. planning
   const bool stop = !router_.has_goal() || out.at_goal;   // the plan still reports stopping's
   out.control = stop ? robot_->stop(robot) : out.plan.control;
@@ -91,6 +107,44 @@ NavigatorCommand Navigator::step(double time, const std::vector<Observation>& tr
   out.velocity = robot_->step(robot, out.control, params_.gvo.control_dt).velocity;
   previous_ = out.control;
   return out;
+}
+
+double Navigator::caution(bool recovering) const { return recovering ? 0.0 : params_.caution; }
+
+void Navigator::apply_caution(NavigatorCommand& out) const {
+  if (params_.proxemics == Proxemics::kOff) return;
+  const double c = caution(out.recovering), r = params_.pedestrian_radius;
+  for (PedestrianState& ps : out.pedestrians) ps.hard = r + c * (ps.hard - r);
+}
+
+void Navigator::look_ahead(double time, const RobotState& robot, const Route& route,
+                           const Assessment& seen, NavigatorCommand& out) {
+  out.recovering = look_.recovering(time, router_.cost_to_go(robot.position));
+  if (look_.due(time)) {
+    const Prediction far =
+        predictor_->predict(seen.agents, params_.search.horizon, params_.search.dt);
+    SpaceTimeProblem pb;
+    pb.start = robot.position;
+    pb.goal = route.target;
+    pb.goal_tolerance = router_.tolerance();
+    pb.max_speed = robot_->max_speed();
+    pb.robot_radius = robot_->bounding_radius();
+    pb.forecast = far.positions;
+    pb.sigma = far.sigma;
+    const bool off = params_.proxemics == Proxemics::kOff;
+    for (const PedestrianState& ps : out.pedestrians) {  // before caution: the full distances
+      pb.comfort.push_back(off ? 0.0 : ps.hard);
+      pb.reach.push_back(off ? 0.0 : ps.soft);
+    }
+    const double c = caution(out.recovering);
+    pb.comfort_scale = c * c;
+    pb.cost_to_go = [this](const Vec2& p) { return router_.cost_to_go(p); };
+    look_.replan(time, std::move(pb));
+  }
+  const double top = robot_->max_speed() * (out.recovering ? 0.5 : 1.0);
+  out.preferred_velocity = look_.preferred_velocity(time, robot.position, top);
+  out.path = look_.path();
+  out.path_time = look_.path_time();
 }
 
 void Navigator::check_time(double time) const {

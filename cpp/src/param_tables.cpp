@@ -8,6 +8,7 @@
 #include "emonav/gvo.hpp"
 #include "emonav/navigator.hpp"
 #include "emonav/prediction.hpp"
+#include "emonav/spacetime.hpp"
 
 namespace emonav {
 
@@ -158,6 +159,38 @@ const std::vector<ParamField<NavigatorParams>>& param_table<NavigatorParams>() {
       {"constant_velocity_hypothesis", &P::constant_velocity_hypothesis,
        "cautious planning: also keep every distance from where constant velocity puts each "
        "pedestrian"},
+      {"look_ahead", &P::look_ahead, "plan beyond the GVO's horizon with the space-time search"},
+      {"caution", &P::caution,
+       "the comfort-for-time trade, in [0, 1]: hard distance pedestrian_radius + caution × "
+       "(comfort − pedestrian_radius), the search's comfort weights × caution²"},
+      {"replan_period", &P::replan_period, "a new space-time search at least this often [s], > 0"},
+      {"track_lead", &P::track_lead,
+       "the preferred velocity aims this far along the search's path [s], > 0"},
+      {"stall_time", &P::stall_time, "a stall: this long [s] (> 0) …"},
+      {"stall_progress", &P::stall_progress, "… with less progress along the route than this [m]"},
+      {"recovery_time", &P::recovery_time,
+       "after a stall, caution 0 and half speed for this long [s], ≥ 0"},
+  };
+  return table;
+}
+
+template <>
+const std::vector<ParamField<SpaceTimeParams>>& param_table<SpaceTimeParams>() {
+  using P = SpaceTimeParams;
+  static const std::vector<ParamField<P>> table{
+      {"horizon", &P::horizon, "how far the search looks [s], > 0"},
+      {"dt", &P::dt, "layer step = the forecast's step [s], > 0"},
+      {"cell", &P::cell, "nodes of a layer closer than this merge [m], > 0"},
+      {"directions", &P::directions, "headings of the moves, ≥ 4"},
+      {"contact_distance", &P::contact_distance,
+       "pedestrian-centre-to-body distance of contact [m], ≥ 0"},
+      {"contact_weight", &P::contact_weight, "cost per s of contact, ≥ 0"},
+      {"comfort_weight", &P::comfort_weight, "cost per m·s of depth inside a comfort disc, ≥ 0"},
+      {"reach_weight", &P::reach_weight, "cost per m·s of depth inside a reachability disc, ≥ 0"},
+      {"sigma_scale", &P::sigma_scale, "discs grow by this × the forecast's σ(t), ≥ 0"},
+      {"clearance", &P::clearance, "kept from static obstacle edges [m], ≥ 0"},
+      {"extrapolation", &P::extrapolation, "the straight look beyond the horizon [s], ≥ 0"},
+      {"beam", &P::beam, "nodes kept per layer, ≥ 1"},
   };
   return table;
 }

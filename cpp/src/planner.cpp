@@ -203,14 +203,22 @@ std::vector<PlannerPreset>& presets() {
        "navigator",
        {{"navigator.proxemics", "off"},
         {"navigator.constant_velocity_hypothesis", "false"},
+        {"navigator.look_ahead", "false"},
         {"forecast", "predicted"}},
-       "the Navigator, physical radii only: the paper's baseline"},
+       "the Navigator, physical radii only, no look-ahead: the paper's baseline"},
       {"proxemic",
        "navigator",
        {{"navigator.proxemics", "emotion"},
         {"navigator.constant_velocity_hypothesis", "false"},
         {"forecast", "predicted"}},
-       "the Navigator keeping comfort distances by emotion"},
+       "the Navigator keeping comfort distances by emotion, with the look-ahead"},
+      {"proxemic-local",
+       "navigator",
+       {{"navigator.proxemics", "emotion"},
+        {"navigator.constant_velocity_hypothesis", "false"},
+        {"navigator.look_ahead", "false"},
+        {"forecast", "predicted"}},
+       "proxemic without the look-ahead: the GVO alone (what the search adds)"},
       {"proxemic-neutral",
        "navigator",
        {{"navigator.proxemics", "neutral"},
@@ -265,12 +273,18 @@ void apply_change(const std::string& name, const std::string& value, BaselinePar
     EMONAV_CHECK(value == "true" || value == "false",
                  bad << "true or false, got '" << value << "'");
     p.navigator.constant_velocity_hypothesis = value == "true";
+  } else if (name == "navigator.look_ahead") {
+    EMONAV_CHECK(value == "true" || value == "false",
+                 bad << "true or false, got '" << value << "'");
+    p.navigator.look_ahead = value == "true";
   } else if (name == "forecast") {
     EMONAV_CHECK(value == "predicted" || value == "recorded",
                  bad << "predicted or recorded, got '" << value << "'");
     p.forecast = value == "recorded" ? Forecast::kRecorded : Forecast::kPredicted;
   } else {
-    const char* known = "forecast, navigator.constant_velocity_hypothesis, navigator.proxemics";
+    const char* known =
+        "forecast, navigator.constant_velocity_hypothesis, navigator.look_ahead, "
+        "navigator.proxemics";
     EMONAV_CHECK(false, "unknown preset change '" << name << "': known changes are " << known);
   }
 }

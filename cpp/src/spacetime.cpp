@@ -63,6 +63,7 @@ void SpaceTimePlanner::check(const SpaceTimeProblem& pb) const {
   check_positive(pb.goal_tolerance, "space-time goal_tolerance");
   check_positive(pb.max_speed, "space-time max_speed");
   check_non_negative(pb.robot_radius, "space-time robot_radius");
+  check_non_negative(pb.comfort_scale, "space-time comfort_scale");
   const std::size_t n = pb.comfort.size(), K = steps_;
   EMONAV_CHECK(pb.reach.size() == n, "space-time problem has " << n << " comfort distances but "
                                                                << pb.reach.size() << " reach ones");
@@ -162,8 +163,8 @@ double SpaceTimePlanner::rate(const SpaceTimeProblem& pb, std::size_t k, const V
         if (d < L.reach[i]) reach += (L.reach[i] - d) * L.scale[i];
       }
     }
-  return 1.0 + params_.contact_weight * contact + params_.comfort_weight * comfort +
-         params_.reach_weight * reach;
+  return 1.0 + params_.contact_weight * contact +
+         pb.comfort_scale * (params_.comfort_weight * comfort + params_.reach_weight * reach);
 }
 
 double SpaceTimePlanner::to_go(const SpaceTimeProblem& pb, const Vec2& p) const {
@@ -182,6 +183,8 @@ void SpaceTimePlanner::rasterize(const SpaceTimeProblem& pb) {
   // A cell's rate is judged at its centre, contact with the distance grown by half the cell's
   // diagonal: no point of a cell that looks contact-free is in contact.
   const double grow = h * 0.7071067811865476;
+  const double comfort_w = params_.comfort_weight * pb.comfort_scale;
+  const double reach_w = params_.reach_weight * pb.comfort_scale;
   for (std::size_t k = 1; k <= W; ++k) {
     const Layer& L = layers_[k];
     float* cost = &lattice_cost_[(k - 1) * cells];
@@ -203,8 +206,8 @@ void SpaceTimePlanner::rasterize(const SpaceTimeProblem& pb) {
           if (d >= far - pb.robot_radius) continue;
           double r = 0;
           if (d < params_.contact_distance + grow) r += params_.contact_weight;
-          if (d < L.comfort[i]) r += params_.comfort_weight * (L.comfort[i] - d) * L.scale[i];
-          if (d < L.reach[i]) r += params_.reach_weight * (L.reach[i] - d) * L.scale[i];
+          if (d < L.comfort[i]) r += comfort_w * (L.comfort[i] - d) * L.scale[i];
+          if (d < L.reach[i]) r += reach_w * (L.reach[i] - d) * L.scale[i];
           cost[x * side_ + y] += static_cast<float>(r);
         }
     }

@@ -31,6 +31,7 @@ from emonav.navigation import (
     PlanResult,
     Proxemics,
     RobotState,
+    SpaceTimeParams,
     make_robot,
     robot_state,
 )
@@ -56,6 +57,7 @@ __all__ = [
     "Predictor",
     "Proxemics",
     "RobotState",
+    "SpaceTimeParams",
     "__version__",
     "make_robot",
     "orca_velocity",

@@ -170,10 +170,15 @@ GvoParams = _core.GvoParams
 (``GvoParams.fields()``; docs/parameters.md). ``GvoParams(horizon=4.0)``, ``p.replace(hold=1.0)``;
 a bad value raises ValueError naming the field."""
 
+SpaceTimeParams = _core.SpaceTimeParams
+"""The look-ahead's space-time search (spacetime.hpp): the C++ struct, its fields made from its
+parameter table (``SpaceTimeParams.fields()``; docs/parameters.md)."""
+
 NavigatorParams = _core.NavigatorParams
 """Navigator parameters: the C++ struct (navigator.hpp) with its nested ``enkf``
-(:class:`emonav.enkf.EnkfParams`), ``prediction`` (:class:`emonav.prediction.PredictionParams`)
-and ``gvo`` (:class:`GvoParams`), each given as an instance or a dict of the fields to change;
+(:class:`emonav.enkf.EnkfParams`), ``prediction`` (:class:`emonav.prediction.PredictionParams`),
+``gvo`` (:class:`GvoParams`) and ``search`` (:class:`SpaceTimeParams`), each given as an instance
+or a dict of the fields to change;
 ``proxemics`` and ``unconverged`` by name. Fields from its parameter table
 (``NavigatorParams.fields()``; docs/parameters.md)."""
 
@@ -436,6 +441,7 @@ __all__ = [
     "Proxemics",
     "RobotModel",
     "RobotState",
+    "SpaceTimeParams",
     "make_robot",
     "robot_names",
     "robot_state",

@@ -13,6 +13,7 @@
 #include "emonav/error.hpp"
 #include "emonav/gvo.hpp"
 #include "emonav/kdtree.hpp"
+#include "emonav/look_ahead.hpp"
 #include "emonav/navgrid.hpp"
 #include "emonav/navigator.hpp"
 #include "emonav/obstacles.hpp"

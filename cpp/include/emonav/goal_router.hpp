@@ -44,6 +44,7 @@ struct Route {
   Vec2 preferred_velocity;    ///< world frame [m/s]; zero without a goal or at the goal
   bool at_goal = false;       ///< within the goal tolerance
   bool goal_blocked = false;  ///< heading for a stand-in outside a standing pedestrian's disc
+  Vec2 target;                ///< where it heads: the goal, or its stand-in when blocked
 };
 
 class GoalRouter {
@@ -55,6 +56,10 @@ class GoalRouter {
   void set_goal(const Vec2& goal, double tolerance);
   void clear();
   bool has_goal() const { return has_goal_; }
+  double tolerance() const { return tolerance_; }
+  /// Path length from `p` to the goal round static obstacles [m] (the straight distance before
+  /// the first route(), off the grid, or without a path).
+  double cost_to_go(const Vec2& p) const;
 
   /// The route from `robot`'s state, given the people near the goal.
   Route route(const RobotState& robot, const std::vector<Bystander>& bystanders);

@@ -16,6 +16,15 @@
 /// 5. Prediction of everyone over the planner's horizon at its step (ORCA roll-out, global
 ///    patterns); pedestrians the estimator does not track yet (seen once) move at the velocity
 ///    measured between the navigator's last two calls.
+/// 5b. Look-ahead (LookAhead, look_ahead.hpp; `look_ahead`, not for cars): every
+///    `replan_period` a space-time search over the crowd predicted `search.horizon` ahead; the
+///    preferred velocity then tracks its path instead of the route's straight line.
+///    `caution` ∈ [0, 1] sets the comfort-for-time trade: the GVO's hard distance is
+///    pedestrian_radius + caution × (comfort distance − pedestrian_radius), and the search
+///    weighs comfort and reachability depth by caution² (0: a plain GVO that only avoids
+///    contact; 1: the comfort discs hard wherever some way keeps them). After a stall (no
+///    progress for stall_time) the robot recovers for recovery_time at caution 0 and half
+///    speed.
 /// 6. Planning (GvoPlanner, gvo.hpp): the command.
 /// The goal is set with set_goal(); without one the robot is told to stop.
 
@@ -29,6 +38,7 @@
 #include "emonav/enkf.hpp"
 #include "emonav/goal_router.hpp"
 #include "emonav/gvo.hpp"
+#include "emonav/look_ahead.hpp"
 #include "emonav/navgrid.hpp"
 #include "emonav/prediction.hpp"
 #include "emonav/robot.hpp"
@@ -73,7 +83,21 @@ struct NavigatorParams {
   /// pedestrian (their displacement between the last two estimator frames, carried on), besides
   /// the forecast. Off by default (fewer intrusions for more time: docs/experiments/gvo.md).
   bool constant_velocity_hypothesis = false;
+  /// Plan beyond the GVO's horizon with the space-time search (step 5b).
+  bool look_ahead = true;
+  /// The comfort-for-time trade, in [0, 1] (step 5b). Chosen on the five development scenes,
+  /// see docs/experiments/gvo.md.
+  double caution = 1.0;
+  SpaceTimeParams search;       ///< the look-ahead's search (its horizon and step)
+  double replan_period = 0.5;   ///< a new search at least this often [s], > 0
+  double track_lead = 1.0;      ///< the preferred velocity aims this far along the path [s], > 0
+  double stall_time = 4.0;      ///< a stall: this long [s] (> 0) …
+  double stall_progress = 0.5;  ///< … with less progress along the route than this [m], ≥ 0
+  double recovery_time = 3.0;   ///< then caution 0 and half speed for this long [s], ≥ 0
 };
+
+/// The look-ahead's settings from the Navigator's.
+LookAheadParams look_ahead_params(const NavigatorParams& params);
 
 void validate(const NavigatorParams& params);
 
@@ -108,6 +132,11 @@ struct NavigatorCommand {
   bool goal_blocked = false;
   PlanResult plan;
   Vec2 preferred_velocity;
+  /// The look-ahead's path the preferred velocity tracks (empty without look-ahead), and when
+  /// it was searched [s].
+  SpaceTimePath path;
+  double path_time = 0;
+  bool recovering = false;                   ///< recovering from a stall (caution 0, half speed)
   std::vector<PedestrianState> pedestrians;  ///< in the order of the input tracks
   Prediction prediction;                     ///< the forecast the plan used
 };
@@ -180,6 +209,13 @@ class Navigator {
   /// The planning problem of this cycle (step 6).
   GvoProblem problem(const RobotState& robot, const NavigatorCommand& out,
                      const std::vector<Observation>& tracks) const;
+  /// Step 5b: the preferred velocity along the look-ahead's path (re-searched when due).
+  void look_ahead(double time, const RobotState& robot, const Route& route, const Assessment& seen,
+                  NavigatorCommand& out);
+  /// The caution in force: params.caution, or 0 while recovering from a stall.
+  double caution(bool recovering) const;
+  /// The GVO's hard distances by the caution in force.
+  void apply_caution(NavigatorCommand& out) const;
   /// NavigatorParams::constant_velocity_hypothesis: the second forecast rows of `pb`.
   void add_constant_velocity_rows(const std::vector<Observation>& tracks, GvoProblem& pb) const;
 
@@ -191,6 +227,7 @@ class Navigator {
   EmotionStage emotion_;
   GoalRouter router_;
   GvoPlanner planner_;
+  LookAhead look_;
   double last_time_ = 0, last_fed_ = 0;
   bool has_time_ = false, has_fed_ = false;
   std::map<long, Vec2> last_positions_;

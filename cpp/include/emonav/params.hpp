@@ -22,6 +22,7 @@ struct EnkfParams;
 struct PredictionParams;
 struct GvoParams;
 struct NavigatorParams;
+struct SpaceTimeParams;
 
 /// One scalar field: its name, where it lives, what it means (units, range).
 template <class P>
@@ -32,7 +33,8 @@ struct ParamField {
   const char* doc;
 };
 
-/// The table of a Params struct (EnkfParams, PredictionParams, GvoParams, NavigatorParams — its
+/// The table of a Params struct (EnkfParams, PredictionParams, GvoParams, NavigatorParams,
+/// SpaceTimeParams — its
 /// scalar fields; the nested structs have their own tables).
 template <class P>
 const std::vector<ParamField<P>>& param_table();
@@ -45,6 +47,8 @@ template <>
 const std::vector<ParamField<GvoParams>>& param_table<GvoParams>();
 template <>
 const std::vector<ParamField<NavigatorParams>>& param_table<NavigatorParams>();
+template <>
+const std::vector<ParamField<SpaceTimeParams>>& param_table<SpaceTimeParams>();
 
 /// The field called `name`; throws invalid_argument naming it and listing the known fields.
 template <class P>

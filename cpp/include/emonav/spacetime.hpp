@@ -76,6 +76,8 @@ struct SpaceTimeProblem {
   std::vector<double> sigma;    ///< same shape, 1-σ per axis [m], ≥ 0; empty: none
   std::vector<double> comfort;  ///< per pedestrian: comfort distance from the body [m], ≥ 0
   std::vector<double> reach;    ///< per pedestrian: reachability distance [m], ≥ 0 (0: none)
+  /// Multiplies comfort_weight and reach_weight for this search (the Navigator's caution²), ≥ 0.
+  double comfort_scale = 1;
   /// Path length from a point to the goal round static obstacles [m] (empty: straight line).
   std::function<double(const Vec2&)> cost_to_go;
   /// The previous search's path to warm-start from (times relative to its own start; empty:

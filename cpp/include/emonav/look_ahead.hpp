@@ -1,0 +1,70 @@
+// Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
+#pragma once
+/// @file
+/// The Navigator's look beyond the local planner's horizon (DESIGN.md "Data flow", step 5b):
+/// every `replan_period` it searches the predicted crowd over the next seconds (SpaceTimePlanner,
+/// warm-started from its last path) and hands the GVO a preferred velocity that tracks that path:
+/// towards where the path is `track_lead` seconds from now, at the speed that gets there then
+/// (so a path that waits slows the robot, and one that detours steers it).
+///
+/// Stalls: when the robot's path length to the goal has shrunk by less than `stall_progress`
+/// over the last `stall_time` seconds, it is stalled; for the next `recovery_time` seconds the
+/// Navigator plans with comfort as a soft cost only (Navigator.hpp), so that the robot edges
+/// forward through the least intrusive way instead of waiting for good.
+
+#include <deque>
+#include <utility>
+
+#include "emonav/spacetime.hpp"
+#include "emonav/vec2.hpp"
+
+namespace emonav {
+
+struct LookAheadParams {
+  SpaceTimeParams search;       ///< the space-time search
+  double replan_period = 0.5;   ///< a new search at least this often [s], > 0
+  double track_lead = 1.0;      ///< the preferred velocity aims this far along the path [s], > 0
+  double stall_time = 4.0;      ///< a stall: this long [s] (> 0) …
+  double stall_progress = 0.5;  ///< … with less progress towards the goal than this [m], ≥ 0
+  double recovery_time = 3.0;   ///< then comfort is a soft cost for this long [s], ≥ 0
+};
+
+/// Throws invalid_argument naming the first bad setting.
+void validate(const LookAheadParams& params);
+
+class LookAhead {
+ public:
+  LookAhead(const LookAheadParams& params, const ObstacleMap& obstacles);
+
+  const LookAheadParams& params() const { return params_; }
+  /// Layers of a search: the forecast it needs has this many steps of params.search.dt.
+  std::size_t steps() const { return planner_.steps(); }
+  /// Forgets the path and the progress history.
+  void clear();
+
+  /// Whether a new search is due at `time` (none yet, or replan_period since the last).
+  bool due(double time) const;
+  /// Searches at `time` (its warm start filled in here from the last path).
+  void replan(double time, SpaceTimeProblem problem);
+  /// The last search's path and when it started; empty before the first.
+  const SpaceTimePath& path() const { return path_; }
+  double path_time() const { return path_time_; }
+
+  /// The preferred velocity that tracks the path at `time` from `robot`, at most `max_speed`.
+  Vec2 preferred_velocity(double time, const Vec2& robot, double max_speed) const;
+
+  /// Records the path length to the goal at `time`; true while recovering from a stall.
+  bool recovering(double time, double to_goal);
+
+ private:
+  LookAheadParams params_;
+  SpaceTimePlanner planner_;
+  SpaceTimePath path_;
+  double path_time_ = 0;
+  bool has_path_ = false;
+  std::deque<std::pair<double, double>> progress_;  // (time, path length to the goal)
+  double recover_until_ = -1;
+  bool has_recovery_ = false;
+};
+
+}  // namespace emonav

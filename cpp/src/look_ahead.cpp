@@ -1,0 +1,70 @@
+// Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
+#include "emonav/look_ahead.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "emonav/error.hpp"
+
+namespace emonav {
+
+void validate(const LookAheadParams& p) {
+  validate(p.search);
+  check_positive(p.replan_period, "look-ahead replan_period");
+  check_positive(p.track_lead, "look-ahead track_lead");
+  check_positive(p.stall_time, "look-ahead stall_time");
+  check_non_negative(p.stall_progress, "look-ahead stall_progress");
+  check_non_negative(p.recovery_time, "look-ahead recovery_time");
+}
+
+LookAhead::LookAhead(const LookAheadParams& params, const ObstacleMap& obstacles)
+    : params_((validate(params), params)), planner_(params.search, obstacles) {}
+
+void LookAhead::clear() {
+  path_ = {};
+  has_path_ = false;
+  progress_.clear();
+  has_recovery_ = false;
+}
+
+bool LookAhead::due(double time) const {
+  constexpr double kSlack = 1e-6;
+  return !has_path_ || time - path_time_ >= params_.replan_period - kSlack;
+}
+
+void LookAhead::replan(double time, SpaceTimeProblem problem) {
+  if (has_path_) {
+    problem.warm_positions = path_.positions;
+    problem.warm_age = std::max(0.0, time - path_time_);
+  }
+  path_ = planner_.plan(problem);
+  path_time_ = time;
+  has_path_ = true;
+}
+
+Vec2 LookAhead::preferred_velocity(double time, const Vec2& robot, double max_speed) const {
+  if (!has_path_) return {};
+  const double lead = params_.track_lead;
+  const Vec2 target = path_.at(time - path_time_ + lead);
+  Vec2 v = (target - robot) / lead;
+  const double s = norm(v);
+  if (s > max_speed) v = v * (max_speed / s);
+  return v;
+}
+
+bool LookAhead::recovering(double time, double to_goal) {
+  if (has_recovery_ && time < recover_until_) return true;
+  progress_.emplace_back(time, to_goal);
+  while (progress_.size() > 1 && time - progress_[1].first >= params_.stall_time)
+    progress_.pop_front();
+  const auto& [t0, d0] = progress_.front();
+  if (time - t0 >= params_.stall_time && d0 - to_goal < params_.stall_progress) {
+    recover_until_ = time + params_.recovery_time;
+    has_recovery_ = params_.recovery_time > 0;
+    progress_.clear();  // progress is measured afresh after the recovery
+    return has_recovery_;
+  }
+  return false;
+}
+
+}  // namespace emonav
