@@ -7,14 +7,15 @@ over the episodes; times and paths are means over the successful episodes.
 
 `protocol` runs the planners and computes the figures (typed: Aggregate, Paired, BoundReport),
 `report` turns them into the JSON report and the printed table, `figures` draws them, `speed`
-times the simulator; the command line is in emonav.bench.cli.
+times the simulator; `suite` sums several scenes' reports up (`bench nav --suite dev`), `front`
+sweeps a knob (`bench front`); the command lines are in emonav.bench.nav_cli and front_cli.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from emonav.bench.nav.figures import SUMMARY_KEYS, write_plots
+from emonav.bench.nav.figures import SUMMARY_KEYS, write_front_plot, write_plots
 from emonav.bench.nav.protocol import (
     AgainstBound,
     Aggregate,
@@ -30,7 +31,7 @@ from emonav.bench.nav.protocol import (
     paired,
     run_planners,
 )
-from emonav.bench.nav.report import format_table, json_report
+from emonav.bench.nav.report import format_table, json_report, json_safe
 from emonav.bench.nav.speed import replay_steps_per_s
 from emonav.datasets import Scene
 from emonav.navigation import NavigatorParams
@@ -51,10 +52,12 @@ __all__ = [
     "evaluation_labels",
     "format_table",
     "json_report",
+    "json_safe",
     "paired",
     "replay_steps_per_s",
     "run",
     "run_planners",
+    "write_front_plot",
     "write_plots",
 ]
 

@@ -80,3 +80,66 @@ def write_plots(
             )
         )
     return written
+
+
+def write_front_plot(front: dict[str, Any], path: Path) -> Path:
+    """`bench front`'s figure (front.front_report's document): comfort intrusions against the
+    additional time over the baseline [%], the knob's points joined in order and labelled with
+    their values, the baselines as markers, the omniscient reference as a star at no intrusion,
+    and the paper's reported additional time as a vertical line."""
+    fig, ax = plt.subplots(figsize=(7, 5))
+    pts = [p for p in front["points"] if p["additional_time_pct"] is not None]
+    ax.plot(
+        [p["additional_time_pct"] for p in pts],
+        [p["comfort_intrusions"] for p in pts],
+        "-o",
+        color=robot_colour(1),
+        label=f"{front['planner']}, {front['knob']} swept",
+    )
+    for p in pts:
+        ax.annotate(
+            f"{front['knob']}={p['value']:g}",
+            (p["additional_time_pct"], p["comfort_intrusions"]),
+            textcoords="offset points",
+            xytext=(5, 5),
+            fontsize=7,
+        )
+    for k, (name, p) in enumerate(front["baselines"].items()):
+        if p["additional_time_pct"] is None:
+            continue
+        ax.plot(
+            p["additional_time_pct"],
+            p["comfort_intrusions"],
+            "sD^v<>"[k % 6],
+            color=robot_colour(k + 2) if k else "black",
+            ms=8,
+            ls="none",
+            label=name,
+        )
+    ref = front["bound"]
+    if ref is not None and ref["additional_time_pct"] is not None:
+        ax.plot(
+            ref["additional_time_pct"],
+            0,
+            "*",
+            color="gold",
+            mec="black",
+            ms=14,
+            ls="none",
+            label=f"omniscient reference (intrusion-free in {ref['episodes_free']}/"
+            f"{ref['episodes']} episodes)",
+        )
+    paper = front["paper"]
+    ax.axvline(
+        paper["additional_time_pct"],
+        color="grey",
+        ls="--",
+        label=f"{paper['label']} ({paper['additional_time_pct']:+.2f} %)",
+    )
+    ax.set_xlabel(f"additional time over {front['baseline']} [%]")
+    ax.set_ylabel(f"comfort intrusions (total over {front['episodes']} episodes)")
+    ax.set_title(f"{front['scene']}: comfort for time")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return plots.save_figure(fig, path)

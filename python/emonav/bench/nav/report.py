@@ -3,6 +3,7 @@ table, from what the protocol measured."""
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from emonav.bench.nav.protocol import NavResults
@@ -29,6 +30,18 @@ def json_report(results: NavResults) -> dict[str, Any]:
     if against is not None:
         report["bound"] = against.to_json()
     return report
+
+
+def json_safe(obj: Any) -> Any:
+    """`obj` with every NaN or infinite float made None (JSON's null: a figure that is undefined,
+    e.g. a mean time where no episode succeeded), so that io.write_json takes it."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [json_safe(v) for v in obj]
+    return obj
 
 
 TABLE_KEYS = (
