@@ -204,6 +204,8 @@ def test_bench_front_writes_a_point_per_knob_value(plazas: list[str], tmp_path: 
         (["--knob", "comfort_margin", "--navigator", "comfort_margin=0.2"],
          "--navigator comfort_margin: it is the knob --knob sweeps"),
         (["--knob", "comfort_margin", "--planner", "gvo"], "--planner gvo is swept"),
+        (["--knob", "comfort_margin", "--planner", "orca", "--baselines", "gvo"],
+         "--planner orca: the knob is a NavigatorParams field"),
         (["--knob", "comfort_margin", "--baselines", "gvo,teleport"], "unknown planner 'teleport'"),
     ],
 )  # fmt: skip

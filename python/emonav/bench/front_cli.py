@@ -34,10 +34,6 @@ def _values(text: str) -> list[str]:
     return found
 
 
-#: NavigatorParams fields a knob cannot be: each planner's name sets them.
-_SET_BY_NAME = ("proxemics", "constant_velocity_hypothesis")
-
-
 def _knob_params(args: argparse.Namespace) -> tuple[Any, list[Any], list[Any], dict[str, Any]]:
     """(the baselines' NavigatorParams or None, the swept planner's per value, the values, the
     overrides) of `bench front`; ValueError naming a knob NavigatorParams does not have (listing
@@ -85,6 +81,12 @@ def _cmd_bench_front(args: argparse.Namespace) -> int:
     check_planners(args, [args.planner, *args.baselines])
     if args.planner in args.baselines:
         raise ValueError(f"--planner {args.planner} is swept: it cannot be a baseline too")
+    navigators = [p.name for p in replay.planner_presets() if p.algorithm == "navigator"]
+    if args.planner not in [*navigators, "navigator"]:
+        raise ValueError(
+            f"--planner {args.planner}: the knob is a NavigatorParams field, so the planner "
+            f"swept is a Navigator's: one of {', '.join(navigators)}"
+        )
     scene = load_scene(args.scene)
     episodes = nav_episodes(args, scene, args.episodes_file)
     labels = nav.evaluation_labels(scene)

@@ -235,12 +235,12 @@ def _suite_scene(args: argparse.Namespace, name: str, *, progress: bool = True) 
     from emonav import replay
     from emonav.bench import nav
 
+    t0 = time.perf_counter()
     scene, _, _ = _nav_scene(args, name)
     episodes = nav_episodes(args, scene, _episodes_file(args.episodes_file, scene, True))
     navigator, overrides = navigator_params(args)
     labels = nav.evaluation_labels(scene)
     robot = replay.RobotConfig(model=args.robot, pedestrians=args.pedestrians)
-    t0 = time.perf_counter()
     report, results = nav.run(
         scene, episodes, args.planners, baseline=args.baseline, labels=labels, robot=robot,
         navigator=navigator, with_bound=args.bound, progress=progress,
@@ -248,7 +248,7 @@ def _suite_scene(args: argparse.Namespace, name: str, *, progress: bool = True) 
     report["robot"] = args.robot
     report["pedestrians"] = args.pedestrians
     report["overrides"] = overrides
-    report["run_seconds"] = time.perf_counter() - t0
+    report["run_seconds"] = time.perf_counter() - t0  # the scene's, its labels' estimation included
     if args.plots:
         _nav_plots(args, scene, episodes, results, report, labels)
     return report

@@ -94,15 +94,15 @@ def write_front_plot(front: dict[str, Any], path: Path) -> Path:
         [p["comfort_intrusions"] for p in pts],
         "-o",
         color=robot_colour(1),
-        label=f"{front['planner']}, {front['knob']} swept",
+        label=f"{front['planner']}, {front['knob']} = the values marked",
     )
-    for p in pts:
+    for k, p in enumerate(pts):  # each point its value, alternately above and below
         ax.annotate(
-            f"{front['knob']}={p['value']:g}",
+            f"{p['value']:g}",
             (p["additional_time_pct"], p["comfort_intrusions"]),
             textcoords="offset points",
-            xytext=(5, 5),
-            fontsize=7,
+            xytext=(4, 6 if k % 2 == 0 else -12),
+            fontsize=8,
         )
     for k, (name, p) in enumerate(front["baselines"].items()):
         if p["additional_time_pct"] is None:

@@ -179,8 +179,8 @@ def _cell(key: str, value: Any) -> str:
         return "—"
     if key.endswith("_pct"):
         return f"{value:+.1f}%"
-    if key in ("comfort_intrusions", "collisions") and float(value).is_integer():
-        return str(int(value))
+    if isinstance(value, int):  # a count; its mean over scenes is a float
+        return str(value)
     return f"{value:.2f}"
 
 
