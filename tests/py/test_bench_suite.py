@@ -266,3 +266,23 @@ def test_bench_nav_refuses_a_bad_suite_before_running(
     args = ["bench", "nav", "--scene", scenes, "--planners", "straight", *extra]
     assert cli.main(args) == 2
     assert message in capsys.readouterr().err
+
+
+def test_a_named_suite_runs_its_scenes_and_keeps_an_episodes_file_per_scene(
+    plazas: list[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """`--suite dev` runs the suite's scenes (here the two plazas stand in for the five
+    development scenes); `--episodes-file F` keeps one file per scene beside F, which the next
+    run loads."""
+    from emonav.bench import nav_cli
+
+    assert nav_cli._suite_scenes("dev") == ["eth", "hotel", "zara01", "zara03", "students01"]
+    monkeypatch.setattr(nav_cli, "_suite_scenes", lambda suite: plazas)
+    args = ["bench", "nav", "--suite", "dev", "--planners", "straight", "--episodes", "1",
+            "--episodes-file", str(tmp_path / "eps.json")]  # fmt: skip
+    doc = run_json(args, tmp_path / "dev.json")
+    assert doc["suite"] == "dev" and doc["scenes"] == plazas
+    files = sorted(p.name for p in tmp_path.glob("eps_*.json"))
+    assert files == ["eps_plaza_a.json", "eps_plaza_b.json"]
+    again = run_json([*args[:-4], "--episodes", "3", *args[-2:]], tmp_path / "again.json")
+    assert again["total"]["episodes"] == 2  # loaded, not drawn anew
