@@ -207,6 +207,9 @@ def test_bench_front_writes_a_point_per_knob_value(plazas: list[str], tmp_path: 
         (["--knob", "comfort_margin", "--planner", "orca", "--baselines", "gvo"],
          "--planner orca: the knob is a NavigatorParams field"),
         (["--knob", "comfort_margin", "--baselines", "gvo,teleport"], "unknown planner 'teleport'"),
+        (["--knob", "comfort_margin", "--robot", "unicycle"], "the omniscient reference is for "
+         "the holonomic robot among replayed pedestrians (got --robot unicycle, --pedestrians "
+         "replay): add --no-bound"),
     ],
 )  # fmt: skip
 def test_bench_front_refuses_bad_input_before_running(

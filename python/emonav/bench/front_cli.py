@@ -87,6 +87,11 @@ def _cmd_bench_front(args: argparse.Namespace) -> int:
             f"--planner {args.planner}: the knob is a NavigatorParams field, so the planner "
             f"swept is a Navigator's: one of {', '.join(navigators)}"
         )
+    if args.bound and (args.robot, args.pedestrians) != ("holonomic", "replay"):
+        raise ValueError(
+            "the omniscient reference is for the holonomic robot among replayed pedestrians "
+            f"(got --robot {args.robot}, --pedestrians {args.pedestrians}): add --no-bound"
+        )
     scene = load_scene(args.scene)
     episodes = nav_episodes(args, scene, args.episodes_file)
     labels = nav.evaluation_labels(scene)

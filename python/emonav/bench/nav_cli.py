@@ -336,7 +336,7 @@ def _add_nav(bench_sub: Any) -> None:
         "--planners", type=names, default=["straight", "orca"], help="comma-separated names"
     )
     bnav.add_argument("--baseline", help="planner the others are paired against (default: first)")
-    add_episodes(bnav)
+    add_episodes(bnav, several=True)
     bnav.add_argument("--json", type=Path, help="write the report")
     bnav.add_argument("--plots", type=Path, help="folder for paths, summary charts and a GIF")
     bnav.add_argument("--no-gif", action="store_true", help="skip the animation")
@@ -367,14 +367,15 @@ def _add_nav(bench_sub: Any) -> None:
     bnav.set_defaults(func=_cmd_bench_nav)
 
 
-def add_episodes(parser: argparse.ArgumentParser) -> None:
+def add_episodes(parser: argparse.ArgumentParser, *, several: bool = False) -> None:
+    """--episodes, --seed, --episodes-file (`several`: the command takes several scenes)."""
     parser.add_argument("--episodes", type=positive_int, default=50, help="episodes (default 50)")
     parser.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    per_scene = " (with several scenes, one file per scene beside it: F_SCENE.json)"
     parser.add_argument(
         "--episodes-file",
         type=Path,
-        help="load episodes from this JSON, or save them to it (with several scenes, one file "
-        "per scene beside it: F_SCENE.json)",
+        help="load episodes from this JSON, or save them to it" + (per_scene if several else ""),
     )
 
 
