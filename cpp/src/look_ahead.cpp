@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "emonav/error.hpp"
 
@@ -22,6 +23,7 @@ LookAhead::LookAhead(const LookAheadParams& params, const ObstacleMap& obstacles
 
 void LookAhead::clear() {
   path_ = {};
+  clearance_.clear();
   has_path_ = false;
   progress_.clear();
   has_recovery_ = false;
@@ -32,7 +34,10 @@ bool LookAhead::due(double time) const {
   return !has_path_ || time - path_time_ >= params_.replan_period - kSlack;
 }
 
-void LookAhead::replan(double time, SpaceTimeProblem problem) {
+void LookAhead::replan(double time, SpaceTimeProblem problem, const std::vector<long>& ids) {
+  EMONAV_CHECK(ids.size() == problem.comfort.size(), "look-ahead got " << ids.size() << " ids for "
+                                                                       << problem.comfort.size()
+                                                                       << " pedestrians");
   if (has_path_) {
     problem.warm_positions = path_.positions;
     problem.warm_age = std::max(0.0, time - path_time_);
@@ -40,6 +45,20 @@ void LookAhead::replan(double time, SpaceTimeProblem problem) {
   path_ = planner_.plan(problem);
   path_time_ = time;
   has_path_ = true;
+  clearance_.clear();
+  const std::size_t K = planner_.steps();
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    double d = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 1; k < path_.positions.size(); ++k)
+      d = std::min(
+          d, norm(path_.positions[k] - problem.forecast[i * K + k - 1]) - problem.robot_radius);
+    clearance_[ids[i]] = d;
+  }
+}
+
+double LookAhead::clearance(long id) const {
+  const auto it = clearance_.find(id);
+  return it == clearance_.end() ? std::numeric_limits<double>::infinity() : it->second;
 }
 
 Vec2 LookAhead::preferred_velocity(double time, const Vec2& robot, double max_speed) const {

@@ -12,6 +12,9 @@ namespace emonav {
 
 namespace {
 constexpr double kTimeSlack = 1e-6;  // [s] frames this close to a period boundary count as on it
+// [m] a disc the search's path enters by more than this is one no way keeps; the GVO then keeps
+// this much less than the path does (it tracks the path, not exactly).
+constexpr double kClearanceSlack = 0.1;
 
 EmotionStageParams emotion_params(const NavigatorParams& p) {
   return {p.tem, p.label_threshold, p.bound_gamma, p.unconverged, p.running_mean};
@@ -114,7 +117,18 @@ double Navigator::caution(bool recovering) const { return recovering ? 0.0 : par
 void Navigator::apply_caution(NavigatorCommand& out) const {
   if (params_.proxemics == Proxemics::kOff) return;
   const double c = caution(out.recovering), r = params_.pedestrian_radius;
-  for (PedestrianState& ps : out.pedestrians) ps.hard = r + c * (ps.hard - r);
+  const bool looked = !out.path.positions.empty();
+  for (PedestrianState& ps : out.pedestrians) {
+    ps.hard = r + c * (ps.hard - r);
+    ps.soft = ps.soft > 0 ? r + c * (ps.soft - r) : 0.0;
+    // No way keeps this disc (the search's enters it by more than the slack): the GVO keeps
+    // what the search's way keeps, less the slack, and no soft cost (look_ahead.hpp).
+    const double keep = looked ? look_.clearance(ps.id) : ps.hard;
+    if (keep < ps.hard - kClearanceSlack) {
+      ps.hard = std::max(r, keep - kClearanceSlack);
+      ps.soft = 0;
+    }
+  }
 }
 
 void Navigator::look_ahead(double time, const RobotState& robot, const Route& route,
@@ -139,7 +153,9 @@ void Navigator::look_ahead(double time, const RobotState& robot, const Route& ro
     const double c = caution(out.recovering);
     pb.comfort_scale = c * c;
     pb.cost_to_go = [this](const Vec2& p) { return router_.cost_to_go(p); };
-    look_.replan(time, std::move(pb));
+    std::vector<long> ids;
+    for (const PedestrianState& ps : out.pedestrians) ids.push_back(ps.id);
+    look_.replan(time, std::move(pb), ids);
   }
   const double top = robot_->max_speed() * (out.recovering ? 0.5 : 1.0);
   out.preferred_velocity = look_.preferred_velocity(time, robot.position, top);

@@ -93,15 +93,8 @@ void SpaceTimePlanner::check(const SpaceTimeProblem& pb) const {
 }
 
 void SpaceTimePlanner::prepare_layers(const SpaceTimeProblem& pb) {
-  const std::size_t n = pb.comfort.size(), K = steps_, W = steps_ + extra_;
-  // The forecast, and beyond it everyone walking on at their last velocity.
-  crowd_.resize(n * W);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec2* f = &pb.forecast[i * K];
-    const Vec2 v = K > 1 ? f[K - 1] - f[K - 2] : Vec2{};
-    for (std::size_t k = 0; k < W; ++k)
-      crowd_[i * W + k] = k < K ? f[k] : f[K - 1] + v * static_cast<double>(k + 1 - K);
-  }
+  const std::size_t n = pb.comfort.size(), K = steps_, W = steps_;
+  crowd_ = pb.forecast;
   layers_.resize(W + 1);
   for (std::size_t k = 1; k <= W; ++k) {
     Layer& L = layers_[k];
@@ -111,7 +104,7 @@ void SpaceTimePlanner::prepare_layers(const SpaceTimeProblem& pb) {
     double reach_max = 0;
     Vec2 lo{kInf, kInf}, hi{-kInf, -kInf};
     for (std::size_t i = 0; i < n; ++i) {
-      const double sigma = pb.sigma.empty() ? 0.0 : pb.sigma[i * K + std::min(k, K) - 1];
+      const double sigma = pb.sigma.empty() ? 0.0 : pb.sigma[i * K + k - 1];
       const double widen = params_.sigma_scale * sigma;
       const double c = pb.comfort[i];
       L.comfort[i] = c + widen;
@@ -147,11 +140,12 @@ void SpaceTimePlanner::prepare_layers(const SpaceTimeProblem& pb) {
 double SpaceTimePlanner::rate(const SpaceTimeProblem& pb, std::size_t k, const Vec2& p,
                               double& contact, double& comfort, double& reach) const {
   contact = comfort = reach = 0;
+  k = std::min(k, steps_);  // beyond the horizon, everyone stays where the forecast ends
   const Layer& L = layers_[k];
   if (L.nx == 0) return 1.0;
   const long bx = static_cast<long>(std::floor((p.x - L.origin.x) / L.bucket));
   const long by = static_cast<long>(std::floor((p.y - L.origin.y) / L.bucket));
-  const std::size_t W = steps_ + extra_;
+  const std::size_t W = steps_;
   for (long x = std::max(0L, bx - 1); x <= std::min(L.nx - 1, bx + 1); ++x)
     for (long y = std::max(0L, by - 1); y <= std::min(L.ny - 1, by + 1); ++y) {
       const auto b = static_cast<std::size_t>(x * L.ny + y);
@@ -178,7 +172,7 @@ void SpaceTimePlanner::rasterize(const SpaceTimeProblem& pb) {
   side_ = 2 * static_cast<long>(std::ceil(span / h)) + 2;
   origin_ = pb.start - Vec2{span + h / 2, span + h / 2};  // the start at a cell's centre
   const auto cells = static_cast<std::size_t>(side_ * side_);
-  const std::size_t n = pb.comfort.size(), W = steps_ + extra_;
+  const std::size_t n = pb.comfort.size(), W = steps_;
   lattice_cost_.assign(cells * W, 0.0F);
   // A cell's rate is judged at its centre, contact with the distance grown by half the cell's
   // diagonal: no point of a cell that looks contact-free is in contact.
@@ -224,6 +218,7 @@ long SpaceTimePlanner::cell_of(const Vec2& p) const {
 double SpaceTimePlanner::lattice_rate(const SpaceTimeProblem& pb, std::size_t k,
                                       const Vec2& p) const {
   const long c = cell_of(p);
+  k = std::min(k, steps_);  // beyond the horizon, everyone stays where the forecast ends
   if (c < 0) {
     double contact, comfort, reach;
     return rate(pb, k, p, contact, comfort, reach);

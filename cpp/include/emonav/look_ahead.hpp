@@ -7,13 +7,21 @@
 /// towards where the path is `track_lead` seconds from now, at the speed that gets there then
 /// (so a path that waits slows the robot, and one that detours steers it).
 ///
+/// Where the search found no way that keeps someone's comfort disc (its path comes closer to
+/// them than their comfort distance), the GVO's hard distance for that pedestrian drops to what
+/// the path keeps (`clearance`), never below the physical radius: the discs stay hard where a
+/// way keeps them, and where none does the robot takes the search's least intrusive way
+/// instead of braking in front of the crowd.
+///
 /// Stalls: when the robot's path length to the goal has shrunk by less than `stall_progress`
 /// over the last `stall_time` seconds, it is stalled; for the next `recovery_time` seconds the
 /// Navigator plans with comfort as a soft cost only (Navigator.hpp), so that the robot edges
 /// forward through the least intrusive way instead of waiting for good.
 
 #include <deque>
+#include <map>
 #include <utility>
+#include <vector>
 
 #include "emonav/spacetime.hpp"
 #include "emonav/vec2.hpp"
@@ -44,8 +52,12 @@ class LookAhead {
 
   /// Whether a new search is due at `time` (none yet, or replan_period since the last).
   bool due(double time) const;
-  /// Searches at `time` (its warm start filled in here from the last path).
-  void replan(double time, SpaceTimeProblem problem);
+  /// Searches at `time` (its warm start filled in here from the last path); `ids`: the
+  /// pedestrians of the problem's rows.
+  void replan(double time, SpaceTimeProblem problem, const std::vector<long>& ids);
+  /// The smallest distance from the body [m] that the last path keeps from pedestrian `id` over
+  /// the search's horizon; +inf for someone not in the last search.
+  double clearance(long id) const;
   /// The last search's path and when it started; empty before the first.
   const SpaceTimePath& path() const { return path_; }
   double path_time() const { return path_time_; }
@@ -60,6 +72,7 @@ class LookAhead {
   LookAheadParams params_;
   SpaceTimePlanner planner_;
   SpaceTimePath path_;
+  std::map<long, double> clearance_;
   double path_time_ = 0;
   bool has_path_ = false;
   std::deque<std::pair<double, double>> progress_;  // (time, path length to the goal)

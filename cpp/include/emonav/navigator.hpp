@@ -19,10 +19,12 @@
 /// 5b. Look-ahead (LookAhead, look_ahead.hpp; `look_ahead`, not for cars): every
 ///    `replan_period` a space-time search over the crowd predicted `search.horizon` ahead; the
 ///    preferred velocity then tracks its path instead of the route's straight line.
-///    `caution` ∈ [0, 1] sets the comfort-for-time trade: the GVO's hard distance is
-///    pedestrian_radius + caution × (comfort distance − pedestrian_radius), and the search
-///    weighs comfort and reachability depth by caution² (0: a plain GVO that only avoids
-///    contact; 1: the comfort discs hard wherever some way keeps them). After a stall (no
+///    `caution` ∈ [0, 1] sets the comfort-for-time trade: the GVO's hard (soft) distance is
+///    pedestrian_radius + caution × (comfort (reachability) distance − pedestrian_radius), and
+///    the search weighs comfort and reachability depth by caution² (0: a plain GVO that only
+///    avoids contact; 1: the comfort discs hard wherever some way keeps them). Where the
+///    search's way enters someone's disc (no way keeps it), the GVO keeps what that way keeps
+///    from them (look_ahead.hpp). After a stall (no
 ///    progress for stall_time) the robot recovers for recovery_time at caution 0 and half
 ///    speed.
 /// 6. Planning (GvoPlanner, gvo.hpp): the command.

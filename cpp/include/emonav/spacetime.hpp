@@ -26,9 +26,9 @@
 /// - The end: a node within `goal_tolerance` of the goal has arrived (its cost is final); a node
 ///   on the last layer adds the static path length to the goal (`cost_to_go`, e.g. the
 ///   navigation grid's) ÷ max_speed and the intrusion of going straight on towards the goal at
-///   top speed for `extrapolation` seconds while everyone walks on at their last forecast
-///   velocity, so that waiting in front of a crowd until the horizon ends does not look cheaper
-///   than crossing it now. The cheapest end wins.
+///   top speed (for at most `extrapolation` seconds) while everyone stays where the forecast
+///   ends, with its spread there: waiting in front of a crowd until the horizon ends, or
+///   backing away from it, does not look cheaper than crossing it now. The cheapest end wins.
 /// - Static obstacles: positions closer than `clearance` to an obstacle edge are never entered,
 ///   and a move never crosses an edge.
 /// - Warm start: a previous path, re-timed to the new start, is scored first; its cost prunes
@@ -55,7 +55,7 @@ struct SpaceTimeParams {
   double reach_weight = 1;        ///< per m·s of depth inside a reachability disc, ≥ 0
   double sigma_scale = 1;         ///< discs grow by this × the forecast's σ(t), ≥ 0
   double clearance = 0.35;        ///< kept from static obstacle edges [m], ≥ 0
-  double extrapolation = 8.0;     ///< the straight look beyond the horizon [s], ≥ 0 (0: off)
+  double extrapolation = 30.0;    ///< the straight look beyond the horizon [s], ≥ 0 (0: off)
   /// Nodes kept per layer, those of least cost + time to go, ≥ 1 (the lattice holds at most
   /// about π·(max_speed·horizon / cell)² per layer).
   std::size_t beam = 300;
@@ -165,13 +165,13 @@ class SpaceTimePlanner {
 
   SpaceTimeParams params_;
   ObstacleMap obstacles_;
-  std::size_t steps_ = 0, extra_ = 0;  // layers within the horizon, and beyond it
-  std::vector<Vec2> crowd_;            // n × (steps_ + extra_) centres, the forecast extended
+  std::size_t steps_ = 0, extra_ = 0;  // layers within the horizon; the look's steps beyond it
+  std::vector<Vec2> crowd_;            // n × steps_ centres, the forecast
   std::vector<Vec2> moves_;            // unit-less offsets per layer, at full speed and half
   std::vector<Layer> layers_;
   Vec2 origin_;                      // the lattice's lower corner
   long side_ = 0;                    // cells per side
-  std::vector<float> lattice_cost_;  // (steps_ + extra_) × side_² cost rates − 1 [1/s]
+  std::vector<float> lattice_cost_;  // steps_ × side_² cost rates − 1 [1/s]
   std::vector<Node> nodes_;
   std::vector<std::int32_t> holder_;                     // per cell: its node on the layer built
   std::vector<std::pair<double, std::int32_t>> ranked_;  // the beam's ranking

@@ -63,24 +63,31 @@ def navigator_params(args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
     from emonav.navigation import GvoParams, NavigatorParams
 
     pairs = args.navigator or []
+    nested = ("enkf.", "search.")
     enkf_pairs = [(n.removeprefix("enkf."), v) for n, v in pairs if n.startswith("enkf.")]
+    search_pairs = [(n.removeprefix("search."), v) for n, v in pairs if n.startswith("search.")]
     nav = field_overrides(
-        NavigatorParams, [p for p in pairs if not p[0].startswith("enkf.")], "--navigator"
+        NavigatorParams, [p for p in pairs if not p[0].startswith(nested)], "--navigator"
     )
     base = NavigatorParams()
     enkf = field_overrides(type(base.enkf), enkf_pairs, "--navigator enkf.")
-    for name in ("proxemics", "constant_velocity_hypothesis"):
+    search = field_overrides(type(base.search), search_pairs, "--navigator search.")
+    for name in ("proxemics", "constant_velocity_hypothesis", "look_ahead"):
         if name in nav:
             raise ValueError(f"--navigator {name} is set by each planner's name (see --planners)")
     gvo = field_overrides(GvoParams, args.gvo or [], "--gvo")
     if "control_dt" in gvo:
         raise ValueError("--gvo control_dt is the episode's control period (RobotConfig.dt)")
-    if not nav and not gvo and not enkf:
+    if not nav and not gvo and not enkf and not search:
         return None, {}
-    params = NavigatorParams(**nav, gvo=GvoParams(**gvo), enkf=base.enkf.replace(**enkf))
+    params = NavigatorParams(
+        **nav, gvo=GvoParams(**gvo), enkf=base.enkf.replace(**enkf),
+        search=base.search.replace(**search),
+    )  # fmt: skip
     return params, {
         **nav,
         **{f"enkf.{k}": v for k, v in enkf.items()},
+        **{f"search.{k}": v for k, v in search.items()},
         **{f"gvo.{k}": v for k, v in gvo.items()},
     }
 
@@ -410,7 +417,8 @@ def add_overrides(parser: argparse.ArgumentParser) -> None:
         action="append",
         metavar="NAME=VALUE",
         help="set a scalar NavigatorParams field of the GVO planners (repeatable), e.g. "
-        "comfort_margin=0.1, or one of its estimator's: enkf.members=32",
+        "comfort_margin=0.1, caution=0.5, or one of its estimator's or its search's: "
+        "enkf.members=32, search.horizon=6",
     )
 
 
