@@ -12,6 +12,7 @@
 #include "emonav/gvo.hpp"
 #include "emonav/navigator.hpp"
 #include "emonav/robot.hpp"
+#include "emonav/spacetime.hpp"
 
 namespace emonav::bindings {
 
@@ -36,9 +37,51 @@ GvoProblem random_problem(std::mt19937& rng, std::size_t n, std::size_t K, doubl
   return pb;
 }
 
+// A random look-ahead problem: n pedestrians within 6 m walking across at up to 1.2 m/s, the
+// forecast's spread growing as the predictor's does at 1 m/s, the goal 12 m ahead.
+SpaceTimeProblem random_search(std::mt19937& rng, std::size_t n, std::size_t K, double dt) {
+  std::uniform_real_distribution<double> u(-6, 6), uv(-1.2, 1.2);
+  SpaceTimeProblem pb;
+  pb.goal = {12, 0};
+  for (std::size_t j = 0; j < n; ++j) {
+    Vec2 p{u(rng), u(rng)};
+    while (norm(p) < 1.3) p = {u(rng), u(rng)};
+    const Vec2 v{uv(rng), uv(rng)};
+    for (std::size_t k = 1; k <= K; ++k) {
+      pb.forecast.push_back(p + v * (dt * static_cast<double>(k)));
+      pb.sigma.push_back(0.25 * dt * static_cast<double>(k));
+    }
+    const ProxemicDistances px = proxemic_distances(static_cast<Emotion>(j % 4));
+    pb.comfort.push_back(px.comfort);
+    pb.reach.push_back(px.reachability);
+  }
+  for (std::size_t k = 0; k <= K; ++k)
+    pb.reference.push_back({std::min(12.0, 0.83 * dt * static_cast<double>(k)), 0.0});
+  return pb;
+}
+
 }  // namespace
 
 void bind_bench(py::module_& m) {
+  m.def(
+      "_time_spacetime_plans",
+      [](std::size_t pedestrians, const std::optional<ObstacleMap>& obstacles, int repeats) {
+        EMONAV_CHECK(repeats >= 1, "repeats must be >= 1, got " << repeats);
+        SpaceTimePlanner planner({}, obstacles ? *obstacles : ObstacleMap{});
+        std::mt19937 rng(5);
+        std::vector<SpaceTimeProblem> problems;
+        for (int r = 0; r < 10; ++r)
+          problems.push_back(random_search(rng, pedestrians, planner.steps(), planner.params().dt));
+        py::gil_scoped_release release;
+        double sink = 0;
+        const auto t0 = std::chrono::steady_clock::now();
+        for (int r = 0; r < repeats; ++r)
+          for (const SpaceTimeProblem& pb : problems) sink += planner.plan(pb).cost;
+        const double s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        return s / (repeats * 10.0) + 0.0 * sink;
+      },
+      py::arg("pedestrians"), py::arg("obstacles") = py::none(), py::arg("repeats") = 3);
   m.def(
       "_time_gvo_plans",
       [](std::size_t pedestrians, const std::optional<ObstacleMap>& obstacles, int repeats,
@@ -64,10 +107,13 @@ void bind_bench(py::module_& m) {
       py::arg("params") = GvoParams{});
   m.def(
       "_time_navigator_steps",
-      [](std::size_t pedestrians, const std::optional<ObstacleMap>& obstacles, int steps) {
+      [](std::size_t pedestrians, const std::optional<ObstacleMap>& obstacles, int steps,
+         bool look_ahead) {
         EMONAV_CHECK(steps >= 1, "steps must be >= 1, got " << steps);
         std::shared_ptr<const RobotModel> robot(make_holonomic());
-        Navigator nav(robot, {}, obstacles ? *obstacles : ObstacleMap{});
+        NavigatorParams params;
+        params.look_ahead = look_ahead;
+        Navigator nav(robot, params, obstacles ? *obstacles : ObstacleMap{});
         nav.set_goal({8, 0});
         // Pedestrians walking across the robot's way at 0.8–1.4 m/s, wrapping round a 16 m box.
         std::mt19937 rng(9);
@@ -99,7 +145,8 @@ void bind_bench(py::module_& m) {
         }
         return seconds / steps;
       },
-      py::arg("pedestrians"), py::arg("obstacles") = py::none(), py::arg("steps") = 200);
+      py::arg("pedestrians"), py::arg("obstacles") = py::none(), py::arg("steps") = 200,
+      py::arg("look_ahead") = false);
 }
 
 }  // namespace emonav::bindings

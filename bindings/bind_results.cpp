@@ -66,7 +66,9 @@ constexpr const char* kStepDoc =
     "[m/s]; plan : PlanResult; pedestrians : Pedestrians; forecast : (N, K, 2) the predicted\n"
     "centres the plan used [m]; path : (L, 2) the look-ahead's path the preferred velocity\n"
     "tracks, positions every search.dt from path_time [s] (empty without look-ahead);\n"
-    "recovering : recovering from a stall (caution 0, half speed).";
+    "recovering : recovering from a stall (caution 0, half speed); following : the preferred\n"
+    "velocity tracks the path (else the route); path_cost, route_cost : the search's costs of\n"
+    "its path and of the route's way.";
 
 void bind_plan_result(py::module_& m) {
   py::class_<PlanResult>(m, "PlanResult", kPlanDoc)
@@ -127,6 +129,9 @@ void bind_step_result(py::module_& m) {
                              })
       .def_property_readonly("path_time", [](const S& s) { return s.command.path_time; })
       .def_property_readonly("recovering", [](const S& s) { return s.command.recovering; })
+      .def_property_readonly("following", [](const S& s) { return s.command.following; })
+      .def_property_readonly("path_cost", [](const S& s) { return s.command.path.cost; })
+      .def_property_readonly("route_cost", [](const S& s) { return s.command.path.reference_cost; })
       .def_readonly("pedestrians", &S::pedestrians)
       .def_readonly("forecast", &S::forecast);
 }

@@ -48,6 +48,12 @@ double GoalRouter::cost_to_go(const Vec2& p) const {
   return grid_ready_ ? grid_.cost_to_go(p) : norm(goal_ - p);
 }
 
+Vec2 GoalRouter::direction(const Vec2& p) const {
+  if (grid_ready_) return grid_.direction(p);
+  const double d = norm(goal_ - p);
+  return d > 1e-12 ? (goal_ - p) / d : Vec2{};
+}
+
 void GoalRouter::clear() { has_goal_ = grid_ready_ = clearing_turn_ = false; }
 
 Route GoalRouter::route(const RobotState& robot, const std::vector<Bystander>& bystanders) {

@@ -13,6 +13,7 @@ void validate(const LookAheadParams& p) {
   validate(p.search);
   check_positive(p.replan_period, "look-ahead replan_period");
   check_positive(p.track_lead, "look-ahead track_lead");
+  check_non_negative(p.detour_margin, "look-ahead detour_margin");
   check_positive(p.stall_time, "look-ahead stall_time");
   check_non_negative(p.stall_progress, "look-ahead stall_progress");
   check_non_negative(p.recovery_time, "look-ahead recovery_time");
@@ -24,7 +25,7 @@ LookAhead::LookAhead(const LookAheadParams& params, const ObstacleMap& obstacles
 void LookAhead::clear() {
   path_ = {};
   clearance_.clear();
-  has_path_ = false;
+  has_path_ = following_ = false;
   progress_.clear();
   has_recovery_ = false;
 }
@@ -45,8 +46,9 @@ void LookAhead::replan(double time, SpaceTimeProblem problem, const std::vector<
   path_ = planner_.plan(problem);
   path_time_ = time;
   has_path_ = true;
-  clearance_.clear();
   const std::size_t K = planner_.steps();
+  following_ = path_.reference_cost > path_.cost + params_.detour_margin;
+  clearance_.clear();
   for (std::size_t i = 0; i < ids.size(); ++i) {
     double d = std::numeric_limits<double>::infinity();
     for (std::size_t k = 1; k < path_.positions.size(); ++k)
@@ -61,8 +63,9 @@ double LookAhead::clearance(long id) const {
   return it == clearance_.end() ? std::numeric_limits<double>::infinity() : it->second;
 }
 
-Vec2 LookAhead::preferred_velocity(double time, const Vec2& robot, double max_speed) const {
-  if (!has_path_) return {};
+Vec2 LookAhead::preferred_velocity(double time, const Vec2& robot, double max_speed,
+                                   const Vec2& route_velocity) const {
+  if (!has_path_ || !following_) return route_velocity;
   const double lead = params_.track_lead;
   const Vec2 target = path_.at(time - path_time_ + lead);
   Vec2 v = (target - robot) / lead;

@@ -26,7 +26,8 @@ GoalRouterParams router_params(const NavigatorParams& p) {
 }  // namespace
 
 LookAheadParams look_ahead_params(const NavigatorParams& p) {
-  return {p.search, p.replan_period, p.track_lead, p.stall_time, p.stall_progress, p.recovery_time};
+  return {p.search,     p.replan_period,  p.track_lead,   p.detour_margin,
+          p.stall_time, p.stall_progress, p.recovery_time};
 }
 
 void validate(const NavigatorParams& p) {
@@ -155,12 +156,32 @@ void Navigator::look_ahead(double time, const RobotState& robot, const Route& ro
     pb.cost_to_go = [this](const Vec2& p) { return router_.cost_to_go(p); };
     std::vector<long> ids;
     for (const PedestrianState& ps : out.pedestrians) ids.push_back(ps.id);
+    pb.reference = route_way(robot, route, pb.goal, pb.goal_tolerance);
     look_.replan(time, std::move(pb), ids);
   }
   const double top = robot_->max_speed() * (out.recovering ? 0.5 : 1.0);
-  out.preferred_velocity = look_.preferred_velocity(time, robot.position, top);
+  Vec2 along_route = route.preferred_velocity;
+  if (norm(along_route) > top) along_route = along_route * (top / norm(along_route));
+  out.preferred_velocity = look_.preferred_velocity(time, robot.position, top, along_route);
   out.path = look_.path();
   out.path_time = look_.path_time();
+  out.following = look_.following();
+}
+
+std::vector<Vec2> Navigator::route_way(const RobotState& robot, const Route& route,
+                                       const Vec2& goal, double tolerance) const {
+  // Along the grid's directions at the route's speed, every search step, held once arrived.
+  std::vector<Vec2> way{robot.position};
+  const double step = norm(route.preferred_velocity) * params_.search.dt;
+  Vec2 p = robot.position;
+  for (std::size_t k = 1; k <= look_.steps(); ++k) {
+    if (norm(goal - p) > tolerance) {
+      const Vec2 d = router_.direction(p);
+      p = norm(goal - p) <= step ? goal : p + d * step;
+    }
+    way.push_back(p);
+  }
+  return way;
 }
 
 void Navigator::check_time(double time) const {

@@ -166,6 +166,9 @@ const std::vector<ParamField<NavigatorParams>>& param_table<NavigatorParams>() {
       {"replan_period", &P::replan_period, "a new space-time search at least this often [s], > 0"},
       {"track_lead", &P::track_lead,
        "the preferred velocity aims this far along the search's path [s], > 0"},
+      {"detour_margin", &P::detour_margin,
+       "the search's path is followed when it costs less than the route's straight line by more "
+       "than this [s of cost], ≥ 0"},
       {"stall_time", &P::stall_time, "a stall: this long [s] (> 0) …"},
       {"stall_progress", &P::stall_progress, "… with less progress along the route than this [m]"},
       {"recovery_time", &P::recovery_time,
@@ -188,9 +191,13 @@ const std::vector<ParamField<SpaceTimeParams>>& param_table<SpaceTimeParams>() {
       {"comfort_weight", &P::comfort_weight, "cost per m·s of depth inside a comfort disc, ≥ 0"},
       {"reach_weight", &P::reach_weight, "cost per m·s of depth inside a reachability disc, ≥ 0"},
       {"sigma_scale", &P::sigma_scale, "discs grow by this × the forecast's σ(t), ≥ 0"},
+      {"discount_time", &P::discount_time,
+       "comfort and reachability costs t ahead weigh exp(−t / this) [s], > 0 (inf: none)"},
       {"clearance", &P::clearance, "kept from static obstacle edges [m], ≥ 0"},
       {"extrapolation", &P::extrapolation, "the straight look beyond the horizon [s], ≥ 0"},
       {"beam", &P::beam, "nodes kept per layer, ≥ 1"},
+      {"corridor", &P::corridor,
+       "the route's way is scored as the cheapest way within this of it [m], > 0"},
   };
   return table;
 }

@@ -27,7 +27,10 @@ void validate(const SpaceTimeParams& p) {
   check_non_negative(p.sigma_scale, "space-time sigma_scale");
   check_non_negative(p.clearance, "space-time clearance");
   check_non_negative(p.extrapolation, "space-time extrapolation");
+  EMONAV_CHECK(!std::isnan(p.discount_time) && p.discount_time > 0,
+               "space-time discount_time must be > 0 (inf: none), got " << p.discount_time);
   EMONAV_CHECK(p.beam >= 1, "space-time beam must be >= 1");
+  check_positive(p.corridor, "space-time corridor");
   EMONAV_CHECK(std::round(p.horizon / p.dt) <= 1000,
                "space-time horizon / dt must be at most 1000 layers, got " << p.horizon / p.dt);
 }
@@ -90,6 +93,8 @@ void SpaceTimePlanner::check(const SpaceTimeProblem& pb) const {
                "space-time warm_age must be finite and >= 0, got " << pb.warm_age);
   for (const Vec2& w : pb.warm_positions)
     EMONAV_CHECK(is_finite(w), "space-time warm start has a non-finite position");
+  for (const Vec2& r : pb.reference)
+    EMONAV_CHECK(is_finite(r), "space-time reference has a non-finite position");
 }
 
 void SpaceTimePlanner::prepare_layers(const SpaceTimeProblem& pb) {
@@ -177,11 +182,13 @@ void SpaceTimePlanner::rasterize(const SpaceTimeProblem& pb) {
   // A cell's rate is judged at its centre, contact with the distance grown by half the cell's
   // diagonal: no point of a cell that looks contact-free is in contact.
   const double grow = h * 0.7071067811865476;
-  const double comfort_w = params_.comfort_weight * pb.comfort_scale;
-  const double reach_w = params_.reach_weight * pb.comfort_scale;
+  const double comfort_weight = params_.comfort_weight * pb.comfort_scale;
+  const double reach_weight = params_.reach_weight * pb.comfort_scale;
   for (std::size_t k = 1; k <= W; ++k) {
     const Layer& L = layers_[k];
     float* cost = &lattice_cost_[(k - 1) * cells];
+    const double discount = std::exp(-static_cast<double>(k) * params_.dt / params_.discount_time);
+    const double comfort_w = comfort_weight * discount, reach_w = reach_weight * discount;
     for (std::size_t i = 0; i < n; ++i) {
       const Vec2& c = crowd_[i * W + k - 1];
       const double far =
@@ -251,19 +258,21 @@ bool SpaceTimePlanner::move_ok(const Vec2& a, const Vec2& b) const {
   return norm(b - a) < 2 * params_.clearance || !obstacles_.intersects(a, b);
 }
 
-bool SpaceTimePlanner::warm_path(const SpaceTimeProblem& pb, SpaceTimePath& out) {
-  if (pb.warm_positions.size() < 2) return false;
+bool SpaceTimePlanner::score(const SpaceTimeProblem& pb, const std::vector<Vec2>& positions,
+                             double age, bool walls, SpaceTimePath& out) const {
+  if (positions.size() < 2) return false;
   SpaceTimePath old;
   old.dt = params_.dt;
-  old.positions = pb.warm_positions;
+  old.positions = positions;
   out = {};
   out.dt = params_.dt;
   out.positions.push_back(pb.start);
   const double step = pb.max_speed * params_.dt * (1 + 1e-6);
   double contact, comfort, reach;
   for (std::size_t k = 1; k <= steps_; ++k) {
-    const Vec2 p = old.at(pb.warm_age + static_cast<double>(k) * params_.dt);
-    if (norm(p - out.positions.back()) > step || !move_ok(out.positions.back(), p)) return false;
+    const Vec2 p = old.at(age + static_cast<double>(k) * params_.dt);
+    if (norm(p - out.positions.back()) > step) return false;
+    if (walls && !move_ok(out.positions.back(), p)) return false;
     out.cost += params_.dt * lattice_rate(pb, k, p);
     rate(pb, k, p, contact, comfort, reach);
     out.contact_s += params_.dt * contact;
@@ -322,7 +331,9 @@ std::int32_t SpaceTimePlanner::layered(const SpaceTimeProblem& pb, std::size_t b
       for (const Vec2& m : moves_) {
         const Vec2 q = node.p + m * step;
         const long c = cell_of(q);
-        if (c < 0 || !move_ok(node.p, q)) continue;
+        if (c < 0 || (!corridor_.empty() && !corridor_[static_cast<std::size_t>(c)]) ||
+            !move_ok(node.p, q))
+          continue;
         const double g = node.g + dt * lattice_rate(pb, k + 1, q);
         const double f = g + to_go(pb, q);
         if (f >= bound) continue;
@@ -376,6 +387,40 @@ std::int32_t SpaceTimePlanner::layered(const SpaceTimeProblem& pb, std::size_t b
   return end;
 }
 
+double SpaceTimePlanner::corridor_cost(const SpaceTimeProblem& pb, Search& stats) {
+  corridor_.clear();
+  if (pb.reference.size() < 2) return kInf;
+  // The lattice cells within `corridor` of the reference's polyline.
+  const auto cells = static_cast<std::size_t>(side_ * side_);
+  std::vector<unsigned char> mask(cells, 0);
+  const double h = params_.cell, w = params_.corridor;
+  for (std::size_t j = 0; j + 1 < pb.reference.size(); ++j) {
+    const Vec2 a = pb.reference[j], b = pb.reference[j + 1];
+    const long x0 =
+        std::max(0L, static_cast<long>(std::floor((std::min(a.x, b.x) - w - origin_.x) / h)));
+    const long x1 = std::min(
+        side_ - 1, static_cast<long>(std::floor((std::max(a.x, b.x) + w - origin_.x) / h)));
+    const long y0 =
+        std::max(0L, static_cast<long>(std::floor((std::min(a.y, b.y) - w - origin_.y) / h)));
+    const long y1 = std::min(
+        side_ - 1, static_cast<long>(std::floor((std::max(a.y, b.y) + w - origin_.y) / h)));
+    const Vec2 ab = b - a;
+    const double len2 = dot(ab, ab);
+    for (long x = x0; x <= x1; ++x)
+      for (long y = y0; y <= y1; ++y) {
+        const Vec2 c =
+            origin_ + Vec2{(static_cast<double>(x) + 0.5) * h, (static_cast<double>(y) + 0.5) * h};
+        const double u = len2 > 0 ? std::clamp(dot(c - a, ab) / len2, 0.0, 1.0) : 0.0;
+        if (norm(c - (a + ab * u)) <= w) mask[static_cast<std::size_t>(x * side_ + y)] = 1;
+      }
+  }
+  corridor_ = std::move(mask);
+  double bound = kInf;
+  for (const std::size_t beam : {std::size_t{1}, params_.beam}) layered(pb, beam, bound, stats);
+  corridor_.clear();
+  return bound;
+}
+
 SpaceTimePath SpaceTimePlanner::plan(const SpaceTimeProblem& pb) {
   check(pb);
   prepare_layers(pb);
@@ -383,11 +428,12 @@ SpaceTimePath SpaceTimePlanner::plan(const SpaceTimeProblem& pb) {
   // Candidates, cheapest kept: the warm start, the greedy path (a beam of one), the beam's.
   SpaceTimePath best;
   double bound = kInf;
-  if (warm_path(pb, best)) {
+  Search stats;
+  const double reference_cost = corridor_cost(pb, stats);
+  if (score(pb, pb.warm_positions, pb.warm_age, true, best)) {
     best.warm = true;
     bound = best.cost;
   }
-  Search stats;
   for (const std::size_t beam : {std::size_t{1}, params_.beam}) {
     const double before = bound;
     const std::int32_t end = layered(pb, beam, bound, stats);
@@ -397,6 +443,7 @@ SpaceTimePath SpaceTimePlanner::plan(const SpaceTimeProblem& pb) {
   }
   if (best.positions.empty()) best = trace(pb, 0, false);  // nowhere to go: stay
   best.pruned = stats.pruned;
+  best.reference_cost = reference_cost;
   best.expansions = stats.expansions;
   return best;
 }

@@ -47,6 +47,7 @@ __all__: list[str] = [
     "Proxemics",
     "RobotModel",
     "RobotState",
+    "SpaceTimeParams",
     "TrackFrame",
     "Tracker",
     "TrackerParams",
@@ -830,7 +831,9 @@ class NavigatorStep:
     the goal lies within the comfort distance of someone standing, so the robot heads for a
     point 0.3 m outside it and waits (never with proxemics 'off'); preferred_velocity : (2,)
     [m/s]; plan : PlanResult; pedestrians : Pedestrians; forecast : (N, K, 2) the predicted
-    centres the plan used [m].
+    centres the plan used [m]; path : (L, 2) the look-ahead's path the preferred velocity
+    tracks, positions every search.dt from path_time [s] (empty without look-ahead);
+    recovering : recovering from a stall (caution 0, half speed).
     """
     @property
     def at_goal(self) -> bool: ...
@@ -845,11 +848,17 @@ class NavigatorStep:
     @property
     def goal_blocked(self) -> bool: ...
     @property
+    def path(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def path_time(self) -> float: ...
+    @property
     def pedestrians(self) -> Pedestrians: ...
     @property
     def plan(self) -> PlanResult: ...
     @property
     def preferred_velocity(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def recovering(self) -> bool: ...
     @property
     def velocity(self) -> numpy.typing.NDArray[numpy.float64]: ...
 
@@ -1070,6 +1079,120 @@ class GvoParams:
         weight of step k's velocity error ∝ exp(−t_k / this) [s], > 0
         """
 
+class SpaceTimeParams:
+    """
+    Parameters of the look-ahead's space-time search (spacetime.hpp).
+
+    Fields (keyword arguments; read-only, change them with replace()):
+
+    horizon : float = 8.0
+        how far the search looks [s], > 0
+    dt : float = 0.4
+        layer step = the forecast's step [s], > 0
+    cell : float = 0.2
+        nodes of a layer closer than this merge [m], > 0
+    directions : int = 16
+        headings of the moves, ≥ 4
+    contact_distance : float = 0.3
+        pedestrian-centre-to-body distance of contact [m], ≥ 0
+    contact_weight : float = 1000.0
+        cost per s of contact, ≥ 0
+    comfort_weight : float = 100.0
+        cost per m·s of depth inside a comfort disc, ≥ 0
+    reach_weight : float = 1.0
+        cost per m·s of depth inside a reachability disc, ≥ 0
+    sigma_scale : float = 1.0
+        discs grow by this × the forecast's σ(t), ≥ 0
+    clearance : float = 0.35
+        kept from static obstacle edges [m], ≥ 0
+    extrapolation : float = 30.0
+        the straight look beyond the horizon [s], ≥ 0
+    beam : int = 300
+        nodes kept per layer, ≥ 1
+    """
+    @staticmethod
+    def fields() -> list[tuple[str, str, typing.Any, str]]:
+        """
+        [(name, type, default, doc)]: the scalar fields ('float', 'int', 'bool'),
+        then the others ('object').
+        """
+    def __copy__(self) -> SpaceTimeParams: ...
+    def __deepcopy__(self, arg0: typing.Any) -> SpaceTimeParams: ...
+    def __eq__(self, arg0: typing.Any) -> bool: ...
+    def __getstate__(self) -> dict[str, typing.Any]: ...
+    def __hash__(self) -> int: ...
+    def __init__(self, **kwargs: typing.Any) -> None: ...
+    def __repr__(self) -> str: ...
+    def __setstate__(self, arg0: dict[str, typing.Any]) -> None: ...
+    def replace(self, **kwargs: typing.Any) -> SpaceTimeParams:
+        """
+        A copy with the given fields changed (checked like the constructor).
+        """
+    def to_dict(self) -> dict[str, typing.Any]:
+        """
+        {field: value} in the table's order.
+        """
+    @property
+    def beam(self) -> int:
+        """
+        nodes kept per layer, ≥ 1
+        """
+    @property
+    def cell(self) -> float:
+        """
+        nodes of a layer closer than this merge [m], > 0
+        """
+    @property
+    def clearance(self) -> float:
+        """
+        kept from static obstacle edges [m], ≥ 0
+        """
+    @property
+    def comfort_weight(self) -> float:
+        """
+        cost per m·s of depth inside a comfort disc, ≥ 0
+        """
+    @property
+    def contact_distance(self) -> float:
+        """
+        pedestrian-centre-to-body distance of contact [m], ≥ 0
+        """
+    @property
+    def contact_weight(self) -> float:
+        """
+        cost per s of contact, ≥ 0
+        """
+    @property
+    def directions(self) -> int:
+        """
+        headings of the moves, ≥ 4
+        """
+    @property
+    def dt(self) -> float:
+        """
+        layer step = the forecast's step [s], > 0
+        """
+    @property
+    def extrapolation(self) -> float:
+        """
+        the straight look beyond the horizon [s], ≥ 0
+        """
+    @property
+    def horizon(self) -> float:
+        """
+        how far the search looks [s], > 0
+        """
+    @property
+    def reach_weight(self) -> float:
+        """
+        cost per m·s of depth inside a reachability disc, ≥ 0
+        """
+    @property
+    def sigma_scale(self) -> float:
+        """
+        discs grow by this × the forecast's σ(t), ≥ 0
+        """
+
 class GvoPlanner:
     """
     The proxemic GVO planner (see gvo.hpp).
@@ -1155,6 +1278,22 @@ class NavigatorParams:
     constant_velocity_hypothesis : bool = False
         cautious planning: also keep every distance from where constant velocity
         puts each pedestrian
+    look_ahead : bool = True
+        plan beyond the GVO's horizon with the space-time search
+    caution : float = 1.0
+        the comfort-for-time trade, in [0, 1]: hard distance pedestrian_radius +
+        caution × (comfort − pedestrian_radius), the search's comfort weights ×
+        caution²
+    replan_period : float = 0.5
+        a new space-time search at least this often [s], > 0
+    track_lead : float = 1.0
+        the preferred velocity aims this far along the search's path [s], > 0
+    stall_time : float = 4.0
+        a stall: this long [s] (> 0) …
+    stall_progress : float = 0.5
+        … with less progress along the route than this [m]
+    recovery_time : float = 3.0
+        after a stall, caution 0 and half speed for this long [s], ≥ 0
     enkf
         the estimator's EnkfParams (or a dict of fields to change)
     prediction
@@ -1162,6 +1301,8 @@ class NavigatorParams:
         and step are the planner's
     gvo
         the planner's GvoParams (or a dict of fields to change)
+    search
+        the look-ahead's SpaceTimeParams (or a dict of fields to change)
     proxemics
         'emotion' (comfort and reachability by label), 'neutral' (the neutral row
         for everyone) or 'off' (the physical radius, no soft cost)
@@ -1199,6 +1340,12 @@ class NavigatorParams:
         γ of the emotion bounds (§V-A), in [0, 1)
         """
     @property
+    def caution(self) -> float:
+        """
+        the comfort-for-time trade, in [0, 1]: hard distance pedestrian_radius + caution
+        × (comfort − pedestrian_radius), the search's comfort weights × caution²
+        """
+    @property
     def comfort_margin(self) -> float:
         """
         added to every comfort distance the planner keeps [m], ≥ 0
@@ -1230,6 +1377,11 @@ class NavigatorParams:
         θ of the label rule (Eq. 2), in [0, 1]
         """
     @property
+    def look_ahead(self) -> bool:
+        """
+        plan beyond the GVO's horizon with the space-time search
+        """
+    @property
     def pedestrian_radius(self) -> float:
         """
         physical radius with proxemics off [m], > 0
@@ -1247,9 +1399,24 @@ class NavigatorParams:
         everyone) or 'off' (the physical radius, no soft cost)
         """
     @property
+    def recovery_time(self) -> float:
+        """
+        after a stall, caution 0 and half speed for this long [s], ≥ 0
+        """
+    @property
+    def replan_period(self) -> float:
+        """
+        a new space-time search at least this often [s], > 0
+        """
+    @property
     def running_mean(self) -> bool:
         """
         label from the running mean of E_t since convergence (false: this cycle's E_t)
+        """
+    @property
+    def search(self) -> typing.Any:
+        """
+        the look-ahead's SpaceTimeParams (or a dict of fields to change)
         """
     @property
     def slowdown_distance(self) -> float:
@@ -1258,9 +1425,24 @@ class NavigatorParams:
         [m], > 0
         """
     @property
+    def stall_progress(self) -> float:
+        """
+        … with less progress along the route than this [m]
+        """
+    @property
+    def stall_time(self) -> float:
+        """
+        a stall: this long [s] (> 0) …
+        """
+    @property
     def tem_matrix(self) -> typing.Any:
         """
         (3, 3) TEM matrix, rows (happy, angry, sad), columns (τ, r, s)
+        """
+    @property
+    def track_lead(self) -> float:
+        """
+        the preferred velocity aims this far along the search's path [s], > 0
         """
     @property
     def unconverged(self) -> typing.Any:

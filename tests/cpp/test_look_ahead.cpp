@@ -16,22 +16,35 @@ namespace {
 
 using testing::error_of;
 
-TEST(LookAhead, APathThatWaitsSlowsTheRobotAndOneThatMovesLeadsIt) {
+TEST(LookAhead, TheRouteIsKeptUnlessTheSearchFindsAMuchCheaperWay) {
   LookAhead look({}, {});
   EXPECT_TRUE(look.due(0.0));
   SpaceTimeProblem pb;
   pb.start = {0, 0};
   pb.goal = {4, 0};
   pb.max_speed = 1.0;
+  const Vec2 route{1.0, 0.0};
+  for (int k = 0; k <= 20; ++k) pb.reference.push_back({std::min(4.0, 0.4 * k), 0.0});
   look.replan(0.0, pb, {});
   EXPECT_FALSE(look.due(0.3));
   EXPECT_TRUE(look.due(0.5));
-  // Free space: the path runs at top speed, so the preferred velocity is top speed at the goal.
-  const Vec2 v = look.preferred_velocity(0.0, {0, 0}, 1.0);
-  EXPECT_NEAR(v.x, 1.0, 1e-9);
-  EXPECT_NEAR(v.y, 0.0, 1e-9);
-  // Lagging 0.5 m behind the path: still no faster than top speed.
-  EXPECT_NEAR(norm(look.preferred_velocity(1.0, {0.5, 0}, 1.0)), 1.0, 1e-9);
+  // Free space: the route's line is the search's path, so the route is kept.
+  EXPECT_FALSE(look.following());
+  EXPECT_EQ(look.preferred_velocity(0.0, {0, 0}, 1.0, route), route);
+  // Someone standing on the line: the search goes round, and the robot follows it, towards
+  // where its path is track_lead from now, no faster than top speed.
+  for (std::size_t k = 0; k < look.steps(); ++k) pb.forecast.push_back({2.0, 0.0});
+  pb.comfort = {0.8};
+  pb.reach = {0.0};
+  look.replan(0.5, pb, {7});
+  ASSERT_TRUE(look.following());
+  EXPECT_GT(look.path().reference_cost, look.path().cost + 2.0);
+  const Vec2 v = look.preferred_velocity(0.5, {0, 0}, 1.0, route);
+  const Vec2 want = look.path().at(1.0) - Vec2{0, 0};
+  EXPECT_NEAR(v.x, want.x, 1e-12);
+  EXPECT_NEAR(v.y, want.y, 1e-12);
+  EXPECT_GE(look.clearance(7), 0.8 - 1e-9);  // the way round keeps the disc
+  EXPECT_LE(norm(look.preferred_velocity(1.5, {-2.0, 0}, 1.0, route)), 1.0 + 1e-12);
 }
 
 TEST(LookAhead, NoProgressForStallTimeStartsARecoveryOfRecoveryTime) {
@@ -98,6 +111,7 @@ TEST(LookAhead, AWallOfPeopleIsCrossedTheLeastIntrusiveWay) {
 TEST(LookAhead, AStallStartsARecoveryAtCautionZeroAndHalfSpeed) {
   std::shared_ptr<const RobotModel> robot(make_holonomic());
   NavigatorParams params;
+  params.look_ahead = true;
   params.stall_time = 2.0;
   params.stall_progress = 100.0;
   params.recovery_time = 1.0;
@@ -127,6 +141,7 @@ TEST(LookAhead, CautionOneKeepsTheDiscAndCautionZeroIsGvoLike) {
   for (int i = 0; i < 2; ++i) {
     NavigatorParams params;
     params.proxemics = Proxemics::kNeutral;
+    params.look_ahead = true;
     params.caution = i == 0 ? 0.0 : 1.0;
     Navigator nav(robot, params, {});
     nav.set_goal({8, 0});
@@ -149,7 +164,7 @@ TEST(LookAhead, CautionOneKeepsTheDiscAndCautionZeroIsGvoLike) {
   EXPECT_NEAR(required[1], proxemic_distances(Emotion::kNeutral).comfort, 1e-12);
   EXPECT_GT(arrival[0], 0.0);
   EXPECT_GT(arrival[1], 0.0);
-  EXPECT_GE(closest[0], 0.25);
+  EXPECT_GE(closest[0], 0.25 - 0.05);         // the forecast's error allowance
   EXPECT_GE(closest[1], required[1] - 0.05);  // the forecast's error allowance, as elsewhere
   EXPECT_LE(arrival[0], arrival[1]);
 }

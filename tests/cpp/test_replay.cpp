@@ -245,7 +245,7 @@ TEST(Replay, ThePresetTableNamesItsAlgorithmsAndChanges) {
   EXPECT_EQ(algorithm_names(), (std::vector<std::string>{"navigator", "orca", "straight"}));
   EXPECT_EQ(preset_names(),
             (std::vector<std::string>{"straight", "orca", "gvo", "proxemic", "proxemic-neutral",
-                                      "proxemic-cautious", "proxemic-oracle"}));
+                                      "proxemic-cautious", "proxemic-oracle", "proxemic-look"}));
   for (const PlannerPreset& p : planner_presets()) {
     EXPECT_FALSE(p.description.empty()) << p.name;
     EXPECT_EQ(p.algorithm == "navigator", !p.changes.empty()) << p.name;
@@ -257,7 +257,7 @@ TEST(Replay, ThePresetTableNamesItsAlgorithmsAndChanges) {
       "preset change navigator.proxemics must be emotion, neutral or off, got 'loud'");
   EXPECT_EQ(error_of([] { register_preset({"x", "navigator", {{"gvo.horizon", "2"}}, ""}); }),
             "unknown preset change 'gvo.horizon': known changes are forecast, "
-            "navigator.constant_velocity_hypothesis, navigator.proxemics");
+            "navigator.constant_velocity_hypothesis, navigator.look_ahead, navigator.proxemics");
   EXPECT_EQ(error_of([] { register_preset({"x", "teleport", {}, ""}); }),
             "preset 'x': unknown algorithm 'teleport'");
   EXPECT_EQ(error_of([] {
@@ -319,7 +319,7 @@ TEST(Replay, RobotDynamicsRespectLimitsAndNeverActOnNaN) {
 TEST(Replay, BadInputIsRejectedNamingIt) {
   EXPECT_EQ(error_of([] { make_planner("teleport"); }),
             "unknown planner 'teleport': known planners are gvo, navigator, orca, proxemic, "
-            "proxemic-cautious, proxemic-neutral, proxemic-oracle, straight");
+            "proxemic-cautious, proxemic-look, proxemic-neutral, proxemic-oracle, straight");
   EXPECT_EQ(error_of([] { PedestrianTracks({0.4, 0.0}, {1, 1}, {{0, 0}, {1, 1}}); }),
             "track rows must be sorted by time: row 1 has 0 after 0.4");
   EXPECT_EQ(error_of([] { PedestrianTracks({0.0, 0.0}, {1, 1}, {{0, 0}, {1, 1}}); }),

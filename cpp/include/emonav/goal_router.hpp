@@ -60,6 +60,8 @@ class GoalRouter {
   /// Path length from `p` to the goal round static obstacles [m] (the straight distance before
   /// the first route(), off the grid, or without a path).
   double cost_to_go(const Vec2& p) const;
+  /// The grid's unit preferred direction at `p` (the straight line before the first route()).
+  Vec2 direction(const Vec2& p) const;
 
   /// The route from `robot`'s state, given the people near the goal.
   Route route(const RobotState& robot, const std::vector<Bystander>& bystanders);

@@ -5,7 +5,10 @@
 /// every `replan_period` it searches the predicted crowd over the next seconds (SpaceTimePlanner,
 /// warm-started from its last path) and hands the GVO a preferred velocity that tracks that path:
 /// towards where the path is `track_lead` seconds from now, at the speed that gets there then
-/// (so a path that waits slows the robot, and one that detours steers it).
+/// (so a path that waits slows the robot, and one that detours steers it). The route's own
+/// way (the problem's reference) is scored by the same search costs; the robot keeps to the route
+/// unless the search's path costs less than it by more than `detour_margin` (a forecast 8 s out is
+/// often wrong, and the local planner handles what is near).
 ///
 /// Where the search found no way that keeps someone's comfort disc (its path comes closer to
 /// them than their comfort distance), the GVO's hard distance for that pedestrian drops to what
@@ -29,9 +32,12 @@
 namespace emonav {
 
 struct LookAheadParams {
-  SpaceTimeParams search;       ///< the space-time search
-  double replan_period = 0.5;   ///< a new search at least this often [s], > 0
-  double track_lead = 1.0;      ///< the preferred velocity aims this far along the path [s], > 0
+  SpaceTimeParams search;      ///< the space-time search
+  double replan_period = 0.5;  ///< a new search at least this often [s], > 0
+  double track_lead = 1.0;     ///< the preferred velocity aims this far along the path [s], > 0
+  /// The search's path is followed when it costs less than the route's straight line by more
+  /// than this [s of cost], ≥ 0 (0: whenever it is cheaper).
+  double detour_margin = 2.0;
   double stall_time = 4.0;      ///< a stall: this long [s] (> 0) …
   double stall_progress = 0.5;  ///< … with less progress towards the goal than this [m], ≥ 0
   double recovery_time = 3.0;   ///< then comfort is a soft cost for this long [s], ≥ 0
@@ -53,8 +59,11 @@ class LookAhead {
   /// Whether a new search is due at `time` (none yet, or replan_period since the last).
   bool due(double time) const;
   /// Searches at `time` (its warm start filled in here from the last path); `ids`: the
-  /// pedestrians of the problem's rows.
+  /// pedestrians of the problem's rows; the problem's reference is the route's way (the search's
+  /// path is followed when it costs less than it by more than detour_margin).
   void replan(double time, SpaceTimeProblem problem, const std::vector<long>& ids);
+  /// Whether the last search's path is being followed (false: the route is).
+  bool following() const { return following_; }
   /// The smallest distance from the body [m] that the last path keeps from pedestrian `id` over
   /// the search's horizon; +inf for someone not in the last search.
   double clearance(long id) const;
@@ -62,8 +71,10 @@ class LookAhead {
   const SpaceTimePath& path() const { return path_; }
   double path_time() const { return path_time_; }
 
-  /// The preferred velocity that tracks the path at `time` from `robot`, at most `max_speed`.
-  Vec2 preferred_velocity(double time, const Vec2& robot, double max_speed) const;
+  /// The preferred velocity at `time` from `robot`: the path's (towards where it is track_lead
+  /// on, at most `max_speed`) when following it, else `route_velocity`.
+  Vec2 preferred_velocity(double time, const Vec2& robot, double max_speed,
+                          const Vec2& route_velocity) const;
 
   /// Records the path length to the goal at `time`; true while recovering from a stall.
   bool recovering(double time, double to_goal);
@@ -74,7 +85,7 @@ class LookAhead {
   SpaceTimePath path_;
   std::map<long, double> clearance_;
   double path_time_ = 0;
-  bool has_path_ = false;
+  bool has_path_ = false, following_ = false;
   std::deque<std::pair<double, double>> progress_;  // (time, path length to the goal)
   double recover_until_ = -1;
   bool has_recovery_ = false;

@@ -16,9 +16,10 @@
 /// 5. Prediction of everyone over the planner's horizon at its step (ORCA roll-out, global
 ///    patterns); pedestrians the estimator does not track yet (seen once) move at the velocity
 ///    measured between the navigator's last two calls.
-/// 5b. Look-ahead (LookAhead, look_ahead.hpp; `look_ahead`, not for cars): every
+/// 5b. Look-ahead (LookAhead, look_ahead.hpp; `look_ahead`, off by default, not for cars): every
 ///    `replan_period` a space-time search over the crowd predicted `search.horizon` ahead; the
-///    preferred velocity then tracks its path instead of the route's straight line.
+///    preferred velocity then tracks its path instead of the route's straight line when that
+///    path costs less than the line by more than `detour_margin`.
 ///    `caution` ∈ [0, 1] sets the comfort-for-time trade: the GVO's hard (soft) distance is
 ///    pedestrian_radius + caution × (comfort (reachability) distance − pedestrian_radius), and
 ///    the search weighs comfort and reachability depth by caution² (0: a plain GVO that only
@@ -85,14 +86,19 @@ struct NavigatorParams {
   /// pedestrian (their displacement between the last two estimator frames, carried on), besides
   /// the forecast. Off by default (fewer intrusions for more time: docs/experiments/gvo.md).
   bool constant_velocity_hypothesis = false;
-  /// Plan beyond the GVO's horizon with the space-time search (step 5b).
-  bool look_ahead = true;
+  /// Plan beyond the GVO's horizon with the space-time search (step 5b). Off by default: on the
+  /// five development scenes it cost time and, in the dense plaza, comfort
+  /// (docs/experiments/gvo.md).
+  bool look_ahead = false;
   /// The comfort-for-time trade, in [0, 1] (step 5b). Chosen on the five development scenes,
   /// see docs/experiments/gvo.md.
   double caution = 1.0;
-  SpaceTimeParams search;       ///< the look-ahead's search (its horizon and step)
-  double replan_period = 0.5;   ///< a new search at least this often [s], > 0
-  double track_lead = 1.0;      ///< the preferred velocity aims this far along the path [s], > 0
+  SpaceTimeParams search;      ///< the look-ahead's search (its horizon and step)
+  double replan_period = 0.5;  ///< a new search at least this often [s], > 0
+  double track_lead = 1.0;     ///< the preferred velocity aims this far along the path [s], > 0
+  /// The search's path is followed when it costs less than the route's straight line by more
+  /// than this [s of cost], ≥ 0.
+  double detour_margin = 2.0;
   double stall_time = 4.0;      ///< a stall: this long [s] (> 0) …
   double stall_progress = 0.5;  ///< … with less progress along the route than this [m], ≥ 0
   double recovery_time = 3.0;   ///< then caution 0 and half speed for this long [s], ≥ 0
@@ -138,7 +144,8 @@ struct NavigatorCommand {
   /// it was searched [s].
   SpaceTimePath path;
   double path_time = 0;
-  bool recovering = false;                   ///< recovering from a stall (caution 0, half speed)
+  bool recovering = false;  ///< recovering from a stall (caution 0, half speed)
+  bool following = false;   ///< the preferred velocity tracks `path` (false: the route)
   std::vector<PedestrianState> pedestrians;  ///< in the order of the input tracks
   Prediction prediction;                     ///< the forecast the plan used
 };
@@ -214,6 +221,10 @@ class Navigator {
   /// Step 5b: the preferred velocity along the look-ahead's path (re-searched when due).
   void look_ahead(double time, const RobotState& robot, const Route& route, const Assessment& seen,
                   NavigatorCommand& out);
+  /// The route's way for the look-ahead to compare with: along the grid's directions at the
+  /// route's speed, every search step.
+  std::vector<Vec2> route_way(const RobotState& robot, const Route& route, const Vec2& goal,
+                              double tolerance) const;
   /// The caution in force: params.caution, or 0 while recovering from a stall.
   double caution(bool recovering) const;
   /// The GVO's hard distances by the caution in force.

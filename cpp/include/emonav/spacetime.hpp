@@ -20,6 +20,8 @@
 ///   reachability, then time. The search reads the rate of the lattice cell, computed at the
 ///   cell's centre (contact with its distance grown by half the cell's diagonal, so that a cell
 ///   that looks contact-free is contact-free everywhere).
+/// - Lead time: comfort and reachability costs t seconds ahead are weighed by
+///   exp(−t / discount_time) (contact is not discounted).
 /// - Uncertainty: a pedestrian's discs at lead time t grow by sigma_scale × σ(t) (the forecast's
 ///   spread), and their depth is scaled by (d / (d + sigma_scale·σ(t)))², the same intrusion
 ///   mass spread wider: cautious where the forecast is unsure, exact where it is sure.
@@ -32,11 +34,14 @@
 /// - Static obstacles: positions closer than `clearance` to an obstacle edge are never entered,
 ///   and a move never crosses an edge.
 /// - Warm start: a previous path, re-timed to the new start, is scored first; its cost prunes
-///   the search, and it is kept when nothing cheaper is found.
+///   the search, and it is kept when nothing cheaper is found. The cheapest way within
+///   `corridor` of a reference (the route's way) is searched too, for the caller to compare
+///   with: whether leaving the route is worth it.
 
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <vector>
 
 #include "emonav/obstacles.hpp"
@@ -54,11 +59,19 @@ struct SpaceTimeParams {
   double comfort_weight = 100;    ///< per m·s of depth inside a comfort disc, ≥ 0
   double reach_weight = 1;        ///< per m·s of depth inside a reachability disc, ≥ 0
   double sigma_scale = 1;         ///< discs grow by this × the forecast's σ(t), ≥ 0
-  double clearance = 0.35;        ///< kept from static obstacle edges [m], ≥ 0
-  double extrapolation = 30.0;    ///< the straight look beyond the horizon [s], ≥ 0 (0: off)
+  /// Comfort and reachability costs at lead time t are weighed by exp(−t / this) [s], > 0
+  /// (inf: not at all): far-off conflicts of a forecast that is often wrong there count less,
+  /// and the search is run again before they come; but a discount also makes crossing later
+  /// look cheaper than crossing now, so none by default.
+  double discount_time = std::numeric_limits<double>::infinity();
+  double clearance = 0.35;      ///< kept from static obstacle edges [m], ≥ 0
+  double extrapolation = 30.0;  ///< the straight look beyond the horizon [s], ≥ 0 (0: off)
   /// Nodes kept per layer, those of least cost + time to go, ≥ 1 (the lattice holds at most
   /// about π·(max_speed·horizon / cell)² per layer).
   std::size_t beam = 300;
+  /// The problem's reference (the route's way) is scored as the cheapest way within this of it
+  /// [m], > 0: the route with the local planner's small dodges.
+  double corridor = 0.6;
 };
 
 /// Throws invalid_argument naming the first field out of range and quoting its value.
@@ -84,6 +97,9 @@ struct SpaceTimeProblem {
   /// none) and how long ago that start was [s].
   std::vector<Vec2> warm_positions;
   double warm_age = 0;
+  /// A way to compare with (e.g. the route's way every dt from the start): the cheapest path
+  /// within `corridor` of it costs reference_cost. Empty: none.
+  std::vector<Vec2> reference;
 };
 
 /// The path found: the robot's positions at the layers, from the start.
@@ -98,6 +114,9 @@ struct SpaceTimePath {
   double comfort_ms = 0;        ///< comfort-disc depth × time along it [m·s] (widened discs)
   double reach_ms = 0;          ///< reachability depth × time along it [m·s]
   std::size_t expansions = 0;   ///< nodes expanded
+  /// The cost of the cheapest way within `corridor` of the problem's reference (+inf without a
+  /// reference, or when no way stays in the corridor).
+  double reference_cost = 0;
 
   /// Position `t` seconds after the start (linear between layers; the last beyond the end).
   Vec2 at(double t) const;
@@ -160,7 +179,14 @@ class SpaceTimePlanner {
   bool clear_of_walls(const Vec2& p) const;
   bool move_ok(const Vec2& a, const Vec2& b) const;
   /// Scores the warm start; false when it is not a valid path from the start.
-  bool warm_path(const SpaceTimeProblem& pb, SpaceTimePath& out);
+  /// The cost of the cheapest way within `corridor` of the problem's reference (+inf without
+  /// one, or when none stays in it).
+  double corridor_cost(const SpaceTimeProblem& pb, Search& stats);
+  /// Scores `positions` (a path every dt, re-timed by `age` seconds and started at the
+  /// problem's start) into `out`; false when it is not a valid path from the start (too fast,
+  /// or with `walls`, too close to a wall).
+  bool score(const SpaceTimeProblem& pb, const std::vector<Vec2>& positions, double age, bool walls,
+             SpaceTimePath& out) const;
   SpaceTimePath trace(const SpaceTimeProblem& pb, std::int32_t node, bool goal);
 
   SpaceTimeParams params_;
@@ -173,7 +199,8 @@ class SpaceTimePlanner {
   long side_ = 0;                    // cells per side
   std::vector<float> lattice_cost_;  // steps_ × side_² cost rates − 1 [1/s]
   std::vector<Node> nodes_;
-  std::vector<std::int32_t> holder_;                     // per cell: its node on the layer built
+  std::vector<unsigned char> corridor_;  // per lattice cell: allowed (empty: everywhere)
+  std::vector<std::int32_t> holder_;     // per cell: its node on the layer built
   std::vector<std::pair<double, std::int32_t>> ranked_;  // the beam's ranking
 };
 

@@ -1,6 +1,8 @@
 """Planning speed figures for `emonav bench perf`: one GVO plan among 20 and 50 pedestrians
 (holonomic robot, default sampling, the hotel scene's static obstacles when the data is there),
-and one Navigator step among 20 pedestrians (estimation, TEM, prediction, planning; no faces);
+one Navigator step among 20 and 50 pedestrians (estimation, TEM, prediction, planning; no faces),
+without and with the look-ahead; one space-time search among 50 pedestrians over 8 s
+(global_plan_ms_50peds);
 and gvo_extrapolation_ratio_50peds, the plan time with the look beyond the horizon
 (GvoParams.extrapolation, 2 s) ÷ without it, the two timed alternately in the same run. Timed
 inside C++ (`_time_gvo_plans`, `_time_navigator_steps`) so Python's call overhead does not
@@ -36,6 +38,18 @@ def planning_figures(repeats: int = 5) -> tuple[dict[str, float], str]:
         "gvo_plan_us_20peds": _core._time_gvo_plans(20, walls, repeats) * 1e6,
         "gvo_plan_us_50peds": _core._time_gvo_plans(50, walls, repeats) * 1e6,
         "navigator_step_us_20peds": _core._time_navigator_steps(20, walls, 40 * repeats) * 1e6,
+        "navigator_step_us_50peds": _core._time_navigator_steps(50, walls, 40 * repeats) * 1e6,
+        # The look-ahead: one space-time search among 50 over 8 s, and Navigator steps with it
+        # (a search every 0.5 s, every fifth step).
+        "global_plan_ms_50peds": _core._time_spacetime_plans(50, walls, repeats) * 1e3,
+        "navigator_step_us_20peds_look_ahead": _core._time_navigator_steps(
+            20, walls, 40 * repeats, look_ahead=True
+        )
+        * 1e6,
+        "navigator_step_us_50peds_look_ahead": _core._time_navigator_steps(
+            50, walls, 40 * repeats, look_ahead=True
+        )
+        * 1e6,
     }
     # What the look beyond the horizon costs: plans with and without it, interleaved in this run.
     without = GvoParams(extrapolation=0.0)
