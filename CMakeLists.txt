@@ -61,6 +61,8 @@ add_library(emonav STATIC
   cpp/src/perception.cpp
   cpp/src/planner.cpp
   cpp/src/prediction.cpp
+  cpp/src/prediction_rollout.cpp
+  cpp/src/forecast_adapter.cpp
   cpp/src/proxemics.cpp
   cpp/src/replay.cpp
   cpp/src/robot.cpp
@@ -134,6 +136,7 @@ if(BUILD_TESTING AND NOT SKBUILD)
     tests/cpp/test_camera.cpp
     tests/cpp/test_detection.cpp
     tests/cpp/test_enkf.cpp
+    tests/cpp/test_forecast_adapter.cpp
     tests/cpp/test_gvo.cpp
     tests/cpp/test_gvo_stages.cpp
     tests/cpp/test_kdtree.cpp

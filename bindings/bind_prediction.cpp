@@ -98,6 +98,24 @@ void bind_prediction(py::module_& m) {
           py::arg("tau"), py::arg("radius"), py::arg("position_sigma"), py::arg("horizon"),
           py::arg("dt"))
       .def("reset", &Predictor::reset)
+      .def(
+          "blend_weights",
+          [](const Predictor& pr, double lead) {
+            const BlendWeights w = pr.adapter().weights(lead);
+            py::array_t<double> out(static_cast<py::ssize_t>(w.size()));
+            for (std::size_t j = 0; j < w.size(); ++j)
+              out.mutable_at(static_cast<py::ssize_t>(j)) = w[j];
+            return out;
+          },
+          py::arg("lead"))
+      .def(
+          "spread_scale",
+          [](const Predictor& pr, double lead) { return pr.adapter().spread_scale(lead); },
+          py::arg("lead"))
+      .def(
+          "scored_samples",
+          [](const Predictor& pr, double lead) { return pr.adapter().samples(lead); },
+          py::arg("lead"))
       .def("pattern_samples", &Predictor::pattern_samples)
       .def("exit_regions",
            [](const Predictor& pr) {

@@ -102,6 +102,18 @@ const std::vector<ParamField<PredictionParams>>& param_table<PredictionParams>()
       {"spread_rate", &P::spread_rate, "growth of σ per second of horizon [m/s], ≥ 0"},
       {"spread_speed_rate", &P::spread_speed_rate,
        "additional growth of σ per m/s of preferred speed [1/s], ≥ 0"},
+      {"adapt", &P::adapt,
+       "blend the roll-out with simpler forecasts and calibrate the spread online, from the "
+       "scene's own past forecast errors"},
+      {"adapt_memory", &P::adapt_memory,
+       "forgetting time constant of the online error statistics [s], > 0"},
+      {"adapt_min_samples", &P::adapt_min_samples,
+       "scored positions before a lead-time bin's weights and scale are used, ≥ 1"},
+      {"adapt_lead_bin", &P::adapt_lead_bin, "width of the lead-time bins [s], > 0"},
+      {"adapt_interval", &P::adapt_interval,
+       "at most one forecast recorded for scoring per this long [s], ≥ 0"},
+      {"coverage_target", &P::coverage_target,
+       "fraction of errors the calibrated 2σ disc should hold, in (0, 1)"},
   };
   return table;
 }

@@ -28,10 +28,6 @@ std::int64_t cell_index(double coordinate, double cell) {
   return static_cast<std::int64_t>(std::floor(coordinate / cell));
 }
 
-std::size_t steps_of(double horizon, double dt) {
-  return static_cast<std::size_t>(std::max(1.0, std::round(horizon / dt)));
-}
-
 }  // namespace
 
 void validate(const PredictionParams& p) {
@@ -75,6 +71,17 @@ void validate(const PredictionParams& p) {
                "spread_rate must be finite and >= 0, got " << p.spread_rate);
   EMONAV_CHECK(non_negative(p.spread_speed_rate),
                "spread_speed_rate must be finite and >= 0, got " << p.spread_speed_rate);
+  EMONAV_CHECK(positive(p.adapt_memory),
+               "adapt_memory must be finite and > 0, got " << p.adapt_memory);
+  EMONAV_CHECK(p.adapt_min_samples >= 1,
+               "adapt_min_samples must be >= 1, got " << p.adapt_min_samples);
+  EMONAV_CHECK(positive(p.adapt_lead_bin),
+               "adapt_lead_bin must be finite and > 0, got " << p.adapt_lead_bin);
+  EMONAV_CHECK(non_negative(p.adapt_interval),
+               "adapt_interval must be finite and >= 0, got " << p.adapt_interval);
+  EMONAV_CHECK(
+      std::isfinite(p.coverage_target) && p.coverage_target > 0.0 && p.coverage_target < 1.0,
+      "coverage_target must be in (0, 1), got " << p.coverage_target);
 }
 
 const Vec2& Prediction::position(std::size_t agent, std::size_t step) const {
@@ -85,9 +92,7 @@ const Vec2& Prediction::position(std::size_t agent, std::size_t step) const {
 }
 
 Predictor::Predictor(const PredictionParams& params, ObstacleMap obstacles)
-    : params_(params), obstacles_(std::move(obstacles)) {
-  validate(params_);
-}
+    : params_((validate(params), params)), obstacles_(std::move(obstacles)), adapter_(params_) {}
 
 std::int64_t Predictor::cell_key(std::int64_t cx, std::int64_t cy) {
   // Cells within ±2³¹ of the origin map one-to-one (2 147 km at 1 m cells).
@@ -137,10 +142,13 @@ void Predictor::observe(double time, const std::vector<Observation>& frame) {
   for (const Observation& o : frame) {
     auto it = tracks_.find(o.id);
     if (it == tracks_.end()) {
-      tracks_.emplace(o.id, TrackSample{o.position, o.position, time, o.position, time});
+      tracks_.emplace(
+          o.id, TrackSample{o.position, o.position, time, o.position, time, o.position, time});
       continue;
     }
     TrackSample& t = it->second;
+    t.prev = t.last;
+    t.prev_time = t.last_time;
     t.last = o.position;
     t.last_time = time;
     const Vec2 d = o.position - t.anchor;
@@ -151,6 +159,7 @@ void Predictor::observe(double time, const std::vector<Observation>& frame) {
     t.anchor = o.position;
     t.anchor_time = time;
   }
+  if (params_.adapt) adapter_.score(time, frame);
   last_time_ = time;
   has_time_ = true;
 }
@@ -201,6 +210,7 @@ void Predictor::reset() {
   cells_.clear();
   tracks_.clear();
   samples_ = 0;
+  adapter_.reset();
   has_time_ = false;
   last_time_ = 0;
 }
@@ -226,151 +236,6 @@ bool Predictor::pattern_heading(const Vec2& position, const Vec2& heading, Vec2&
     out = m;
   }
   return best > 0;
-}
-
-Prediction Predictor::predict(const std::vector<PredictionAgent>& agents) {
-  return predict(agents, params_.horizon, params_.dt);
-}
-
-Prediction Predictor::predict(const std::vector<PredictionAgent>& agents, double horizon,
-                              double dt) {
-  EMONAV_CHECK(std::isfinite(horizon) && horizon > 0.0,
-               "horizon must be finite and > 0, got " << horizon);
-  EMONAV_CHECK(std::isfinite(dt) && dt > 0.0, "dt must be finite and > 0, got " << dt);
-  const std::size_t n = agents.size();
-  sorted_ids_.clear();
-  for (const PredictionAgent& a : agents) {
-    EMONAV_CHECK(is_finite(a.position) && is_finite(a.velocity) && is_finite(a.pref_velocity),
-                 "agent " << a.id << " is not finite: position " << a.position << ", velocity "
-                          << a.velocity << ", pref_velocity " << a.pref_velocity);
-    EMONAV_CHECK(std::isfinite(a.tau) && a.tau > 0.0,
-                 "agent " << a.id << ": tau must be finite and > 0, got " << a.tau);
-    EMONAV_CHECK(std::isfinite(a.radius) && a.radius > 0.0,
-                 "agent " << a.id << ": radius must be finite and > 0, got " << a.radius);
-    EMONAV_CHECK(
-        std::isfinite(a.position_sigma) && a.position_sigma >= 0.0,
-        "agent " << a.id << ": position_sigma must be finite and >= 0, got " << a.position_sigma);
-    sorted_ids_.push_back(a.id);
-  }
-  std::sort(sorted_ids_.begin(), sorted_ids_.end());
-  const auto dup = std::adjacent_find(sorted_ids_.begin(), sorted_ids_.end());
-  EMONAV_CHECK(dup == sorted_ids_.end(), "id " << *dup << " appears twice among the agents");
-
-  const std::size_t steps = steps_of(horizon, dt);
-  Prediction out;
-  out.dt = dt;
-  out.steps = steps;
-  out.ids.resize(n);
-  out.positions.resize(n * steps);
-  out.sigma.resize(n * steps);
-
-  states_.resize(n);
-  agent_params_.resize(n);
-  pref_speed_.resize(n);
-  positions_.resize(n);
-  new_velocities_.resize(n);
-  const double b = params_.pref_blend;
-  for (std::size_t i = 0; i < n; ++i) {
-    const PredictionAgent& a = agents[i];
-    out.ids[i] = a.id;
-    const Vec2 pref = (1.0 - b) * a.velocity + b * a.pref_velocity;
-    states_[i] = {a.position, a.velocity, pref};
-    pref_speed_[i] = norm(pref);
-    AgentParams& p = agent_params_[i];
-    p.radius = a.radius;
-    p.time_horizon = p.obstacle_time_horizon = a.tau;
-    p.max_speed = params_.max_speed;
-    p.neighbor_dist = params_.neighbor_dist;
-    p.max_neighbors = params_.max_neighbors;
-    // Spread: σ(t) = sqrt(σ₀² + ((a + c·s)·t)²), see the header.
-    const double rate = params_.spread_rate + params_.spread_speed_rate * pref_speed_[i];
-    for (std::size_t k = 0; k < steps; ++k) {
-      const double g = rate * dt * static_cast<double>(k + 1);
-      out.sigma[i * steps + k] = std::sqrt(a.position_sigma * a.position_sigma + g * g);
-    }
-  }
-
-  const bool use_field = params_.use_patterns && !cells_.empty();
-  const bool use_exits = params_.use_exits && !exits_.empty();
-  const bool use_patterns = use_field || use_exits;
-  const bool has_obstacles = !obstacles_.empty();
-  const std::size_t k_max = static_cast<std::size_t>(params_.max_neighbors);
-  const double range_sq = params_.neighbor_dist * params_.neighbor_dist;
-  const double max_speed_sq = params_.max_speed * params_.max_speed;
-  const std::size_t every =
-      static_cast<std::size_t>(std::max(1.0, std::round(params_.orca_interval / dt)));
-  for (std::size_t k = 0; k < steps; ++k) {
-    if (k % every != 0) {  // between decisions: keep walking
-      for (std::size_t i = 0; i < n; ++i) {
-        states_[i].position += states_[i].velocity * dt;
-        out.positions[i * steps + k] = states_[i].position;
-      }
-      continue;
-    }
-    const double decision_dt = dt * static_cast<double>(std::min(every, steps - k));
-    // Global patterns: turn each moving agent's preferred heading into the learnt field.
-    if (use_patterns) {
-      for (std::size_t i = 0; i < n; ++i) {
-        const double s = pref_speed_[i];
-        if (s < params_.pattern_min_speed || !(s > 0.0)) continue;
-        AgentState& st = states_[i];
-        Vec2 m;
-        if (!(use_field && pattern_heading(st.position, st.pref_velocity, m)) &&
-            !(use_exits && exit_direction(st.position, st.pref_velocity, m)))
-          continue;
-        const double w = 1.0 - std::exp(-decision_dt / params_.pattern_time);
-        const Vec2 d = (1.0 - w) * (st.pref_velocity / s) + w * m;
-        const double dn = norm(d);
-        if (dn > 1e-9) st.pref_velocity = d * (s / dn);
-      }
-    }
-    const bool interact = n > 1 && k_max > 0 && range_sq > 0.0;
-    if (interact) {
-      for (std::size_t i = 0; i < n; ++i) positions_[i] = states_[i].position;
-      tree_.build(positions_);
-    }
-    for (std::size_t i = 0; i < n; ++i) {
-      const AgentState& s = states_[i];
-      const AgentParams& p = agent_params_[i];
-      neighbors_.clear();
-      if (interact) {
-        tree_.nearest(s.position, range_sq, k_max, i, nearest_);
-        const double clearance = p.radius + params_.neighbor_radius;
-        const double group_sq = params_.group_speed * params_.group_speed;
-        for (const auto& e : nearest_) {
-          const AgentState& o = states_[e.second];
-          if (e.first < clearance * clearance && abs_sq(o.velocity - s.velocity) < group_sq)
-            continue;  // a companion (see the header)
-          neighbors_.push_back({o.position, o.velocity, params_.neighbor_radius});
-        }
-      }
-      obstacle_edges_.clear();
-      if (has_obstacles) {
-        const double range = p.obstacle_time_horizon * p.max_speed + p.radius;
-        obstacles_.query(s.position, range * range, obstacle_edges_);
-      }
-      if (neighbors_.empty() && obstacle_edges_.empty()) {
-        // No half-planes: ORCA's program returns v_pref clipped to the speed disc.
-        const double sq = abs_sq(s.pref_velocity);
-        new_velocities_[i] = sq > max_speed_sq
-                                 ? s.pref_velocity * (params_.max_speed / std::sqrt(sq))
-                                 : s.pref_velocity;
-        continue;
-      }
-      new_velocities_[i] =
-          solver_
-              .solve(s, p, neighbors_.data(), neighbors_.size(),
-                     has_obstacles ? &obstacles_ : nullptr, obstacle_edges_, decision_dt)
-              .velocity;
-    }
-    for (std::size_t i = 0; i < n; ++i) {
-      AgentState& s = states_[i];
-      s.velocity = new_velocities_[i];
-      s.position += new_velocities_[i] * dt;
-      out.positions[i * steps + k] = s.position;
-    }
-  }
-  return out;
 }
 
 }  // namespace emonav

@@ -35,6 +35,8 @@ class Prediction:
     positions: FloatArray
     sigma: FloatArray
     dt: float
+    start: FloatArray | None = None
+    """(N, 2) positions at t₀ [m] (what samples() turns the forecasts about)."""
 
     @property
     def steps(self) -> int:
@@ -45,6 +47,35 @@ class Prediction:
     def times(self) -> FloatArray:
         """(steps,) times after t₀ [s]."""
         return np.asarray(self.dt * np.arange(1, self.steps + 1), dtype=np.float64)
+
+    def samples(
+        self, k: int, *, heading_sigma: float, speed_sigma: float, seed: int = 0
+    ) -> FloatArray:
+        """K forecasts per agent, (k, N, steps, 2) [m]: sample 0 is the forecast itself; sample j
+        turns each agent's displacement from its start by a heading θ_j ~ N(0, heading_sigma²)
+        [rad] and scales it by exp(ε_j), ε_j ~ N(0, speed_sigma²) (one draw per agent and
+        sample, held over the horizon: a walker who takes another way, or walks faster)."""
+        if self.start is None:
+            raise ValueError("samples() needs the start positions (a Prediction from predict())")
+        if k < 1:
+            raise ValueError(f"k must be >= 1, got {k}")
+        for name, v in (("heading_sigma", heading_sigma), ("speed_sigma", speed_sigma)):
+            if not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} must be finite and >= 0, got {v}")
+        n = len(self.ids)
+        rng = np.random.default_rng(seed)
+        theta = rng.normal(0.0, heading_sigma, (k, n))
+        scale = np.exp(rng.normal(0.0, speed_sigma, (k, n)))
+        theta[0], scale[0] = 0.0, 1.0
+        d = self.positions - self.start[:, None, :]  # (N, steps, 2)
+        c, s = np.cos(theta) * scale, np.sin(theta) * scale  # (k, N)
+        x = c[:, :, None] * d[None, :, :, 0] - s[:, :, None] * d[None, :, :, 1]
+        y = s[:, :, None] * d[None, :, :, 0] + c[:, :, None] * d[None, :, :, 1]
+        return np.asarray(np.stack([x, y], axis=-1) + self.start[None, :, None, :])
+
+
+#: The forecast components the online adaptation blends (forecast_adapter.hpp), in order.
+COMPONENTS = ("rollout", "free_rollout", "velocity", "last_step", "stationary")
 
 
 class Predictor:
@@ -104,11 +135,25 @@ class Predictor:
             positions=np.asarray(out["positions"]).reshape(n, -1, 2),
             sigma=np.asarray(out["sigma"]).reshape(n, -1),
             dt=float(out["dt"]),
+            start=pos.copy(),
         )
 
     def reset(self) -> None:
-        """Forgets the learnt patterns."""
+        """Forgets the learnt patterns and the online adaptation."""
         self._impl.reset()
+
+    def blend_weights(self, lead: float) -> FloatArray:
+        """(5,) the online blend's weights at lead time `lead` [s], in the order of COMPONENTS
+        (sum 1; the roll-out alone until enough of the scene's past has been scored)."""
+        return np.asarray(self._impl.blend_weights(float(lead)))
+
+    def spread_scale(self, lead: float) -> float:
+        """The online calibration's factor on σ at lead time `lead` [s] (1 before any data)."""
+        return float(self._impl.spread_scale(float(lead)))
+
+    def scored_samples(self, lead: float) -> float:
+        """Effective number of past positions scored at lead time `lead` [s] (decayed)."""
+        return float(self._impl.scored_samples(float(lead)))
 
     @property
     def pattern_samples(self) -> int:

@@ -11,8 +11,9 @@ import pytest
 import emonav
 from emonav import cli
 from emonav.bench import predict as bench
+from emonav.bench import predict_suite as suite
 from emonav.datasets import load_scene
-from emonav.prediction import PredictionParams, Predictor
+from emonav.prediction import COMPONENTS, PredictionParams, Predictor
 
 
 def test_a_lone_walker_is_predicted_straight() -> None:
@@ -109,12 +110,16 @@ def test_emonav_predictions_use_only_the_past(data: Path) -> None:
     w = len(full.windows) - 1
     t_obs = float(full.windows.t_obs[w])
     # The truncated scene lacks the window's own future: pass the window itself.
+    # The same observation instants up to t_obs (the online adaptation scores the forecasts made
+    # at the earlier ones): the windows' future steps are not read by the methods.
     past = scene.until(t_obs)
-    one = bench.Windows(full.windows.ped_id[w:], full.windows.t[w:], full.windows.xy[w:])
-    cut = bench.run(past, windows=one)
+    keep = full.windows.t_obs <= t_obs
+    upto = bench.Windows(full.windows.ped_id[keep], full.windows.t[keep], full.windows.xy[keep])
+    cut = bench.run(past, windows=upto)
     assert past.t.max() == pytest.approx(t_obs)
-    np.testing.assert_array_equal(cut.predictions["emonav"][0], full.predictions["emonav"][w])
-    np.testing.assert_array_equal(cut.sigma[0], full.sigma[w])
+    assert cut.windows.ped_id[-1] == full.windows.ped_id[w]
+    np.testing.assert_array_equal(cut.predictions["emonav"][-1], full.predictions["emonav"][w])
+    np.testing.assert_array_equal(cut.sigma[-1], full.sigma[w])
 
 
 def test_bench_predict_writes_the_report(
@@ -148,3 +153,87 @@ def test_bench_predict_writes_the_report(
 def test_bench_predict_names_a_missing_scene(capsys: pytest.CaptureFixture[str]) -> None:
     assert cli.main(["bench", "predict", "--scene", "/nonexistent/scene.txt"]) == 2
     assert "nonexistent" in capsys.readouterr().err
+
+
+def test_coverage_of_a_known_gaussian() -> None:
+    # Isotropic 2-D Gaussian errors of σ per axis: the 2σ disc holds 1 − e⁻² ≈ 0.865.
+    rng = np.random.default_rng(0)
+    sigma = np.full(200_000, 0.7)
+    err = np.linalg.norm(rng.normal(0.0, 0.7, (200_000, 2)), axis=1)
+    assert suite.coverage(err, sigma) == pytest.approx(bench.NOMINAL_COVERAGE_2SIGMA, abs=3e-3)
+    assert suite.coverage(err, 2 * sigma) == pytest.approx(1 - np.exp(-8.0), abs=1e-3)
+    with pytest.raises(ValueError, match="same shape"):
+        suite.coverage(err, sigma[:10])
+    with pytest.raises(ValueError, match="sigma >= 0"):
+        suite.coverage([1.0], [-1.0])
+
+
+def test_samples_spread_as_asked() -> None:
+    out = Predictor().predict([1, 2], [[0.0, 0.0], [5.0, 5.0]], [[1.0, 0.0], [0.0, 1.2]])
+    smp = out.samples(4000, heading_sigma=0.2, speed_sigma=0.1, seed=3)
+    assert smp.shape == (4000, 2, 12, 2)
+    np.testing.assert_array_equal(smp[0], out.positions)  # sample 0: the forecast itself
+    d = smp[1:, :, -1] - out.start[None]  # final displacements
+    d0 = out.positions[:, -1] - out.start
+    ang = np.arctan2(d[..., 1], d[..., 0]) - np.arctan2(d0[:, 1], d0[:, 0])
+    assert ang.std(axis=0) == pytest.approx([0.2, 0.2], rel=0.05)
+    ratio = np.log(np.linalg.norm(d, axis=2) / np.linalg.norm(d0, axis=1))
+    assert ratio.std(axis=0) == pytest.approx([0.1, 0.1], rel=0.05)
+    again = out.samples(4000, heading_sigma=0.2, speed_sigma=0.1, seed=3)
+    np.testing.assert_array_equal(smp, again)  # deterministic
+    with pytest.raises(ValueError, match="heading_sigma must be finite and >= 0, got -1"):
+        out.samples(2, heading_sigma=-1, speed_sigma=0.1)
+    with pytest.raises(ValueError, match="k must be >= 1, got 0"):
+        out.samples(0, heading_sigma=0.1, speed_sigma=0.1)
+
+
+def test_online_blend_learns_the_scene() -> None:
+    # Walkers east at 1 m/s, the predictor told velocity 0: the track's last step wins.
+    pred = Predictor(PredictionParams(use_patterns=False, adapt_min_samples=20))
+    ids = np.arange(10)
+    for k in range(100):
+        t = 0.4 * k
+        xy = np.c_[t - 2.0 * ids, 3.0 * ids]
+        pred.observe(t, ids, xy)
+        pred.predict(ids, xy, np.zeros((10, 2)))
+    w = pred.blend_weights(2.0)
+    assert w[COMPONENTS.index("last_step")] == pytest.approx(1.0, abs=1e-6)
+    assert pred.spread_scale(2.0) < 0.05 and pred.scored_samples(2.0) > 20
+    with pytest.raises(ValueError, match="coverage_target must be in \\(0, 1\\), got 1.5"):
+        PredictionParams(coverage_target=1.5)
+
+
+def test_loso_never_lets_the_held_out_scene_choose() -> None:
+    scenes = ["a", "b", "c", "d", "e"]
+    seen: list[list[str]] = []
+    # Every scene prefers candidate "x", except "e", which strongly prefers "y".
+    table = {s: {"x": 1.0, "y": 1.1} for s in scenes[:4]} | {"e": {"x": 9.0, "y": 0.0}}
+
+    def spy(scores: dict[str, dict[str, float]]) -> str:
+        seen.append(sorted(scores))
+        return suite.choose(scores)
+
+    out = suite.loso(scenes, lambda s: table[s], spy)
+    for held, (chosen, train) in out.items():
+        assert held not in train and sorted(train) == sorted(set(scenes) - {held})
+    assert all(len(s) == 4 for s in seen) and len(seen) == 5
+    assert out["e"][0] == "x"  # e's own preference never reaches its choice
+    assert out["a"][0] == "y"  # with e among the four, its scores count: 1.0·3 + 9 vs 1.1·3
+    with pytest.raises(ValueError, match="needs ≥ 2 scenes"):
+        suite.loso(["a"], lambda s: table[s])
+
+
+def test_suite_windows_of_the_held_out_scene_never_reach_its_choice(data: Path) -> None:
+    # Run the suite's bookkeeping on short scenes and check that each held-out scene's choice
+    # equals the one made from the other scenes' runs alone.
+    names = ["hotel-sgan", "zara01-sgan", "zara03"]
+    scenes = {n: load_scene(n) for n in names}
+    short = {n: s.until(float(np.unique(s.t)[40])) for n, s in scenes.items()}
+    rep = suite.run_suite(
+        names, horizons=["4.8s"], candidates=list(suite.CANDIDATES)[:2], load=short.__getitem__
+    )
+    per = rep["horizons"]["4.8s"]["scenes"]
+    for held in names:
+        assert held not in per[held]["chosen_on"]
+        assert 0.0 <= per[held]["coverage"] <= 1.0 and per[held]["min_ade_k"] <= per[held]["ade"]
+    assert "mean" in rep["horizons"]["4.8s"]

@@ -57,6 +57,16 @@
 /// the agent's position_sigma and s its initial preferred speed (a heading error of δ rad moves a
 /// walker at s by s·δ·t). The defaults are a priori, not fitted (a fit did not transfer between
 /// scenes, see docs/experiments/prediction.md).
+///
+/// Online adaptation (`adapt`, forecast_adapter.hpp): predict() also computes four simpler
+/// forecasts beside the roll-out (the roll-out without ORCA's reactions, constant velocity at the
+/// given velocity, constant velocity at the track's last observed step, standing still) and
+/// outputs their blend
+/// Σ w_j(t) p_j(t), with weights per lead time t solved from how well each predicted this scene's
+/// recent past; σ(t) is multiplied by a scale calibrated from the same past errors so that the
+/// 2σ disc holds `coverage_target` of them. Forecasts are recorded at most every
+/// `adapt_interval`, from the last observed frame's time; observe() scores them. Until a lead-time
+/// bin has `adapt_min_samples` scored positions, the roll-out alone and the a priori σ hold.
 
 #include <cstddef>
 #include <cstdint>
@@ -64,6 +74,7 @@
 #include <vector>
 
 #include "emonav/enkf.hpp"
+#include "emonav/forecast_adapter.hpp"
 #include "emonav/kdtree.hpp"
 #include "emonav/obstacles.hpp"
 #include "emonav/orca.hpp"
@@ -116,6 +127,13 @@ struct PredictionParams {
   // Spread.
   double spread_rate = 0.1;         ///< growth of σ per second of horizon [m/s], finite, ≥ 0
   double spread_speed_rate = 0.15;  ///< additional growth per m/s of preferred speed [1/s], ≥ 0
+  // Online adaptation from the scene's own past (forecast_adapter.hpp).
+  bool adapt = true;               ///< blend the components and calibrate the spread online
+  double adapt_memory = 120.0;     ///< forgetting time constant of the error statistics [s], > 0
+  int adapt_min_samples = 200;     ///< scored positions before a lead-time bin is used, ≥ 1
+  double adapt_lead_bin = 0.4;     ///< width of the lead-time bins [s], finite, > 0
+  double adapt_interval = 0.4;     ///< at most one forecast recorded per this long [s], ≥ 0
+  double coverage_target = 0.865;  ///< fraction the calibrated 2σ disc should hold, in (0, 1)
 };
 
 /// Throws invalid_argument naming the first field out of range and quoting its value.
@@ -168,6 +186,9 @@ class Predictor {
   /// The exit regions learnt so far, in order of foundation.
   const std::vector<ExitRegion>& exit_regions() const { return exits_; }
 
+  /// The online adaptation's state: blend weights and spread scale by lead time.
+  const ForecastAdapter& adapter() const { return adapter_; }
+
   /// The goal direction from `position` for an agent heading along `heading`: true with the unit
   /// direction to the chosen exit region in `out` when one qualifies (see above).
   bool exit_direction(const Vec2& position, const Vec2& heading, Vec2& out) const;
@@ -190,10 +211,18 @@ class Predictor {
     double anchor_time = 0;
     Vec2 last;  // last observed position
     double last_time = 0;
+    Vec2 prev;  // the position observed before the last (= last when none)
+    double prev_time = 0;
   };
   static std::int64_t cell_key(std::int64_t cx, std::int64_t cy);
   void add_sample(const Vec2& midpoint, const Vec2& heading);
   void add_exit(const Vec2& position);
+  void check_agents(const std::vector<PredictionAgent>& agents);
+  void start_roll_out(const std::vector<PredictionAgent>& agents);
+  void roll_out(std::size_t steps, double dt, bool interact, Vec2* out);
+  void orca_velocities(bool interact, double decision_dt);
+  Vec2 last_step_velocity(const PredictionAgent& a) const;
+  void blend(const std::vector<PredictionAgent>& agents, Prediction& out);
 
   PredictionParams params_;
   ObstacleMap obstacles_;
@@ -217,6 +246,9 @@ class Predictor {
   std::vector<long> sorted_ids_;
   std::vector<long> ended_;
   OrcaSolver solver_;
+  ForecastAdapter adapter_;
+  std::vector<Vec2> components_;     // kForecastComponents × agents × steps
+  std::vector<double> sigma_prior_;  // agents × steps, before calibration
 };
 
 }  // namespace emonav

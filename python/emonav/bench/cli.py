@@ -106,11 +106,31 @@ def _cmd_bench_enkf(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench_predict_suite(args: argparse.Namespace) -> int:
+    from emonav import io
+    from emonav.bench import predict_suite
+    from emonav.datasets import DEV_SCENES_SGAN
+
+    if args.suite != "dev":
+        raise ValueError(f"--suite must be 'dev', got {args.suite!r}")
+    rep = predict_suite.run_suite(
+        DEV_SCENES_SGAN, progress=lambda msg: print(msg, file=sys.stderr, flush=True)
+    )
+    print(predict_suite.format_suite(rep))
+    if args.json:
+        print(f"wrote {io.write_json(args.json, rep)}")
+    return 0
+
+
 def _cmd_bench_predict(args: argparse.Namespace) -> int:
     from emonav import io
     from emonav.bench import predict
     from emonav.datasets import load_scene
 
+    if (args.scene is None) == (args.suite is None):
+        raise ValueError("give either --scene S or --suite dev")
+    if args.suite is not None:
+        return _cmd_bench_predict_suite(args)
     scene = load_scene(args.scene)
     result = predict.run(scene, limit=args.limit)
     rep = predict.report(result)
@@ -382,8 +402,10 @@ def register(bench_sub: Any) -> None:
         "predict",
         help="path prediction: ADE/FDE on the ETH/UCY protocol (8 observed, 12 predicted)",
     )
+    bpred.add_argument("--scene", help="eth, hotel, zara01, eth-sgan, … or a scene folder/file")
     bpred.add_argument(
-        "--scene", required=True, help="eth, hotel, zara01, eth-sgan, … or a scene folder/file"
+        "--suite",
+        help="dev: the five development scenes at 4.8 s and 8 s, choices leave-one-scene-out",
     )
     bpred.add_argument("--json", type=Path, help="write the report")
     bpred.add_argument("--plots", type=Path, help="folder for the worst and best windows")
