@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 
 #include "emonav/prediction.hpp"
@@ -51,7 +52,16 @@ ForecastAdapter::ForecastAdapter(const PredictionParams& params)
     : memory_(params.adapt_memory),
       min_samples_(static_cast<double>(params.adapt_min_samples)),
       bin_width_(params.adapt_lead_bin),
-      coverage_target_(params.coverage_target) {}
+      coverage_target_(params.coverage_target),
+      calibration_rate_(params.calibration_rate),
+      agent_spread_max_(params.agent_spread_max) {}
+
+double ForecastAdapter::agent_factor(long id) const {
+  const auto it = surprise_.find(id);
+  if (it == surprise_.end() || !(surprise_mean_ > 0.0)) return 1.0;
+  const double g = std::sqrt(it->second.mean_sq / surprise_mean_);
+  return std::clamp(g, 1.0 / agent_spread_max_, agent_spread_max_);
+}
 
 BlendWeights ForecastAdapter::solve_simplex(const Gram& gram) {
   // A small ridge keeps every support's system regular; its scale follows G's.
@@ -91,44 +101,28 @@ BlendWeights ForecastAdapter::solve_simplex(const Gram& gram) {
   return best;
 }
 
-double ForecastAdapter::histogram_quantile(const std::vector<double>& h, double q) {
-  double total = 0;
-  for (double v : h) total += v;
-  if (!(total > 0.0)) return std::exp2(kHistogramMin + kHistogramStep * kHistogramBins / 2.0);
-  const double goal = q * total;
-  double acc = 0;
-  for (std::size_t b = 0; b < h.size(); ++b) {
-    if (acc + h[b] >= goal && h[b] > 0.0) {
-      const double frac = (goal - acc) / h[b];  // linear within the bin
-      return std::exp2(kHistogramMin + kHistogramStep * (static_cast<double>(b) + frac));
-    }
-    acc += h[b];
-  }
-  return std::exp2(kHistogramMin + kHistogramStep * static_cast<double>(h.size()));
-}
-
 std::size_t ForecastAdapter::bin_of(double lead) const {
   const double b = std::ceil(lead / bin_width_ - 1e-9) - 1.0;
   return b <= 0.0 ? 0 : static_cast<std::size_t>(b);
 }
 
-const ForecastAdapter::LeadBin* ForecastAdapter::ready_bin(double lead) const {
+const ForecastAdapter::LeadBin* ForecastAdapter::ready_bin(double lead, bool for_weights) const {
   if (bins_.empty()) return nullptr;
   std::size_t b = std::min(bin_of(lead), bins_.size() - 1);
   for (;; --b) {
-    if (bins_[b].count >= min_samples_) return &bins_[b];
+    if (for_weights ? bins_[b].count >= min_samples_ : bins_[b].scored) return &bins_[b];
     if (b == 0) return nullptr;
   }
 }
 
 BlendWeights ForecastAdapter::weights(double lead) const {
-  const LeadBin* bin = ready_bin(lead);
+  const LeadBin* bin = ready_bin(lead, true);
   return bin != nullptr ? bin->weights : BlendWeights{1.0, 0.0, 0.0, 0.0, 0.0};
 }
 
 double ForecastAdapter::spread_scale(double lead) const {
-  const LeadBin* bin = ready_bin(lead);
-  return bin != nullptr ? bin->scale : 1.0;
+  const LeadBin* bin = ready_bin(lead, false);
+  return bin != nullptr ? std::exp(bin->log_scale) : 1.0;
 }
 
 double ForecastAdapter::samples(double lead) const {
@@ -138,7 +132,7 @@ double ForecastAdapter::samples(double lead) const {
 
 void ForecastAdapter::record(double t0, double dt, std::size_t steps, const std::vector<long>& ids,
                              const std::vector<Vec2>& components, const std::vector<Vec2>& output,
-                             const std::vector<double>& sigma) {
+                             const std::vector<double>& sigma, const std::vector<double>& factors) {
   Forecast f;
   if (!spare_.empty()) {
     f = std::move(spare_.back());
@@ -153,6 +147,7 @@ void ForecastAdapter::record(double t0, double dt, std::size_t steps, const std:
   f.components.assign(components.begin(), components.end());
   f.output.assign(output.begin(), output.end());
   f.sigma.assign(sigma.begin(), sigma.end());
+  f.factors.assign(factors.begin(), factors.end());
   live_.push_back(std::move(f));
   last_record_ = t0;
   has_record_ = true;
@@ -163,7 +158,6 @@ void ForecastAdapter::decay(double time) {
     const double lambda = std::exp(-(time - last_score_) / memory_);
     for (LeadBin& bin : bins_) {
       for (double& g : bin.gram) g *= lambda;
-      for (double& h : bin.histogram) h *= lambda;
       bin.count *= lambda;
     }
   }
@@ -186,14 +180,17 @@ void ForecastAdapter::score_forecast(const Forecast& f, std::size_t k,
     for (std::size_t j = 0; j < kJ; ++j) r[j] = f.components[j * n * f.steps + e] - o.position;
     for (std::size_t i = 0; i < kJ; ++i)
       for (std::size_t j = 0; j < kJ; ++j) bin.gram[i * kJ + j] += dot(r[i], r[j]);
+    // Adaptive conformal step on the log-scale (see the header).
     const double err = norm(f.output[e] - o.position);
-    const double s = f.sigma[e];
-    if (s > 0.0) {
-      const double lr = std::log2(std::max(err / s, 1e-300));
-      const double pos = std::floor((lr - kHistogramMin) / kHistogramStep);
-      const auto hb =
-          static_cast<std::size_t>(std::clamp(pos, 0.0, static_cast<double>(kHistogramBins - 1)));
-      bin.histogram[hb] += 1.0;
+    const double sigma = f.factors[it->second] * f.sigma[e];
+    const bool miss = err > 2.0 * std::exp(bin.log_scale) * sigma;
+    bin.log_scale += calibration_rate_ * ((miss ? 1.0 : 0.0) - (1.0 - coverage_target_));
+    bin.scored = true;
+    if (k == 0 && f.sigma[e] > 0.0) {  // the track's surprise (see the header)
+      const double rho_sq = (err / f.sigma[e]) * (err / f.sigma[e]);
+      const auto [sp, fresh] = surprise_.try_emplace(o.id, Surprise{rho_sq, time_});
+      if (!fresh) sp->second = {0.5 * (sp->second.mean_sq + rho_sq), time_};
+      surprise_mean_ = surprise_mean_ > 0.0 ? 0.99 * surprise_mean_ + 0.01 * rho_sq : rho_sq;
     }
     bin.count += 1.0;
     bin.touched = true;
@@ -202,6 +199,7 @@ void ForecastAdapter::score_forecast(const Forecast& f, std::size_t k,
 
 void ForecastAdapter::score(double time, const std::vector<Observation>& frame) {
   decay(time);
+  time_ = time;
   for (const Forecast& f : live_) {
     const double lead = time - f.t0;
     if (!(lead > 0.0)) continue;
@@ -216,11 +214,12 @@ void ForecastAdapter::score(double time, const std::vector<Observation>& frame) 
     spare_.push_back(std::move(live_.front()));
     live_.pop_front();
   }
+  for (auto it = surprise_.begin(); it != surprise_.end();)  // tracks long gone
+    it = time - it->second.time > memory_ ? surprise_.erase(it) : std::next(it);
   for (LeadBin& bin : bins_) {
     if (!bin.touched) continue;
     bin.touched = false;
     bin.weights = solve_simplex(bin.gram);
-    bin.scale = 0.5 * histogram_quantile(bin.histogram, coverage_target_);
   }
 }
 
@@ -230,6 +229,8 @@ void ForecastAdapter::reset() {
     live_.pop_front();
   }
   bins_.clear();
+  surprise_.clear();
+  surprise_mean_ = 0;
   has_score_ = false;
   has_record_ = false;
   last_score_ = last_record_ = 0;

@@ -114,6 +114,11 @@ const std::vector<ParamField<PredictionParams>>& param_table<PredictionParams>()
        "at most one forecast recorded for scoring per this long [s], ≥ 0"},
       {"coverage_target", &P::coverage_target,
        "fraction of errors the calibrated 2σ disc should hold, in (0, 1)"},
+      {"calibration_rate", &P::calibration_rate,
+       "step of log σ's scale per scored position (adaptive conformal inference), > 0"},
+      {"agent_spread_max", &P::agent_spread_max,
+       "a track's own spread factor, from its recent surprise, is clamped to [1/this, this], ≥ 1 "
+       "(1: off)"},
   };
   return table;
 }

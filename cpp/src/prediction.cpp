@@ -82,6 +82,10 @@ void validate(const PredictionParams& p) {
   EMONAV_CHECK(
       std::isfinite(p.coverage_target) && p.coverage_target > 0.0 && p.coverage_target < 1.0,
       "coverage_target must be in (0, 1), got " << p.coverage_target);
+  EMONAV_CHECK(positive(p.calibration_rate),
+               "calibration_rate must be finite and > 0, got " << p.calibration_rate);
+  EMONAV_CHECK(std::isfinite(p.agent_spread_max) && p.agent_spread_max >= 1.0,
+               "agent_spread_max must be finite and >= 1, got " << p.agent_spread_max);
 }
 
 const Vec2& Prediction::position(std::size_t agent, std::size_t step) const {

@@ -162,11 +162,13 @@ Vec2 Predictor::last_step_velocity(const PredictionAgent& a) const {
   return (t.last - t.prev) / (t.last_time - t.prev_time);
 }
 
-// Output = Σ_j w_j(t) component_j(t), σ = scale(t) · σ_prior (forecast_adapter.hpp).
+// Output = Σ_j w_j(t) component_j(t), σ = scale(t) · g · σ_prior (forecast_adapter.hpp).
 void Predictor::blend(const std::vector<PredictionAgent>& agents, Prediction& out) {
   const std::size_t n = agents.size();
   const std::size_t steps = out.steps;
   const std::size_t m = n * steps;
+  factors_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) factors_[i] = adapter_.agent_factor(agents[i].id);
   for (std::size_t k = 0; k < steps; ++k) {
     const double lead = out.dt * static_cast<double>(k + 1);
     const BlendWeights w = adapter_.weights(lead);
@@ -176,7 +178,7 @@ void Predictor::blend(const std::vector<PredictionAgent>& agents, Prediction& ou
       Vec2 p;
       for (std::size_t j = 0; j < kForecastComponents; ++j) p += w[j] * components_[j * m + e];
       out.positions[e] = p;
-      out.sigma[e] = scale * sigma_prior_[e];
+      out.sigma[e] = scale * factors_[i] * sigma_prior_[e];
     }
   }
 }
@@ -235,7 +237,8 @@ Prediction Predictor::predict(const std::vector<PredictionAgent>& agents, double
   const double last = adapter_.last_record(has);
   if (has_time_ && (!has || last_time_ - last >= params_.adapt_interval - 1e-9) &&
       (!has || last_time_ > last))
-    adapter_.record(last_time_, dt, steps, out.ids, components_, out.positions, sigma_prior_);
+    adapter_.record(last_time_, dt, steps, out.ids, components_, out.positions, sigma_prior_,
+                    factors_);
   return out;
 }
 

@@ -533,6 +533,25 @@ class PredictionParams:
         growth of σ per second of horizon [m/s], ≥ 0
     spread_speed_rate : float = 0.15
         additional growth of σ per m/s of preferred speed [1/s], ≥ 0
+    adapt : bool = True
+        blend the roll-out with simpler forecasts and calibrate the spread online,
+        from the scene's own past forecast errors
+    adapt_memory : float = 120.0
+        forgetting time constant of the online error statistics [s], > 0
+    adapt_min_samples : int = 50
+        scored positions before a lead-time bin's weights and scale are used, ≥ 1
+    adapt_lead_bin : float = 0.4
+        width of the lead-time bins [s], > 0
+    adapt_interval : float = 0.4
+        at most one forecast recorded for scoring per this long [s], ≥ 0
+    coverage_target : float = 0.865
+        fraction of errors the calibrated 2σ disc should hold, in (0, 1)
+    calibration_rate : float = 0.01
+        step of log σ's scale per scored position (adaptive conformal inference), >
+        0
+    agent_spread_max : float = 3.0
+        a track's own spread factor, from its recent surprise, is clamped to
+        [1/this, this], ≥ 1 (1: off)
     """
     @staticmethod
     def fields() -> list[tuple[str, str, typing.Any, str]]:
@@ -555,6 +574,48 @@ class PredictionParams:
     def to_dict(self) -> dict[str, typing.Any]:
         """
         {field: value} in the table's order.
+        """
+    @property
+    def adapt(self) -> bool:
+        """
+        blend the roll-out with simpler forecasts and calibrate the spread online, from
+        the scene's own past forecast errors
+        """
+    @property
+    def adapt_interval(self) -> float:
+        """
+        at most one forecast recorded for scoring per this long [s], ≥ 0
+        """
+    @property
+    def adapt_lead_bin(self) -> float:
+        """
+        width of the lead-time bins [s], > 0
+        """
+    @property
+    def adapt_memory(self) -> float:
+        """
+        forgetting time constant of the online error statistics [s], > 0
+        """
+    @property
+    def adapt_min_samples(self) -> int:
+        """
+        scored positions before a lead-time bin's weights and scale are used, ≥ 1
+        """
+    @property
+    def agent_spread_max(self) -> float:
+        """
+        a track's own spread factor, from its recent surprise, is clamped to [1/this,
+        this], ≥ 1 (1: off)
+        """
+    @property
+    def calibration_rate(self) -> float:
+        """
+        step of log σ's scale per scored position (adaptive conformal inference), > 0
+        """
+    @property
+    def coverage_target(self) -> float:
+        """
+        fraction of errors the calibrated 2σ disc should hold, in (0, 1)
         """
     @property
     def dt(self) -> float:
@@ -679,6 +740,9 @@ class Predictor:
     GLMP-style path prediction (see prediction.hpp).
     """
     def __init__(self, params: PredictionParams, obstacles: ObstacleMap | None) -> None: ...
+    def blend_weights(
+        self, lead: typing.SupportsFloat | typing.SupportsIndex
+    ) -> numpy.typing.NDArray[numpy.float64]: ...
     def exit_regions(
         self,
     ) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.int64]]: ...
@@ -707,6 +771,8 @@ class Predictor:
         dt: typing.SupportsFloat | typing.SupportsIndex,
     ) -> dict[str, typing.Any]: ...
     def reset(self) -> None: ...
+    def scored_samples(self, lead: typing.SupportsFloat | typing.SupportsIndex) -> float: ...
+    def spread_scale(self, lead: typing.SupportsFloat | typing.SupportsIndex) -> float: ...
 
 class Emotion:
     """

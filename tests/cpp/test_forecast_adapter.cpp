@@ -49,17 +49,6 @@ TEST(ForecastAdapter, SimplexWeightsStayOnTheSimplex) {
   for (std::size_t j = 1; j < J; ++j) EXPECT_NEAR(w[j], 0.0, 1e-9);
 }
 
-TEST(ForecastAdapter, HistogramQuantile) {
-  std::vector<double> h(ForecastAdapter::kHistogramBins, 0.0);
-  // All mass in the bin of log₂ ratio [0, 0.125): the quantile is inside [1, 2^0.125).
-  const auto b =
-      static_cast<std::size_t>(-ForecastAdapter::kHistogramMin / ForecastAdapter::kHistogramStep);
-  h[b] = 10.0;
-  EXPECT_NEAR(ForecastAdapter::histogram_quantile(h, 0.5), std::exp2(0.0625), 1e-12);
-  EXPECT_GE(ForecastAdapter::histogram_quantile(h, 0.01), 1.0);
-  EXPECT_LE(ForecastAdapter::histogram_quantile(h, 0.99), std::exp2(0.125));
-}
-
 // Walkers moving east at 1 m/s, one every 0.8 s along a row; the predictor is told velocity 0
 // (a filter that lags), so only the track's last observed step knows the truth.
 TEST(ForecastAdapter, LearnsWhichComponentPredictsTheScene) {
@@ -84,13 +73,13 @@ TEST(ForecastAdapter, LearnsWhichComponentPredictsTheScene) {
   }
   const BlendWeights w = predictor.adapter().weights(2.0);
   EXPECT_NEAR(w[static_cast<std::size_t>(ForecastComponent::kLastStep)], 1.0, 1e-6);
-  // The forecast is now exact, and the spread collapses to the floor of the histogram.
+  // The forecast is now exact, and the spread's scale has shrunk (every error inside the disc).
   PredictionAgent a;
   a.id = 3;
   a.position = {100.0, 9.0};
   const Prediction out = predictor.predict({a});
   EXPECT_NEAR(out.position(0, 11).x, 104.8, 1e-6);
-  EXPECT_LT(predictor.adapter().spread_scale(2.0), 0.05);
+  EXPECT_LT(predictor.adapter().spread_scale(2.0), 0.5);
   EXPECT_GT(predictor.adapter().samples(2.0), 20.0);
   // reset() forgets it.
   predictor.reset();

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -198,8 +199,8 @@ def test_online_blend_learns_the_scene() -> None:
         pred.predict(ids, xy, np.zeros((10, 2)))
     w = pred.blend_weights(2.0)
     assert w[COMPONENTS.index("last_step")] == pytest.approx(1.0, abs=1e-6)
-    assert pred.spread_scale(2.0) < 0.05 and pred.scored_samples(2.0) > 20
-    with pytest.raises(ValueError, match="coverage_target must be in \\(0, 1\\), got 1.5"):
+    assert pred.spread_scale(2.0) < 0.5 and pred.scored_samples(2.0) > 20
+    with pytest.raises(ValueError, match=re.escape("coverage_target must be in (0, 1), got 1.5")):
         PredictionParams(coverage_target=1.5)
 
 
@@ -214,7 +215,7 @@ def test_loso_never_lets_the_held_out_scene_choose() -> None:
         return suite.choose(scores)
 
     out = suite.loso(scenes, lambda s: table[s], spy)
-    for held, (chosen, train) in out.items():
+    for held, (_chosen, train) in out.items():
         assert held not in train and sorted(train) == sorted(set(scenes) - {held})
     assert all(len(s) == 4 for s in seen) and len(seen) == 5
     assert out["e"][0] == "x"  # e's own preference never reaches its choice

@@ -63,10 +63,11 @@
 /// given velocity, constant velocity at the track's last observed step, standing still) and
 /// outputs their blend
 /// Σ w_j(t) p_j(t), with weights per lead time t solved from how well each predicted this scene's
-/// recent past; σ(t) is multiplied by a scale calibrated from the same past errors so that the
-/// 2σ disc holds `coverage_target` of them. Forecasts are recorded at most every
-/// `adapt_interval`, from the last observed frame's time; observe() scores them. Until a lead-time
-/// bin has `adapt_min_samples` scored positions, the roll-out alone and the a priori σ hold.
+/// recent past; σ(t) is multiplied by a scale tracked from the same past errors so that the 2σ
+/// disc holds `coverage_target` of them (adaptive conformal inference). Forecasts are recorded at
+/// most every `adapt_interval`, from the last observed frame's time; observe() scores them. Until a
+/// lead-time bin has `adapt_min_samples` scored positions, the roll-out alone holds; until it has
+/// any, the a priori σ.
 
 #include <cstddef>
 #include <cstdint>
@@ -130,10 +131,12 @@ struct PredictionParams {
   // Online adaptation from the scene's own past (forecast_adapter.hpp).
   bool adapt = true;               ///< blend the components and calibrate the spread online
   double adapt_memory = 120.0;     ///< forgetting time constant of the error statistics [s], > 0
-  int adapt_min_samples = 200;     ///< scored positions before a lead-time bin is used, ≥ 1
+  int adapt_min_samples = 50;      ///< scored positions before a lead-time bin is used, ≥ 1
   double adapt_lead_bin = 0.4;     ///< width of the lead-time bins [s], finite, > 0
   double adapt_interval = 0.4;     ///< at most one forecast recorded per this long [s], ≥ 0
   double coverage_target = 0.865;  ///< fraction the calibrated 2σ disc should hold, in (0, 1)
+  double calibration_rate = 0.01;  ///< log-scale step of σ per scored position, finite, > 0
+  double agent_spread_max = 3.0;   ///< bound of a track's own spread factor, finite, ≥ 1
 };
 
 /// Throws invalid_argument naming the first field out of range and quoting its value.
@@ -249,6 +252,7 @@ class Predictor {
   ForecastAdapter adapter_;
   std::vector<Vec2> components_;     // kForecastComponents × agents × steps
   std::vector<double> sigma_prior_;  // agents × steps, before calibration
+  std::vector<double> factors_;      // each agent's spread factor (forecast_adapter.hpp)
 };
 
 }  // namespace emonav

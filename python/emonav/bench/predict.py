@@ -252,6 +252,10 @@ ABLATIONS: dict[str, dict[str, Any]] = {
     "filtered_velocity": {"velocity_mix": 0.0},
     "observed_velocity": {"velocity_mix": 1.0},
     "pref_blend_0.3": {"prediction": {"pref_blend": 0.3}},
+    "no_adapt": {"prediction": {"adapt": False}},
+    "no_adapt_no_interactions": {"prediction": {"adapt": False, "max_neighbors": 0}},
+    "no_adapt_no_patterns": {"prediction": {"adapt": False, "use_patterns": False}},
+    "no_adapt_observed_velocity": {"velocity_mix": 1.0, "prediction": {"adapt": False}},
 }
 
 
@@ -470,7 +474,8 @@ def perf_figure(repeats: int = 21) -> dict[str, float]:
     """predict_us_50peds_48steps: one prediction of 50 pedestrians (the perf disc scene, 0.5
     people/m², walking to the antipodal point at 1.3 m/s) for 4.8 s at 0.1 s, timed in C++, the
     median over repeats, with a heading field learnt from 60 s of that crowd (so that the pattern
-    look-ups are paid for)."""
+    look-ups are paid for); predict_us_50peds_80steps: the same for 8 s at 0.1 s. With the
+    default online adaptation, every component is computed (the free roll-out included)."""
     from emonav import _core
     from emonav.bench.perf import SPEED, disc_scene
 
@@ -485,4 +490,8 @@ def perf_figure(repeats: int = 21) -> dict[str, float]:
         crowd.step()
         predictor.observe(0.4 * k, ids, crowd.positions)
     seconds = _core._time_prediction(predictor._impl, pos, vel, 4.8, 0.1, repeats)
-    return {"predict_us_50peds_48steps": float(seconds) * 1e6}
+    seconds_8 = _core._time_prediction(predictor._impl, pos, vel, 8.0, 0.1, repeats)
+    return {
+        "predict_us_50peds_48steps": float(seconds) * 1e6,
+        "predict_us_50peds_80steps": float(seconds_8) * 1e6,
+    }

@@ -7,7 +7,9 @@ round(8 s / Δt) predicted (20 steps at 0.4 s; 12 on eth-sgan). Windows as emona
 
 Every candidate of CANDIDATES (named predictor settings) runs on every scene; for each held-out
 scene the candidate with the lowest mean (ADE ÷ cv + FDE ÷ cv) / 2 over the four other scenes is
-chosen, and the held-out scene's figures are those of that candidate; likewise the K-sample
+chosen (ties, as between candidates that differ only in the spread's calibration: the lowest mean
+|2σ coverage − coverage_target|), and the held-out scene's figures are those of that candidate;
+likewise the K-sample
 spread (SAMPLE_CANDIDATES) by the mean (minADE_K + minFDE_K) / 2 over the four. `choose()` sees
 only the training scenes' scores: no window of the held-out scene reaches the choice.
 """
@@ -21,11 +23,11 @@ from typing import Any
 
 import numpy as np
 
+from emonav._validate import FloatArray
 from emonav.bench.predict import (
     NOMINAL_COVERAGE_2SIGMA,
     OBSERVED,
     EmonavConfig,
-    FloatArray,
     Windows,
     _emonav_agents,
     _frame_ranges,
@@ -43,10 +45,10 @@ K_SAMPLES = 20
 #: The candidates the suite chooses from, leave-one-scene-out: name → (EmonavConfig changes,
 #: PredictionParams changes).
 CANDIDATES: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {
-    "adapt_memory_60": ({}, {"adapt_memory": 60.0}),
-    "adapt_memory_240": ({}, {"adapt_memory": 240.0}),
-    "adapt_memory_60_mix_1": ({"velocity_mix": 1.0}, {"adapt_memory": 60.0}),
-    "adapt_memory_240_mix_1": ({"velocity_mix": 1.0}, {"adapt_memory": 240.0}),
+    "memory_60_rate_0.01": ({}, {"adapt_memory": 60.0, "calibration_rate": 0.01}),
+    "memory_60_rate_0.05": ({}, {"adapt_memory": 60.0, "calibration_rate": 0.05}),
+    "memory_240_rate_0.01": ({}, {"adapt_memory": 240.0, "calibration_rate": 0.01}),
+    "memory_240_rate_0.05": ({}, {"adapt_memory": 240.0, "calibration_rate": 0.05}),
 }
 #: K-sample spreads: name → (heading_sigma [rad], speed_sigma).
 SAMPLE_CANDIDATES: dict[str, tuple[float, float]] = {
@@ -124,27 +126,39 @@ def run_scene(
         if i_end > 0 and abs(times[i_end] - times[i_end - 1] - dt) < 0.25 * dt:
             pa, pb = starts[i_end - 1], ends[i_end - 1]
             before = {
-                int(i): q
-                for i, q in zip(scene.ped_id[pa:pb], scene.positions[pa:pb], strict=True)
+                int(i): q for i, q in zip(scene.ped_id[pa:pb], scene.positions[pa:pb], strict=True)
             }
         est = EnkfEstimator(enkf)
         for f in range(i_start, i_end + 1):
-            est.update(float(times[f]), scene.ped_id[starts[f] : ends[f]], scene.positions[starts[f] : ends[f]])
+            est.update(
+                float(times[f]),
+                scene.ped_id[starts[f] : ends[f]],
+                scene.positions[starts[f] : ends[f]],
+            )
         for c, cfg in configs.items():
             ids, agents = _emonav_agents(est, cfg, last, before, dt)
-            forecast = predictors[c].predict(ids, **agents)
+            forecast = predictors[c].predict(
+                ids,
+                agents["positions"],
+                agents["velocities"],
+                pref_velocities=agents["pref_velocities"],
+                tau=agents["tau"],
+                radius=agents["radius"],
+                position_sigma=agents["position_sigma"],
+            )
             index = {int(i): j for j, i in enumerate(ids)}
             pick = [index[int(i)] for i in windows.ped_id[rows]]
             out[c][rows] = forecast.positions[pick]
             sig[c][rows] = forecast.sigma[pick]
-            for s, (h, v) in SAMPLE_CANDIDATES.items():
-                smp = forecast.samples(k, heading_sigma=h, speed_sigma=v, seed=0)[:, pick]
+            for s, (h_sigma, s_sigma) in SAMPLE_CANDIDATES.items():
+                smp = forecast.samples(k, heading_sigma=h_sigma, speed_sigma=s_sigma, seed=0)
+                smp = smp[:, pick]
                 err = np.linalg.norm(smp - truth[rows][None], axis=3)  # (k, rows, pred)
                 min_ade[c][s][rows] = err.mean(axis=2).min(axis=0)
                 min_fde[c][s][rows] = err[:, :, -1].min(axis=0)
     obs = windows.xy[:, :OBSERVED]
-    v = (obs[:, -1] - obs[:, -2]) / dt
-    cv = obs[:, -1, None] + v[:, None] * (dt * np.arange(1, pred + 1))[None, :, None]
+    v_cv = (obs[:, -1] - obs[:, -2]) / dt
+    cv = obs[:, -1, None] + v_cv[:, None] * (dt * np.arange(1, pred + 1))[None, :, None]
     return SceneRun(
         scene.name, windows, cv, out, sig, min_ade, min_fde, time.perf_counter() - t_start
     )
@@ -185,20 +199,31 @@ def coverage(errors: Any, sigma: Any) -> float:
     return float((e <= 2.0 * s).mean())
 
 
-def choose(scores: Mapping[str, Mapping[str, float]]) -> str:
-    """The candidate with the lowest mean score over the given scenes (scores[scene][candidate];
-    ties: the first in the first scene's order). The caller passes the training scenes only."""
+Score = float | tuple[float, ...]
+
+
+def choose(scores: Mapping[str, Mapping[str, Score]]) -> str:
+    """The candidate with the lowest mean score over the given scenes (scores[scene][candidate], a
+    number or a tuple compared lexicographically after averaging each element; ties: the first in
+    the first scene's order). The caller passes the training scenes only."""
     if not scores:
         raise ValueError("choose() needs at least one training scene")
     names = list(next(iter(scores.values())))
-    mean = {c: float(np.mean([s[c] for s in scores.values()])) for c in names}
-    return min(names, key=lambda c: mean[c])
+
+    def mean(c: str) -> tuple[float, ...]:
+        rows = np.array(
+            [np.atleast_1d(np.asarray(s[c], dtype=np.float64)) for s in scores.values()]
+        )
+        return tuple(float(v) for v in rows.mean(axis=0))
+
+    means = {c: mean(c) for c in names}
+    return min(names, key=lambda c: means[c])
 
 
 def loso(
     scenes: Sequence[str],
-    score: Callable[[str], Mapping[str, float]],
-    choose_fn: Callable[[Mapping[str, Mapping[str, float]]], str] = choose,
+    score: Callable[[str], Mapping[str, Score]],
+    choose_fn: Callable[[Mapping[str, Mapping[str, Score]]], str] = choose,
 ) -> dict[str, tuple[str, list[str]]]:
     """Leave-one-scene-out: held-out scene → (the candidate chosen on the others, those others).
     score(scene) gives scene's score per candidate; the held-out scene's is never passed on."""
@@ -225,8 +250,12 @@ def run_suite(
     report: dict[str, Any] = {
         "protocol": "ETH/UCY windows, 8 observed; leave-one-scene-out choices",
         "scenes": list(scenes),
-        "candidates": {c: {"config": CANDIDATES[c][0], "prediction": CANDIDATES[c][1]} for c in candidates},
-        "sample_candidates": {s: {"heading_sigma": h, "speed_sigma": v} for s, (h, v) in SAMPLE_CANDIDATES.items()},
+        "candidates": {
+            c: {"config": CANDIDATES[c][0], "prediction": CANDIDATES[c][1]} for c in candidates
+        },
+        "sample_candidates": {
+            s: {"heading_sigma": h, "speed_sigma": v} for s, (h, v) in SAMPLE_CANDIDATES.items()
+        },
         "k": K_SAMPLES,
         "coverage_nominal": NOMINAL_COVERAGE_2SIGMA,
         "horizons": {},
@@ -242,18 +271,28 @@ def run_suite(
     return report
 
 
+def _coverage_target(candidate: str) -> float:
+    return float(candidate_config(candidate).prediction.coverage_target)
+
+
 def _horizon_report(runs: Mapping[str, SceneRun], candidates: Sequence[str]) -> dict[str, Any]:
     first_samples = next(iter(SAMPLE_CANDIDATES))
 
-    def point_score(s: str) -> dict[str, float]:
+    def point_score(s: str) -> dict[str, Score]:
         m = {c: scene_metrics(runs[s], c, first_samples) for c in candidates}
-        return {c: 0.5 * (m[c]["ade_over_cv"] + m[c]["fde_over_cv"]) for c in candidates}
+        return {
+            c: (
+                0.5 * (m[c]["ade_over_cv"] + m[c]["fde_over_cv"]),
+                abs(m[c]["coverage"] - _coverage_target(c)),
+            )
+            for c in candidates
+        }
 
     chosen = loso(list(runs), point_score)
     scenes: dict[str, Any] = {}
     for held, (cand, train) in chosen.items():
 
-        def sample_score(s: str, cand: str = cand) -> dict[str, float]:
+        def sample_score(s: str, cand: str = cand) -> dict[str, Score]:
             r = runs[s]
             return {
                 k: 0.5 * float(r.min_ade[cand][k].mean() + r.min_fde[cand][k].mean())
@@ -269,7 +308,17 @@ def _horizon_report(runs: Mapping[str, SceneRun], candidates: Sequence[str]) -> 
             "seconds": round(runs[held].seconds, 2),
             **scene_metrics(runs[held], cand, smp),
         }
-    keys = ("ade", "fde", "cv_ade", "cv_fde", "ade_over_cv", "fde_over_cv", "coverage", "min_ade_k", "min_fde_k")
+    keys = (
+        "ade",
+        "fde",
+        "cv_ade",
+        "cv_fde",
+        "ade_over_cv",
+        "fde_over_cv",
+        "coverage",
+        "min_ade_k",
+        "min_fde_k",
+    )
     mean = {k: float(np.mean([scenes[s][k] for s in scenes])) for k in keys}
     mean["ade_mean_over_cv_mean"] = mean["ade"] / mean["cv_ade"]
     mean["fde_mean_over_cv_mean"] = mean["fde"] / mean["cv_fde"]
