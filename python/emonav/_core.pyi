@@ -546,7 +546,7 @@ class PredictionParams:
         at most one forecast recorded for scoring per this long [s], ≥ 0
     coverage_target : float = 0.865
         fraction of errors the calibrated 2σ disc should hold, in (0, 1)
-    calibration_rate : float = 0.01
+    calibration_rate : float = 0.05
         step of log σ's scale per scored position (adaptive conformal inference), >
         0
     agent_spread_max : float = 3.0

@@ -135,7 +135,7 @@ struct PredictionParams {
   double adapt_lead_bin = 0.4;     ///< width of the lead-time bins [s], finite, > 0
   double adapt_interval = 0.4;     ///< at most one forecast recorded per this long [s], ≥ 0
   double coverage_target = 0.865;  ///< fraction the calibrated 2σ disc should hold, in (0, 1)
-  double calibration_rate = 0.01;  ///< log-scale step of σ per scored position, finite, > 0
+  double calibration_rate = 0.05;  ///< log-scale step of σ per scored position, finite, > 0
   double agent_spread_max = 3.0;   ///< bound of a track's own spread factor, finite, ≥ 1
 };
 
