@@ -19,7 +19,8 @@ earlier frames for its global patterns):
 - ``emonav``: EnKF-EM over the 8 observed frames of everyone present (a fresh estimator per
   observation window, so nobody's track is longer than the protocol's), TEM label → bounds →
   clamped P, then the Predictor with the heading field learnt online from every frame up to the
-  last observed one (never later), at Δt.
+  last observed one (never later), at Δt; with its online adaptation (the default), the
+  Predictor also scores its own earlier forecasts against those frames (forecast_adapter.hpp).
 
 Coverage: the fraction of predicted positions of emonav whose error is at most 2σ (σ the
 predicted 1-σ per axis): for an isotropic Gaussian that disc holds 1 − e⁻² = 86.5 %.
