@@ -238,3 +238,10 @@ def test_suite_windows_of_the_held_out_scene_never_reach_its_choice(data: Path) 
         assert held not in per[held]["chosen_on"]
         assert 0.0 <= per[held]["coverage"] <= 1.0 and per[held]["min_ade_k"] <= per[held]["ade"]
     assert "mean" in rep["horizons"]["4.8s"]
+
+
+def test_bench_predict_names_a_bad_suite(capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(["bench", "predict", "--suite", "nope"]) == 2
+    assert "--suite must be 'dev', got 'nope'" in capsys.readouterr().err
+    assert cli.main(["bench", "predict"]) == 2
+    assert "either --scene S or --suite dev" in capsys.readouterr().err
