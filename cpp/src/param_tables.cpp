@@ -104,7 +104,7 @@ const std::vector<ParamField<PredictionParams>>& param_table<PredictionParams>()
        "additional growth of σ per m/s of preferred speed [1/s], ≥ 0"},
       {"adapt", &P::adapt,
        "blend the roll-out with simpler forecasts and calibrate the spread online, from the "
-       "scene's own past forecast errors"},
+       "scene's own past forecast errors (off by default; the benchmark turns it on)"},
       {"adapt_memory", &P::adapt_memory,
        "forgetting time constant of the online error statistics [s], > 0"},
       {"adapt_min_samples", &P::adapt_min_samples,

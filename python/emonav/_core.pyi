@@ -533,9 +533,10 @@ class PredictionParams:
         growth of σ per second of horizon [m/s], ≥ 0
     spread_speed_rate : float = 0.15
         additional growth of σ per m/s of preferred speed [1/s], ≥ 0
-    adapt : bool = True
+    adapt : bool = False
         blend the roll-out with simpler forecasts and calibrate the spread online,
-        from the scene's own past forecast errors
+        from the scene's own past forecast errors (off by default; the benchmark
+        turns it on)
     adapt_memory : float = 120.0
         forgetting time constant of the online error statistics [s], > 0
     adapt_min_samples : int = 50
@@ -579,7 +580,7 @@ class PredictionParams:
     def adapt(self) -> bool:
         """
         blend the roll-out with simpler forecasts and calibrate the spread online, from
-        the scene's own past forecast errors
+        the scene's own past forecast errors (off by default; the benchmark turns it on)
         """
     @property
     def adapt_interval(self) -> float:

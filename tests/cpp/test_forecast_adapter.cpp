@@ -31,9 +31,9 @@ TEST(ForecastAdapter, SimplexWeightsOfIndependentErrorsAreInverseVariance) {
   EXPECT_NEAR(sum, 1.0, 1e-12);
   // Exact: w_j ∝ 1/G_jj for a diagonal G.
   const double inv = 1.0 + 1.0 / 3.0 + static_cast<double>(J - 2) / 100.0;
-  EXPECT_NEAR(w[0], 1.0 / inv, 1e-9);
-  EXPECT_NEAR(w[1], (1.0 / 3.0) / inv, 1e-9);
-  EXPECT_NEAR(w[2], 0.01 / inv, 1e-9);
+  EXPECT_NEAR(w[0], 1.0 / inv, 1e-6);
+  EXPECT_NEAR(w[1], (1.0 / 3.0) / inv, 1e-6);  // the ridge (1e-9 of G's mean diagonal)
+  EXPECT_NEAR(w[2], 0.01 / inv, 1e-6);
 }
 
 TEST(ForecastAdapter, SimplexWeightsStayOnTheSimplex) {
@@ -53,6 +53,7 @@ TEST(ForecastAdapter, SimplexWeightsStayOnTheSimplex) {
 // (a filter that lags), so only the track's last observed step knows the truth.
 TEST(ForecastAdapter, LearnsWhichComponentPredictsTheScene) {
   PredictionParams params;
+  params.adapt = true;
   params.use_patterns = false;
   params.adapt_min_samples = 20;
   Predictor predictor(params);

@@ -190,7 +190,7 @@ def test_samples_spread_as_asked() -> None:
 
 def test_online_blend_learns_the_scene() -> None:
     # Walkers east at 1 m/s, the predictor told velocity 0: the track's last step wins.
-    pred = Predictor(PredictionParams(use_patterns=False, adapt_min_samples=20))
+    pred = Predictor(PredictionParams(adapt=True, use_patterns=False, adapt_min_samples=20))
     ids = np.arange(10)
     for k in range(100):
         t = 0.4 * k

@@ -49,8 +49,9 @@
 ///   d turns towards it the same way, m being the unit direction to its centre. No region
 ///   qualifies: d is unchanged.
 /// - Only the past: predict() reads the field and the exits as observe() left them and never
-///   changes them; frames must be observed in time order (a frame older than the last is an
-///   error), so a caller that observes up to t₀ and predicts from t₀ uses nothing after t₀.
+///   changes them (it records its forecast for the adaptation, which changes no answer until a
+///   later observe() scores it); frames must be observed in time order (a frame older than the last
+///   is an error), so a caller that observes up to t₀ and predicts from t₀ uses nothing after t₀.
 ///
 /// Spread (1-σ per axis of an isotropic Gaussian, in metres) of agent i's predicted position at
 /// time t after the start: σ(t) = sqrt(σ₀² + ((spread_rate + spread_speed_rate · s) · t)²), with σ₀
@@ -129,7 +130,10 @@ struct PredictionParams {
   double spread_rate = 0.1;         ///< growth of σ per second of horizon [m/s], finite, ≥ 0
   double spread_speed_rate = 0.15;  ///< additional growth per m/s of preferred speed [1/s], ≥ 0
   // Online adaptation from the scene's own past (forecast_adapter.hpp).
-  bool adapt = true;               ///< blend the components and calibrate the spread online
+  /// Blend the components and calibrate the spread online. Off by default: the Navigator's
+  /// planner treats forecasts as exact and the blend's shrinkage of speeds cost its example a
+  /// comfort intrusion (docs/experiments/prediction.md); the benchmark turns it on.
+  bool adapt = false;
   double adapt_memory = 120.0;     ///< forgetting time constant of the error statistics [s], > 0
   int adapt_min_samples = 50;      ///< scored positions before a lead-time bin is used, ≥ 1
   double adapt_lead_bin = 0.4;     ///< width of the lead-time bins [s], finite, > 0

@@ -140,7 +140,8 @@ class EmonavConfig:
     pref_blend = 0 the predictor does not use v_pref at all); enkf : the estimator, M = 32 and
     floor_pref 0.1 m/s (the estimator's default 0.05 follows v_pref more slowly: ADE ÷ cv 0.79 on
     eth and 0.81 on hotel, against 0.80 and 0.825 with 0.1, but 1.004 on zara01, against 0.996);
-    prediction : the predictor's parameters (horizon and dt are set from the scene)."""
+    prediction : the predictor's parameters (horizon and dt are set from the scene; the online
+    adaptation on, which PredictionParams leaves off by default)."""
 
     start: str = "observed"
     velocity_mix: float = 0.5
@@ -148,7 +149,7 @@ class EmonavConfig:
     bounds_from_raw: bool = True
     clamp_speed: bool = False
     enkf: EnkfParams = field(default_factory=lambda: EnkfParams(members=32, seed=0, floor_pref=0.1))
-    prediction: PredictionParams = field(default_factory=PredictionParams)
+    prediction: PredictionParams = field(default_factory=lambda: PredictionParams(adapt=True))
 
 
 @dataclass
@@ -475,15 +476,15 @@ def perf_figure(repeats: int = 21) -> dict[str, float]:
     """predict_us_50peds_48steps: one prediction of 50 pedestrians (the perf disc scene, 0.5
     people/m², walking to the antipodal point at 1.3 m/s) for 4.8 s at 0.1 s, timed in C++, the
     median over repeats, with a heading field learnt from 60 s of that crowd (so that the pattern
-    look-ups are paid for); predict_us_50peds_80steps: the same for 8 s at 0.1 s. With the
-    default online adaptation, every component is computed (the free roll-out included)."""
+    look-ups are paid for); predict_us_50peds_80steps: the same for 8 s at 0.1 s. Both with the
+    online adaptation on, as the benchmark runs it: every component is computed."""
     from emonav import _core
     from emonav.bench.perf import SPEED, disc_scene
 
     pos, goals = disc_scene(50)
     d = goals - pos
     vel = SPEED * d / np.linalg.norm(d, axis=1, keepdims=True)
-    predictor = Predictor(PredictionParams(horizon=4.8, dt=0.1))
+    predictor = Predictor(PredictionParams(horizon=4.8, dt=0.1, adapt=True))
     crowd = Crowd(pos, velocities=vel, preferred_velocities=vel, time_step=0.4)
     ids = np.arange(50)
     for k in range(150):
