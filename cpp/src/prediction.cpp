@@ -96,7 +96,10 @@ const Vec2& Prediction::position(std::size_t agent, std::size_t step) const {
 }
 
 Predictor::Predictor(const PredictionParams& params, ObstacleMap obstacles)
-    : params_((validate(params), params)), obstacles_(std::move(obstacles)), adapter_(params_) {}
+    : params_((validate(params), params)),
+      obstacles_(std::move(obstacles)),
+      cos_max_turn_(std::cos(params_.pattern_max_turn)),
+      adapter_(params_) {}
 
 std::int64_t Predictor::cell_key(std::int64_t cx, std::int64_t cy) {
   // Cells within ±2³¹ of the origin map one-to-one (2 147 km at 1 m cells).
@@ -225,7 +228,7 @@ bool Predictor::pattern_heading(const Vec2& position, const Vec2& heading, Vec2&
                                        cell_index(position.y, params_.pattern_cell)));
   if (it == cells_.end()) return false;
   const Vec2 d = normalized(heading);
-  const double cos_max = std::cos(params_.pattern_max_turn);
+  const double cos_max = cos_max_turn_;
   const int b = bin_of(d);
   std::uint32_t best = 0;
   for (int k = -1; k <= 1; ++k) {

@@ -128,6 +128,7 @@ void Predictor::roll_out(std::size_t steps, double dt, bool interact, Vec2* out)
   for (std::size_t k = 0; k < steps; ++k) {
     if (k % every == 0) {
       const double decision_dt = dt * static_cast<double>(std::min(every, steps - k));
+      const double w = 1.0 - std::exp(-decision_dt / params_.pattern_time);
       // Global patterns: turn each moving agent's preferred heading into the learnt field.
       for (std::size_t i = 0; (use_field || use_exits) && i < n; ++i) {
         const double s = pref_speed_[i];
@@ -137,7 +138,6 @@ void Predictor::roll_out(std::size_t steps, double dt, bool interact, Vec2* out)
         if (!(use_field && pattern_heading(st.position, st.pref_velocity, m)) &&
             !(use_exits && exit_direction(st.position, st.pref_velocity, m)))
           continue;
-        const double w = 1.0 - std::exp(-decision_dt / params_.pattern_time);
         const Vec2 d = (1.0 - w) * (st.pref_velocity / s) + w * m;
         const double dn = norm(d);
         if (dn > 1e-9) st.pref_velocity = d * (s / dn);

@@ -233,6 +233,7 @@ class Predictor {
 
   PredictionParams params_;
   ObstacleMap obstacles_;
+  double cos_max_turn_;  // cos(pattern_max_turn), once
   std::unordered_map<std::int64_t, Cell> cells_;
   std::unordered_map<long, TrackSample> tracks_;
   std::vector<ExitRegion> exits_;
