@@ -900,7 +900,9 @@ class NavigatorStep:
     [m/s]; plan : PlanResult; pedestrians : Pedestrians; forecast : (N, K, 2) the predicted
     centres the plan used [m]; path : (L, 2) the look-ahead's path the preferred velocity
     tracks, positions every search.dt from path_time [s] (empty without look-ahead);
-    recovering : recovering from a stall (caution 0, half speed).
+    recovering : recovering from a stall (caution 0, half speed); following : the preferred
+    velocity tracks the path (else the route); path_cost, route_cost : the search's costs of
+    its path and of the route's way.
     """
     @property
     def at_goal(self) -> bool: ...
@@ -911,11 +913,15 @@ class NavigatorStep:
     @property
     def feasible(self) -> bool: ...
     @property
+    def following(self) -> bool: ...
+    @property
     def forecast(self) -> numpy.typing.NDArray[numpy.float64]: ...
     @property
     def goal_blocked(self) -> bool: ...
     @property
     def path(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def path_cost(self) -> float: ...
     @property
     def path_time(self) -> float: ...
     @property
@@ -926,6 +932,8 @@ class NavigatorStep:
     def preferred_velocity(self) -> numpy.typing.NDArray[numpy.float64]: ...
     @property
     def recovering(self) -> bool: ...
+    @property
+    def route_cost(self) -> float: ...
     @property
     def velocity(self) -> numpy.typing.NDArray[numpy.float64]: ...
 
@@ -1170,12 +1178,17 @@ class SpaceTimeParams:
         cost per m·s of depth inside a reachability disc, ≥ 0
     sigma_scale : float = 1.0
         discs grow by this × the forecast's σ(t), ≥ 0
+    discount_time : float = inf
+        comfort and reachability costs t ahead weigh exp(−t / this) [s], > 0 (inf:
+        none)
     clearance : float = 0.35
         kept from static obstacle edges [m], ≥ 0
     extrapolation : float = 30.0
         the straight look beyond the horizon [s], ≥ 0
     beam : int = 300
         nodes kept per layer, ≥ 1
+    corridor : float = 0.6
+        the route's way is scored as the cheapest way within this of it [m], > 0
     """
     @staticmethod
     def fields() -> list[tuple[str, str, typing.Any, str]]:
@@ -1230,9 +1243,20 @@ class SpaceTimeParams:
         cost per s of contact, ≥ 0
         """
     @property
+    def corridor(self) -> float:
+        """
+        the route's way is scored as the cheapest way within this of it [m], > 0
+        """
+    @property
     def directions(self) -> int:
         """
         headings of the moves, ≥ 4
+        """
+    @property
+    def discount_time(self) -> float:
+        """
+        comfort and reachability costs t ahead weigh exp(−t / this) [s], > 0 (inf:
+        none)
         """
     @property
     def dt(self) -> float:
@@ -1345,7 +1369,7 @@ class NavigatorParams:
     constant_velocity_hypothesis : bool = False
         cautious planning: also keep every distance from where constant velocity
         puts each pedestrian
-    look_ahead : bool = True
+    look_ahead : bool = False
         plan beyond the GVO's horizon with the space-time search
     caution : float = 1.0
         the comfort-for-time trade, in [0, 1]: hard distance pedestrian_radius +
@@ -1355,6 +1379,9 @@ class NavigatorParams:
         a new space-time search at least this often [s], > 0
     track_lead : float = 1.0
         the preferred velocity aims this far along the search's path [s], > 0
+    detour_margin : float = 2.0
+        the search's path is followed when it costs less than the route's straight
+        line by more than this [s of cost], ≥ 0
     stall_time : float = 4.0
         a stall: this long [s] (> 0) …
     stall_progress : float = 0.5
@@ -1422,6 +1449,12 @@ class NavigatorParams:
         """
         cautious planning: also keep every distance from where constant velocity puts
         each pedestrian
+        """
+    @property
+    def detour_margin(self) -> float:
+        """
+        the search's path is followed when it costs less than the route's straight line
+        by more than this [s of cost], ≥ 0
         """
     @property
     def enkf(self) -> typing.Any:
@@ -2203,6 +2236,7 @@ def _time_navigator_steps(
     pedestrians: typing.SupportsInt | typing.SupportsIndex,
     obstacles: ObstacleMap | None = None,
     steps: typing.SupportsInt | typing.SupportsIndex = 200,
+    look_ahead: bool = False,
 ) -> float: ...
 def _time_orca_queries(
     positions: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
@@ -2217,6 +2251,11 @@ def _time_prediction(
     horizon: typing.SupportsFloat | typing.SupportsIndex,
     dt: typing.SupportsFloat | typing.SupportsIndex,
     repeats: typing.SupportsInt | typing.SupportsIndex,
+) -> float: ...
+def _time_spacetime_plans(
+    pedestrians: typing.SupportsInt | typing.SupportsIndex,
+    obstacles: ObstacleMap | None = None,
+    repeats: typing.SupportsInt | typing.SupportsIndex = 3,
 ) -> float: ...
 def _time_tracker(
     params: TrackerParams,

@@ -222,13 +222,12 @@ def test_bench_front_refuses_bad_input_before_running(
         assert "comfort_margin" in err  # the valid ones are listed
 
 
-def test_the_default_knob_is_caution_and_named_when_missing(
+def test_the_default_knob_is_caution_and_its_range_is_checked(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
-    if "caution" in {name for name, _, _, _ in NavigatorParams.fields()}:
-        pytest.skip("NavigatorParams has caution: the default knob runs")
-    assert cli.main(["bench", "front", "--scene", "hotel"]) == 2
-    assert "--knob: NavigatorParams has no field 'caution'" in capsys.readouterr().err
+    assert "caution" in {name for name, _, _, _ in NavigatorParams.fields()}
+    assert cli.main(["bench", "front", "--scene", "hotel", "--values", "0,1.5"]) == 2
+    assert "caution must be in [0, 1], got 1.5" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(

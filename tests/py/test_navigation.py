@@ -437,3 +437,46 @@ def test_the_car_reports_the_turning_circles_it_drives() -> None:
         assert np.hypot(*(np.array(s.position) - left)) == pytest.approx(radius, abs=2e-3)
     for name in ("holonomic", "unicycle"):
         assert make_robot(name).turning_circles(s)[2] == 0.0
+
+
+def test_the_look_ahead_reports_its_path_and_takes_the_way_round_someone_standing() -> None:
+    """With look_ahead on, each step carries the search's path (from path_time, every
+    search.dt); someone standing on the straight line makes the route's way dearer than the way
+    round, so the robot follows the path and never enters the comfort disc."""
+    from emonav.navigation import SpaceTimeParams
+
+    params = NavigatorParams(look_ahead=True, proxemics="neutral", search={"horizon": 6.0})
+    assert isinstance(params.search, SpaceTimeParams) and params.search.horizon == 6.0
+    nav = Navigator("holonomic", params=params)
+    robot = nav.robot
+    nav.set_goal((8.0, 0.0), tolerance=0.3)
+    s = robot_state((0.0, 0.0))
+    followed, closest = False, np.inf
+    for k in range(200):
+        step = nav.step(0.1 * k, [3], [(4.0, 0.0)], s)
+        if step.at_goal:
+            break
+        assert step.path.shape[1] == 2 and 1 <= len(step.path) <= round(6.0 / 0.4) + 1
+        assert step.path_time <= 0.1 * k and np.isfinite(step.path_cost)
+        followed = followed or step.following
+        s = robot.step(s, step.control, 0.1)
+        closest = min(closest, robot.distance_to_body(s, (4.0, 0.0)))
+    assert step.at_goal and followed
+    assert closest >= COMFORT_DISTANCE["neutral"] - 0.05
+    # Off (the default): no path.
+    off = Navigator("holonomic").step(0.0, [3], [(4.0, 0.0)], robot_state((0.0, 0.0)))
+    assert off.path.shape == (0, 2) and not off.following
+
+
+def test_caution_is_checked_and_scales_the_distances_kept() -> None:
+    with pytest.raises(ValueError, match=r"navigator caution must be in \[0, 1\], got 1.5"):
+        NavigatorParams(caution=1.5)
+    with pytest.raises(ValueError, match="space-time beam must be >= 1"):
+        NavigatorParams(search={"beam": 0})
+    hard = []
+    for caution in (0.0, 0.5, 1.0):
+        nav = Navigator("holonomic", params=NavigatorParams(proxemics="neutral", caution=caution))
+        nav.set_goal((8.0, 0.0))
+        hard.append(nav.step(0.0, [1], [(3.0, 2.0)], robot_state((0.0, 0.0))).pedestrians.hard[0])
+    full = COMFORT_DISTANCE["neutral"]
+    assert hard == pytest.approx([0.25, 0.25 + 0.5 * (full - 0.25), full])

@@ -94,7 +94,7 @@ def test_the_presets_name_parameter_sets_of_the_algorithms(
     presets = {p.name: p for p in replay.planner_presets()}
     assert list(presets) == [
         "straight", "orca", "gvo", "proxemic", "proxemic-neutral", "proxemic-cautious",
-        "proxemic-oracle",
+        "proxemic-oracle", "proxemic-look",
     ]  # fmt: skip
     assert replay.algorithm_names() == ["navigator", "orca", "straight"]
     assert replay.planner_names() == sorted({*presets, *replay.algorithm_names()})
