@@ -179,6 +179,7 @@ void SpaceTimePlanner::rasterize(const SpaceTimeProblem& pb) {
   const auto cells = static_cast<std::size_t>(side_ * side_);
   const std::size_t n = pb.comfort.size(), W = steps_;
   lattice_cost_.assign(cells * W, 0.0F);
+  wall_distance_.assign(obstacles_.empty() ? 0 : cells, std::numeric_limits<double>::quiet_NaN());
   // A cell's rate is judged at its centre, contact with the distance grown by half the cell's
   // diagonal: no point of a cell that looks contact-free is in contact.
   const double grow = h * 0.7071067811865476;
@@ -248,7 +249,20 @@ double SpaceTimePlanner::look(const SpaceTimeProblem& pb, std::size_t k, const V
 }
 
 bool SpaceTimePlanner::clear_of_walls(const Vec2& p) const {
-  return obstacles_.empty() || obstacles_.distance(p) >= params_.clearance;
+  if (obstacles_.empty()) return true;
+  const long c = cell_of(p);
+  if (c < 0) return obstacles_.distance(p) >= params_.clearance;
+  // The cell centre's distance, once per search; by the triangle inequality it decides for most
+  // points of the cell, the exact query the rest.
+  double& d = wall_distance_[static_cast<std::size_t>(c)];
+  const double h = params_.cell;
+  const Vec2 centre = origin_ + Vec2{(static_cast<double>(c / side_) + 0.5) * h,
+                                     (static_cast<double>(c % side_) + 0.5) * h};
+  if (std::isnan(d)) d = obstacles_.distance(centre);
+  const double off = norm(p - centre);
+  if (d - off >= params_.clearance) return true;
+  if (d + off < params_.clearance) return false;
+  return obstacles_.distance(p) >= params_.clearance;
 }
 
 bool SpaceTimePlanner::move_ok(const Vec2& a, const Vec2& b) const {

@@ -195,8 +195,10 @@ class SpaceTimePlanner {
   std::vector<Vec2> crowd_;            // n × steps_ centres, the forecast
   std::vector<Vec2> moves_;            // unit-less offsets per layer, at full speed and half
   std::vector<Layer> layers_;
-  Vec2 origin_;                      // the lattice's lower corner
-  long side_ = 0;                    // cells per side
+  Vec2 origin_;    // the lattice's lower corner
+  long side_ = 0;  // cells per side
+  mutable std::vector<double>
+      wall_distance_;                // per cell: its centre's obstacle distance, NaN: not yet
   std::vector<float> lattice_cost_;  // steps_ × side_² cost rates − 1 [1/s]
   std::vector<Node> nodes_;
   std::vector<unsigned char> corridor_;  // per lattice cell: allowed (empty: everywhere)
