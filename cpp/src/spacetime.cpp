@@ -273,7 +273,7 @@ bool SpaceTimePlanner::move_ok(const Vec2& a, const Vec2& b) const {
 }
 
 bool SpaceTimePlanner::score(const SpaceTimeProblem& pb, const std::vector<Vec2>& positions,
-                             double age, bool walls, SpaceTimePath& out) const {
+                             double age, SpaceTimePath& out) const {
   if (positions.size() < 2) return false;
   SpaceTimePath old;
   old.dt = params_.dt;
@@ -285,8 +285,7 @@ bool SpaceTimePlanner::score(const SpaceTimeProblem& pb, const std::vector<Vec2>
   double contact, comfort, reach;
   for (std::size_t k = 1; k <= steps_; ++k) {
     const Vec2 p = old.at(age + static_cast<double>(k) * params_.dt);
-    if (norm(p - out.positions.back()) > step) return false;
-    if (walls && !move_ok(out.positions.back(), p)) return false;
+    if (norm(p - out.positions.back()) > step || !move_ok(out.positions.back(), p)) return false;
     out.cost += params_.dt * lattice_rate(pb, k, p);
     rate(pb, k, p, contact, comfort, reach);
     out.contact_s += params_.dt * contact;
@@ -329,7 +328,7 @@ std::int32_t SpaceTimePlanner::layered(const SpaceTimeProblem& pb, std::size_t b
   const auto cells = static_cast<std::size_t>(side_ * side_);
   const double dt = params_.dt, step = pb.max_speed * dt;
   nodes_.clear();
-  nodes_.push_back({pb.start, 0.0, -1, 0});
+  nodes_.push_back({pb.start, 0.0, -1, 0, to_go(pb, pb.start)});
   if (norm(pb.start - pb.goal) <= pb.goal_tolerance) {
     bound = 0;
     return 0;
@@ -348,10 +347,10 @@ std::int32_t SpaceTimePlanner::layered(const SpaceTimeProblem& pb, std::size_t b
         if (c < 0 || (!corridor_.empty() && !corridor_[static_cast<std::size_t>(c)]) ||
             !move_ok(node.p, q))
           continue;
-        const double g = node.g + dt * lattice_rate(pb, k + 1, q);
-        const double f = g + to_go(pb, q);
+        const double g = node.g + dt * lattice_rate(pb, k + 1, q), rest = to_go(pb, q);
+        const double f = g + rest;
         if (f >= bound) continue;
-        const Node child{q, g, id, static_cast<std::int32_t>(k + 1)};
+        const Node child{q, g, id, static_cast<std::int32_t>(k + 1), rest};
         if (norm(q - pb.goal) <= pb.goal_tolerance) {  // arrived: final
           end = static_cast<std::int32_t>(nodes_.size());
           nodes_.push_back(child);
@@ -360,14 +359,13 @@ std::int32_t SpaceTimePlanner::layered(const SpaceTimeProblem& pb, std::size_t b
         }
         // Within a cell the least cost + time to go stays (in free space a layer's costs tie,
         // and the one nearer the goal should stay).
-        std::int32_t& h = holder_[static_cast<std::size_t>(c)];
-        if (h < 0) {
-          h = static_cast<std::int32_t>(nodes_.size());
+        std::int32_t& held = holder_[static_cast<std::size_t>(c)];
+        if (held < 0) {
+          held = static_cast<std::int32_t>(nodes_.size());
           nodes_.push_back(child);
-          next.push_back(h);
-        } else if (const Node& old = nodes_[static_cast<std::size_t>(h)];
-                   f < old.g + to_go(pb, old.p)) {
-          nodes_[static_cast<std::size_t>(h)] = child;
+          next.push_back(held);
+        } else if (const Node& old = nodes_[static_cast<std::size_t>(held)]; f < old.g + old.rest) {
+          nodes_[static_cast<std::size_t>(held)] = child;
         }
       }
     }
@@ -376,7 +374,7 @@ std::int32_t SpaceTimePlanner::layered(const SpaceTimeProblem& pb, std::size_t b
     for (const std::int32_t id : next) {
       const Node& n = nodes_[static_cast<std::size_t>(id)];
       holder_[static_cast<std::size_t>(cell_of(n.p))] = -1;
-      if (n.g + to_go(pb, n.p) < bound) now.push_back(id);
+      if (n.g + n.rest < bound) now.push_back(id);
     }
     if (now.size() > beam) {  // the beam: least cost so far + the straight look's
       for (const std::int32_t id : now) {
@@ -444,7 +442,7 @@ SpaceTimePath SpaceTimePlanner::plan(const SpaceTimeProblem& pb) {
   double bound = kInf;
   Search stats;
   const double reference_cost = corridor_cost(pb, stats);
-  if (score(pb, pb.warm_positions, pb.warm_age, true, best)) {
+  if (score(pb, pb.warm_positions, pb.warm_age, best)) {
     best.warm = true;
     bound = best.cost;
   }

@@ -140,6 +140,7 @@ class SpaceTimePlanner {
     double g = 0;
     std::int32_t parent = -1;
     std::int32_t layer = 0;
+    double rest = 0;  // to_go() from p, kept for the merges and the beam
   };
   /// The crowd at one layer, bucketed for look-ups.
   struct Layer {
@@ -184,8 +185,8 @@ class SpaceTimePlanner {
   double corridor_cost(const SpaceTimeProblem& pb, Search& stats);
   /// Scores `positions` (a path every dt, re-timed by `age` seconds and started at the
   /// problem's start) into `out`; false when it is not a valid path from the start (too fast,
-  /// or with `walls`, too close to a wall).
-  bool score(const SpaceTimeProblem& pb, const std::vector<Vec2>& positions, double age, bool walls,
+  /// or too close to a wall).
+  bool score(const SpaceTimeProblem& pb, const std::vector<Vec2>& positions, double age,
              SpaceTimePath& out) const;
   SpaceTimePath trace(const SpaceTimeProblem& pb, std::int32_t node, bool goal);
 
