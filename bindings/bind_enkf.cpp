@@ -82,6 +82,8 @@ void bind_enkf(py::module_& m) {
       .def("estimates", [](const EnkfEstimator& e) { return to_dict(e.estimates()); })
       .def("finished", [](const EnkfEstimator& e) { return to_dict(e.finished()); })
       .def("finish_all", &EnkfEstimator::finish_all)
+      .def("clear_finished", &EnkfEstimator::clear_finished)
+      .def("dropped", [](const EnkfEstimator& e) { return e.dropped(); })
       .def(
           "members",
           [](const EnkfEstimator& e, long id) {

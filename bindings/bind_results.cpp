@@ -68,7 +68,8 @@ constexpr const char* kStepDoc =
     "tracks, positions every search.dt from path_time [s] (empty without look-ahead);\n"
     "recovering : recovering from a stall (caution 0, half speed); following : the preferred\n"
     "velocity tracks the path (else the route); path_cost, route_cost : the search's costs of\n"
-    "its path and of the route's way.";
+    "its path and of the route's way; rejected : (R,) int64 the tracks held back from the\n"
+    "estimator this cycle (a jump faster than max_person_speed, or a non-finite estimate).";
 
 void bind_plan_result(py::module_& m) {
   py::class_<PlanResult>(m, "PlanResult", kPlanDoc)
@@ -130,6 +131,12 @@ void bind_step_result(py::module_& m) {
       .def_property_readonly("path_time", [](const S& s) { return s.command.path_time; })
       .def_property_readonly("recovering", [](const S& s) { return s.command.recovering; })
       .def_property_readonly("following", [](const S& s) { return s.command.following; })
+      .def_property_readonly("rejected",
+                             [](const S& s) {
+                               return py::array_t<long>(
+                                   static_cast<py::ssize_t>(s.command.rejected.size()),
+                                   s.command.rejected.data());
+                             })
       .def_property_readonly("path_cost", [](const S& s) { return s.command.path.cost; })
       .def_property_readonly("route_cost", [](const S& s) { return s.command.path.reference_cost; })
       .def_readonly("pedestrians", &S::pedestrians)

@@ -8,6 +8,7 @@
 
 #include "emonav/error.hpp"
 #include "emonav/kdtree.hpp"
+#include "emonav/limits.hpp"
 
 namespace emonav {
 
@@ -23,6 +24,7 @@ Crowd::Crowd(const CrowdParams& params, ObstacleMap obstacles)
     : params_(params), obstacles_(std::move(obstacles)), solver_(params.precision) {
   EMONAV_CHECK(std::isfinite(params.time_step) && params.time_step > 0.0,
                "time_step must be finite and > 0, got " << params.time_step);
+  limits::check_range(params.time_step, 0, limits::kMaxDuration, "time_step");
 }
 
 std::size_t Crowd::add_agent(const AgentState& state, const AgentParams& params) {
@@ -72,18 +74,27 @@ void Crowd::set_position(std::size_t i, const Vec2& position) {
   check_index(i);
   EMONAV_CHECK(is_finite(position),
                "position of agent " << i << " must be finite, got " << position);
+  EMONAV_CHECK(limits::in_model(position), "position of agent " << i << " must be within +-"
+                                                                << limits::kMaxModelCoordinate
+                                                                << " m, got " << position);
   states_[i].position = position;
 }
 void Crowd::set_velocity(std::size_t i, const Vec2& velocity) {
   check_index(i);
   EMONAV_CHECK(is_finite(velocity),
                "velocity of agent " << i << " must be finite, got " << velocity);
+  EMONAV_CHECK(limits::plausible_velocity(velocity),
+               "velocity of agent " << i << " must be within +-" << limits::kMaxSpeed
+                                    << " m/s, got " << velocity);
   states_[i].velocity = velocity;
 }
 void Crowd::set_pref_velocity(std::size_t i, const Vec2& pref_velocity) {
   check_index(i);
   EMONAV_CHECK(is_finite(pref_velocity),
                "pref_velocity of agent " << i << " must be finite, got " << pref_velocity);
+  EMONAV_CHECK(limits::plausible_velocity(pref_velocity),
+               "pref_velocity of agent " << i << " must be within +-" << limits::kMaxSpeed
+                                         << " m/s, got " << pref_velocity);
   states_[i].pref_velocity = pref_velocity;
 }
 

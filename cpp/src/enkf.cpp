@@ -10,7 +10,9 @@
 #include <set>
 
 #include "emonav/error.hpp"
+#include "emonav/limits.hpp"
 #include "emonav/orca.hpp"
+#include "emonav/params.hpp"
 #include "enkf_internal.hpp"
 #include "rng.hpp"
 
@@ -26,7 +28,7 @@ std::ostream& operator<<(std::ostream& os, const Vec2& v) {
 // finite time after the previous frame's, finite positions, no id twice.
 std::set<long> checked_ids(double time, const std::vector<Observation>& frame, bool has_time,
                            double last_time) {
-  EMONAV_CHECK(std::isfinite(time), "frame time is not finite: " << time);
+  limits::check_time(time, "frame time");
   EMONAV_CHECK(!has_time || time > last_time,
                "frame time " << time << " is not after the previous frame's " << last_time);
   std::set<long> seen;
@@ -34,6 +36,9 @@ std::set<long> checked_ids(double time, const std::vector<Observation>& frame, b
     EMONAV_CHECK(is_finite(o.position), "pedestrian " << o.id << " at time " << time
                                                       << " has a non-finite position "
                                                       << o.position);
+    EMONAV_CHECK(limits::in_world(o.position),
+                 "pedestrian " << o.id << " at time " << time << " has position " << o.position
+                               << " outside +-" << limits::kMaxCoordinate << " m");
     EMONAV_CHECK(seen.insert(o.id).second,
                  "pedestrian " << o.id << " appears twice in the frame at time " << time);
   }
@@ -45,7 +50,23 @@ std::set<long> checked_ids(double time, const std::vector<Observation>& frame, b
 // ----------------------------------------------------------------------------------------------
 
 void validate(const EnkfParams& p) {
-  EMONAV_CHECK(p.members >= 2, "members must be >= 2, got " << p.members);
+  check_magnitudes(p, "");
+  EMONAV_CHECK(p.members >= 2 && p.members <= limits::kMaxMembers,
+               "members must be in [2, " << limits::kMaxMembers << "], got " << p.members);
+  const std::pair<const char*, int> counts[] = {{"em_window", p.em_window},
+                                                {"converged_frames", p.converged_frames},
+                                                {"max_neighbors", p.max_neighbors},
+                                                {"neighbor_observations", p.neighbor_observations}};
+  for (const auto& [name, value] : counts)
+    EMONAV_CHECK(value <= limits::kMaxCount,
+                 name << " must be <= " << limits::kMaxCount << ", got " << value);
+  limits::check_range(p.tau_max, 0, limits::kMaxDuration, "tau_max");
+  limits::check_range(p.radius_max, 0, limits::kMaxRadius, "radius_max");
+  limits::check_range(p.speed_max, 0, limits::kMaxSpeed, "speed_max");
+  limits::check_range(p.max_speed, 0, limits::kMaxSpeed, "max_speed");
+  limits::check_range(p.neighbor_dist, 0, limits::kMaxDistance, "neighbor_dist");
+  limits::check_range(p.neighbor_radius, 0, limits::kMaxDistance, "neighbor_radius");
+  limits::check_range(p.measurement_sigma, 0, limits::kMaxDistance, "measurement_sigma");
   EMONAV_CHECK(std::isfinite(p.measurement_sigma) && p.measurement_sigma >= 0,
                "measurement_sigma must be finite and >= 0, got " << p.measurement_sigma);
   EMONAV_CHECK(p.em_window >= 1, "em_window must be >= 1, got " << p.em_window);
@@ -59,8 +80,7 @@ void validate(const EnkfParams& p) {
       {"bound_margin", p.bound_margin},     {"speed_min", p.speed_min},
       {"neighbor_dist", p.neighbor_dist}};
   for (const auto& [name, value] : nonneg)
-    EMONAV_CHECK(std::isfinite(value) && value >= 0,
-                 name << " must be finite and >= 0, got " << value);
+    limits::check_range(value, 0, limits::kMaxDistance, name);
   EMONAV_CHECK(std::isfinite(p.tau_min) && p.tau_min > 0, "tau_min must be > 0, got " << p.tau_min);
   EMONAV_CHECK(std::isfinite(p.tau_max) && p.tau_max > p.tau_min,
                "tau_max must be > tau_min (" << p.tau_min << "), got " << p.tau_max);
@@ -103,6 +123,7 @@ void EnkfEstimator::update(double time, const std::vector<Observation>& frame) {
   const Clock::time_point started = Clock::now();
   // Check everything before changing anything.
   const std::set<long> seen = checked_ids(time, frame, has_time_, last_time_);
+  dropped_.clear();
 
   // End the tracks that are absent from this frame (and forget unconfirmed ones).
   for (auto it = tracks_.begin(); it != tracks_.end();) {
@@ -143,11 +164,14 @@ void EnkfEstimator::update(double time, const std::vector<Observation>& frame) {
 
   // With the neighbours' observations: the updates, once every forecast is known.
   if (neighbor_observations_used()) update_predicted_tracks();
+  drop_non_finite_tracks();
 
   // One more step ahead for every track, among everyone's posterior means: the predicted next
   // position, and f(x̄_k) for the next EM residual.
   scratch_->take_snapshot(tracks_, params_, false);
   for (auto& [id, track] : tracks_) refresh_prediction(*track);
+  drop_non_finite_tracks();
+  std::sort(dropped_.begin(), dropped_.end());
   last_time_ = time;
   has_time_ = true;
   timing_.update_seconds += seconds_since(started);
@@ -212,6 +236,22 @@ void EnkfEstimator::update_predicted_tracks() {
       update_track(*track);
       track->predicted = false;
     }
+}
+
+// A track whose mean or any member is not finite (an overflow the bounds did not foresee) goes
+// whole, before anyone's next step reads it as a neighbour.
+void EnkfEstimator::drop_non_finite_tracks() {
+  for (auto it = tracks_.begin(); it != tracks_.end();) {
+    const Track& t = *it->second;
+    bool finite = t.mean.allFinite() && (!t.has_propagated || t.propagated.allFinite());
+    for (const State& x : t.members) finite = finite && x.allFinite();
+    if (finite) {
+      ++it;
+    } else {
+      dropped_.push_back(it->first);
+      it = tracks_.erase(it);
+    }
+  }
 }
 
 void EnkfEstimator::refresh_prediction(Track& track) {

@@ -15,6 +15,7 @@
 
 #include "emonav/enkf.hpp"
 #include "emonav/kdtree.hpp"
+#include "emonav/limits.hpp"
 #include "emonav/orca.hpp"
 #include "rng.hpp"
 
@@ -40,6 +41,13 @@ inline Bounds widened(const EnkfParams& p) {
 // Keeps τ, r and |v_pref| of one member inside the bounds (v_pref rescaled along itself, or set
 // along +x at the lower bound when it is zero).
 inline void clamp(State& x, const Bounds& b) {
+  // No velocity beyond limits.hpp's: a jump the caller let through must not leave the models'
+  // ranges (ORCA refuses such a neighbour).
+  const double v = std::sqrt(x[kVx] * x[kVx] + x[kVy] * x[kVy]);
+  if (v > limits::kMaxSpeed) {
+    x[kVx] *= limits::kMaxSpeed / v;
+    x[kVy] *= limits::kMaxSpeed / v;
+  }
   x[kTau] = std::clamp(x[kTau], b.tau_lo, b.tau_hi);
   x[kRadius] = std::clamp(x[kRadius], b.r_lo, b.r_hi);
   const double s = std::sqrt(x[kPrefX] * x[kPrefX] + x[kPrefY] * x[kPrefY]);

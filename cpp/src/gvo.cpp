@@ -5,14 +5,27 @@
 #include <optional>
 
 #include "emonav/error.hpp"
+#include "emonav/limits.hpp"
+#include "emonav/params.hpp"
 #include "gvo_stages.hpp"
 
 namespace emonav {
 
+namespace {
+constexpr double kMaxGvoHorizon = 60.0;  // a local planner's horizon [s]; beyond, the search's
+constexpr int kMaxGvoResolution = 64;    // samples per axis (resolution² controls per cycle)
+}  // namespace
+
 void validate(const GvoParams& p) {
+  check_magnitudes(p, "gvo");
   check_positive(p.horizon, "gvo horizon");
   EMONAV_CHECK(std::isfinite(p.dt) && p.dt > 0 && p.dt <= p.horizon,
                "gvo dt must be in (0, horizon], got " << p.dt);
+  EMONAV_CHECK(p.horizon <= kMaxGvoHorizon,
+               "gvo horizon must be <= " << kMaxGvoHorizon << " s, got " << p.horizon);
+  limits::check_horizon(p.horizon, p.dt, "gvo horizon", "gvo dt");
+  EMONAV_CHECK(p.resolution <= kMaxGvoResolution,
+               "gvo resolution must be <= " << kMaxGvoResolution << ", got " << p.resolution);
   check_positive(p.control_dt, "gvo control_dt");
   check_non_negative(p.fallback_progress_weight, "gvo fallback_progress_weight");
   check_non_negative(p.contact_distance, "gvo contact_distance");

@@ -4,6 +4,7 @@
 #include "gvo_stages.hpp"
 
 #include "emonav/error.hpp"
+#include "emonav/limits.hpp"
 #include "geometry.hpp"
 
 namespace emonav::gvo {
@@ -38,15 +39,32 @@ void validate(const GvoProblem& pb, std::size_t K) {
   EMONAV_CHECK(is_finite(pb.preferred_velocity), "gvo preferred velocity is not finite: ("
                                                      << pb.preferred_velocity.x << ", "
                                                      << pb.preferred_velocity.y << ")");
+  EMONAV_CHECK(
+      limits::in_world(pb.robot.position) && limits::plausible_velocity(pb.robot.velocity) &&
+          limits::plausible_velocity(pb.preferred_velocity),
+      "gvo robot out of range: position ("
+          << pb.robot.position.x << ", " << pb.robot.position.y << ") within +-"
+          << limits::kMaxCoordinate << " m, velocity (" << pb.robot.velocity.x << ", "
+          << pb.robot.velocity.y << ") and preferred velocity (" << pb.preferred_velocity.x << ", "
+          << pb.preferred_velocity.y << ") within +-" << limits::kMaxSpeed << " m/s");
   auto who = [&](std::size_t j) { return pb.ids.empty() ? static_cast<long>(j) : pb.ids[j]; };
   for (std::size_t j = 0; j < n; ++j) {
     EMONAV_CHECK(std::isfinite(pb.hard[j]) && pb.hard[j] >= 0 && std::isfinite(pb.soft[j]) &&
                      pb.soft[j] >= 0,
                  "gvo pedestrian " << who(j) << " has hard distance " << pb.hard[j]
                                    << " and soft distance " << pb.soft[j] << "; both must be >= 0");
-    for (std::size_t k = 0; k < K; ++k)
+    EMONAV_CHECK(pb.hard[j] <= limits::kMaxRadius && pb.soft[j] <= limits::kMaxRadius,
+                 "gvo pedestrian " << who(j) << " has hard distance " << pb.hard[j]
+                                   << " and soft distance " << pb.soft[j]
+                                   << "; both must be <= " << limits::kMaxRadius << " m");
+    for (std::size_t k = 0; k < K; ++k) {
       EMONAV_CHECK(is_finite(pb.forecast[j * K + k]),
                    "gvo forecast of pedestrian " << who(j) << " is not finite at step " << k + 1);
+      EMONAV_CHECK(limits::in_world(pb.forecast[j * K + k]), "gvo forecast of pedestrian "
+                                                                 << who(j) << " is outside +-"
+                                                                 << limits::kMaxCoordinate
+                                                                 << " m at step " << k + 1);
+    }
   }
 }
 

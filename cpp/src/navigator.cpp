@@ -7,6 +7,8 @@
 #include <set>
 
 #include "emonav/error.hpp"
+#include "emonav/limits.hpp"
+#include "emonav/params.hpp"
 
 namespace emonav {
 
@@ -31,8 +33,10 @@ LookAheadParams look_ahead_params(const NavigatorParams& p) {
 }
 
 void validate(const NavigatorParams& p) {
+  check_magnitudes(p, "navigator");
   validate(p.enkf);
   check_positive(p.estimation_period, "navigator estimation_period");
+  check_positive(p.max_person_speed, "navigator max_person_speed");
   validate(emotion_params(p));
   check_non_negative(p.comfort_margin, "navigator comfort_margin");
   check_positive(p.pedestrian_radius, "navigator pedestrian_radius");
@@ -82,11 +86,11 @@ NavigatorCommand Navigator::step(double time, const std::vector<Observation>& tr
                                  const std::vector<FaceEmotion>& faces, const RobotState& robot,
                                  const Prediction* forecast) {
   const CheckedInput input = check(time, tracks, faces, robot, forecast);  // changes nothing
-  feed(time, tracks);                                                      // 1. estimation
-  Assessment seen = assess(time, tracks, input);                           // 2–3. emotion
+  NavigatorCommand out;
+  out.rejected = feed(time, tracks, input.jumped);  // 1. estimation
+  Assessment seen = assess(time, tracks, input);    // 2–3. emotion
   remember(time, tracks, input.ids);
 
-  NavigatorCommand out;
   out.pedestrians = std::move(seen.pedestrians);
   std::vector<Bystander> bystanders;  // 4. route
   for (const PedestrianState& ps : out.pedestrians)
@@ -188,6 +192,7 @@ void Navigator::check_time(double time) const {
   EMONAV_CHECK(
       std::isfinite(time) && (!has_time_ || time > last_time_),
       "navigator time " << time << " must be finite and after the last call's " << last_time_);
+  limits::check_time(time, "navigator time");
 }
 
 Navigator::CheckedInput Navigator::check(double time, const std::vector<Observation>& tracks,
@@ -199,10 +204,21 @@ Navigator::CheckedInput Navigator::check(double time, const std::vector<Observat
                    std::isfinite(robot.heading) && std::isfinite(robot.turn),
                "navigator robot state is not finite: position (" << robot.position.x << ", "
                                                                  << robot.position.y << ")");
+  EMONAV_CHECK(limits::in_world(robot.position) && limits::plausible_velocity(robot.velocity) &&
+                   std::abs(robot.heading) <= limits::kMaxCoordinate &&
+                   std::abs(robot.turn) <= limits::kMaxSpeed,
+               "navigator robot state out of range: position ("
+                   << robot.position.x << ", " << robot.position.y << ") within +-"
+                   << limits::kMaxCoordinate << " m, velocity (" << robot.velocity.x << ", "
+                   << robot.velocity.y << ") within +-" << limits::kMaxSpeed << " m/s, heading "
+                   << robot.heading << ", turn " << robot.turn);
   CheckedInput in;
   for (const Observation& o : tracks) {
     EMONAV_CHECK(is_finite(o.position), "track " << o.id << " has a non-finite position ("
                                                  << o.position.x << ", " << o.position.y << ")");
+    EMONAV_CHECK(limits::in_world(o.position), "track " << o.id << " at (" << o.position.x << ", "
+                                                        << o.position.y << ") is outside +-"
+                                                        << limits::kMaxCoordinate << " m");
     EMONAV_CHECK(in.ids.insert(o.id).second, "track " << o.id << " appears twice in one frame");
   }
   for (const FaceEmotion& f : faces) {
@@ -214,25 +230,60 @@ Navigator::CheckedInput Navigator::check(double time, const std::vector<Observat
     in.face_of[f.id] = &f.e;
   }
   if (forecast != nullptr) in.forecast_row = forecast_rows(*forecast, tracks);
+  in.jumped = jumps(time, tracks);
   return in;
 }
 
-void Navigator::feed(double time, const std::vector<Observation>& tracks) {
-  if (has_fed_ && time - last_fed_ < params_.estimation_period - kTimeSlack) return;
+std::set<long> Navigator::jumps(double time, const std::vector<Observation>& tracks) const {
+  std::set<long> out;
+  if (!has_time_) return out;
+  const double reach = params_.max_person_speed * (time - last_time_);
+  for (const Observation& o : tracks) {
+    const auto last = last_positions_.find(o.id);
+    if (last != last_positions_.end() && norm(o.position - last->second) > reach) out.insert(o.id);
+  }
+  return out;
+}
+
+std::vector<long> Navigator::feed(double time, const std::vector<Observation>& tracks,
+                                  const std::set<long>& held_back) {
+  std::vector<long> rejected(held_back.begin(), held_back.end());
+  if (has_fed_ && time - last_fed_ < params_.estimation_period - kTimeSlack) return rejected;
+  // Held back too: a jump since the estimator's last frame (between calls it may look smooth).
+  const double reach = params_.max_person_speed * (time - fed_now_time_);
+  std::vector<Observation> frame;
+  frame.reserve(tracks.size());
+  for (const Observation& o : tracks) {
+    if (held_back.count(o.id) != 0) continue;
+    const auto fed = fed_now_.find(o.id);
+    if (has_fed_ && fed != fed_now_.end() && norm(o.position - fed->second) > reach)
+      rejected.push_back(o.id);
+    else
+      frame.push_back(o);
+  }
   fed_before_.swap(fed_now_);
   fed_before_time_ = fed_now_time_;
   fed_now_.clear();
-  for (const Observation& o : tracks) fed_now_[o.id] = o.position;
+  for (const Observation& o : frame) fed_now_[o.id] = o.position;
   fed_now_time_ = time;
-  estimator_->update(time, tracks);
-  predictor_->observe(time, tracks);
+  estimator_->update(time, frame);
+  estimator_->clear_finished();  // never read here: a long run must not keep everyone ever seen
+  predictor_->observe(time, frame);
   last_fed_ = time;
   has_fed_ = true;
+  const std::vector<long>& dropped = estimator_->dropped();
+  rejected.insert(rejected.end(), dropped.begin(), dropped.end());
+  std::sort(rejected.begin(), rejected.end());
+  return rejected;
 }
 
 void Navigator::observe(double time, const std::vector<Observation>& tracks) {
   check_time(time);
-  feed(time, tracks);
+  for (const Observation& o : tracks)
+    EMONAV_CHECK(limits::in_world(o.position),
+                 "track " << o.id << " at (" << o.position.x << ", " << o.position.y
+                          << ") is not finite or outside +-" << limits::kMaxCoordinate << " m");
+  feed(time, tracks, jumps(time, tracks));
   last_positions_.clear();
   for (const Observation& o : tracks) last_positions_[o.id] = o.position;
   last_time_ = time;
@@ -253,7 +304,9 @@ Navigator::Assessment Navigator::assess(double time, const std::vector<Observati
     const bool tracked = est != estimates.end() && est->id == o.id;
     PedestrianState ps;
     Vec2 pref;
-    EmotionInput in = emotion_input(o, tracked ? &*est : nullptr, dt_seen, ps, pref);
+    // A jump says nothing of the velocity: it is planned around standing where it is seen.
+    const double dt = input.jumped.count(o.id) ? 0.0 : dt_seen;
+    EmotionInput in = emotion_input(o, tracked ? &*est : nullptr, dt, ps, pref);
     const auto face = input.face_of.find(o.id);
     in.face = face == input.face_of.end() ? nullptr : face->second;
     const EmotionReading r = emotion_.read(in, lower, upper);

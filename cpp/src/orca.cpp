@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "emonav/error.hpp"
+#include "emonav/limits.hpp"
 #include "orca_internal.hpp"
 
 namespace emonav {
@@ -144,12 +145,25 @@ void validate(const AgentParams& p) {
   EMONAV_CHECK(std::isfinite(p.neighbor_dist) && p.neighbor_dist >= 0.0,
                "neighbor_dist must be finite and >= 0, got " << p.neighbor_dist);
   EMONAV_CHECK(p.max_neighbors >= 0, "max_neighbors must be >= 0, got " << p.max_neighbors);
+  limits::check_range(p.radius, 0, limits::kMaxRadius, "radius");
+  limits::check_range(p.time_horizon, 0, limits::kMaxDuration, "time_horizon");
+  limits::check_range(p.obstacle_time_horizon, 0, limits::kMaxDuration, "obstacle_time_horizon");
+  limits::check_range(p.max_speed, 0, limits::kMaxSpeed, "max_speed");
+  limits::check_range(p.neighbor_dist, 0, limits::kMaxDistance, "neighbor_dist");
 }
 
 void validate(const AgentState& s) {
   EMONAV_CHECK(is_finite(s.position), "position must be finite, got " << s.position);
   EMONAV_CHECK(is_finite(s.velocity), "velocity must be finite, got " << s.velocity);
   EMONAV_CHECK(is_finite(s.pref_velocity), "pref_velocity must be finite, got " << s.pref_velocity);
+  EMONAV_CHECK(limits::in_model(s.position), "position must be within +-"
+                                                 << limits::kMaxModelCoordinate << " m, got "
+                                                 << s.position);
+  EMONAV_CHECK(limits::plausible_velocity(s.velocity),
+               "velocity must be within +-" << limits::kMaxSpeed << " m/s, got " << s.velocity);
+  EMONAV_CHECK(limits::plausible_velocity(s.pref_velocity), "pref_velocity must be within +-"
+                                                                << limits::kMaxSpeed << " m/s, got "
+                                                                << s.pref_velocity);
 }
 
 OrcaResult OrcaSolver::velocity(const AgentState& agent, const AgentParams& params,
@@ -159,6 +173,7 @@ OrcaResult OrcaSolver::velocity(const AgentState& agent, const AgentParams& para
   validate(agent);
   EMONAV_CHECK(std::isfinite(time_step) && time_step > 0.0,
                "time_step must be finite and > 0, got " << time_step);
+  limits::check_range(time_step, 0, limits::kMaxDuration, "time_step");
   EMONAV_CHECK(num_neighbors == 0 || neighbors != nullptr,
                "neighbors is null but num_neighbors is " << num_neighbors);
 
@@ -169,11 +184,12 @@ OrcaResult OrcaSolver::velocity(const AgentState& agent, const AgentParams& para
   nearest_.clear();
   for (std::size_t i = 0; i < num_neighbors && k > 0; ++i) {
     const Neighbor& n = neighbors[i];
-    EMONAV_CHECK(is_finite(n.position) && is_finite(n.velocity),
-                 "neighbor " << i << " is not finite: position " << n.position << ", velocity "
-                             << n.velocity);
-    EMONAV_CHECK(std::isfinite(n.radius) && n.radius > 0.0,
-                 "neighbor " << i << " radius must be finite and > 0, got " << n.radius);
+    EMONAV_CHECK(limits::in_model(n.position) && limits::plausible_velocity(n.velocity),
+                 "neighbor " << i << " is not finite or out of range: position " << n.position
+                             << ", velocity " << n.velocity);
+    EMONAV_CHECK(std::isfinite(n.radius) && n.radius > 0.0 && n.radius <= limits::kMaxRadius,
+                 "neighbor " << i << " radius must be finite and in (0, " << limits::kMaxRadius
+                             << "], got " << n.radius);
     const double d = abs_sq(n.position - agent.position);
     if (!(d < range_sq)) continue;
     if (nearest_.size() < k) nearest_.emplace_back(d, i);

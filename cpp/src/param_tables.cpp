@@ -164,6 +164,9 @@ const std::vector<ParamField<NavigatorParams>>& param_table<NavigatorParams>() {
   static const std::vector<ParamField<P>> table{
       {"estimation_period", &P::estimation_period,
        "frames go to the estimator this often [s], > 0"},
+      {"max_person_speed", &P::max_person_speed,
+       "a track faster than this between calls is a glitch: it skips the estimator and starts "
+       "afresh [m/s], > 0"},
       {"label_threshold", &P::label_threshold, "θ of the label rule (Eq. 2), in [0, 1]"},
       {"bound_gamma", &P::bound_gamma, "γ of the emotion bounds (§V-A), in [0, 1)"},
       {"pedestrian_radius", &P::pedestrian_radius, "physical radius with proxemics off [m], > 0"},

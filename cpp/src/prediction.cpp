@@ -6,6 +6,8 @@
 #include <ostream>
 
 #include "emonav/error.hpp"
+#include "emonav/limits.hpp"
+#include "emonav/params.hpp"
 
 namespace emonav {
 
@@ -35,6 +37,8 @@ void validate(const PredictionParams& p) {
   auto non_negative = [](double v) { return std::isfinite(v) && v >= 0.0; };
   EMONAV_CHECK(positive(p.horizon), "horizon must be finite and > 0, got " << p.horizon);
   EMONAV_CHECK(positive(p.dt), "dt must be finite and > 0, got " << p.dt);
+  check_magnitudes(p, "");
+  limits::check_horizon(p.horizon, p.dt, "horizon", "dt");
   EMONAV_CHECK(std::isfinite(p.pref_blend) && p.pref_blend >= 0.0 && p.pref_blend <= 1.0,
                "pref_blend must be in [0, 1], got " << p.pref_blend);
   EMONAV_CHECK(positive(p.max_speed), "max_speed must be finite and > 0, got " << p.max_speed);
@@ -122,12 +126,16 @@ void Predictor::add_sample(const Vec2& midpoint, const Vec2& heading) {
 
 void Predictor::observe(double time, const std::vector<Observation>& frame) {
   EMONAV_CHECK(std::isfinite(time), "time must be finite, got " << time);
+  limits::check_time(time, "time");
   EMONAV_CHECK(!has_time_ || time > last_time_,
                "frames must come in time order: time " << time << " is not after " << last_time_);
   sorted_ids_.clear();
   for (const Observation& o : frame) {
     EMONAV_CHECK(is_finite(o.position),
                  "position of id " << o.id << " must be finite, got " << o.position);
+    EMONAV_CHECK(limits::in_world(o.position), "position of id " << o.id << " must be within +-"
+                                                                 << limits::kMaxCoordinate
+                                                                 << " m, got " << o.position);
     sorted_ids_.push_back(o.id);
   }
   std::sort(sorted_ids_.begin(), sorted_ids_.end());

@@ -6,6 +6,8 @@
 #include <ostream>
 
 #include "emonav/error.hpp"
+#include "emonav/limits.hpp"
+#include "emonav/params.hpp"
 #include "emonav/prediction.hpp"
 
 namespace emonav {
@@ -41,6 +43,15 @@ void Predictor::check_agents(const std::vector<PredictionAgent>& agents) {
     EMONAV_CHECK(
         std::isfinite(a.position_sigma) && a.position_sigma >= 0.0,
         "agent " << a.id << ": position_sigma must be finite and >= 0, got " << a.position_sigma);
+    EMONAV_CHECK(limits::in_world(a.position) && limits::plausible_velocity(a.velocity) &&
+                     limits::plausible_velocity(a.pref_velocity),
+                 "agent " << a.id << " out of range: position " << a.position << " (within +-"
+                          << limits::kMaxCoordinate << " m), velocity " << a.velocity
+                          << ", pref_velocity " << a.pref_velocity << " (within +-"
+                          << limits::kMaxSpeed << " m/s)");
+    limits::check_range(a.tau, 0, limits::kMaxDuration, "agent tau");
+    limits::check_range(a.radius, 0, limits::kMaxRadius, "agent radius");
+    limits::check_range(a.position_sigma, 0, limits::kMaxDistance, "agent position_sigma");
     sorted_ids_.push_back(a.id);
   }
   std::sort(sorted_ids_.begin(), sorted_ids_.end());
@@ -188,6 +199,7 @@ Prediction Predictor::predict(const std::vector<PredictionAgent>& agents, double
   EMONAV_CHECK(std::isfinite(horizon) && horizon > 0.0,
                "horizon must be finite and > 0, got " << horizon);
   EMONAV_CHECK(std::isfinite(dt) && dt > 0.0, "dt must be finite and > 0, got " << dt);
+  limits::check_horizon(horizon, dt, "horizon", "dt");
   check_agents(agents);
   const std::size_t n = agents.size();
   const std::size_t steps = steps_of(horizon, dt);

@@ -6,6 +6,8 @@
 #include <limits>
 
 #include "emonav/error.hpp"
+#include "emonav/limits.hpp"
+#include "emonav/params.hpp"
 
 namespace emonav {
 
@@ -13,13 +15,17 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kSlack = 1e-9;
+constexpr double kMaxLatticeCells = 1e8;  // cells × layers (0.4 GB of costs)
 }  // namespace
 
 void validate(const SpaceTimeParams& p) {
+  check_magnitudes(p, "space-time");
   check_positive(p.horizon, "space-time horizon");
   check_positive(p.dt, "space-time dt");
   check_positive(p.cell, "space-time cell");
-  EMONAV_CHECK(p.directions >= 4, "space-time directions must be >= 4, got " << p.directions);
+  EMONAV_CHECK(p.directions >= 4 && p.directions <= 256,
+               "space-time directions must be in [4, 256], got " << p.directions);
+  EMONAV_CHECK(p.cell >= 0.01, "space-time cell must be >= 0.01 m, got " << p.cell);
   check_non_negative(p.contact_distance, "space-time contact_distance");
   check_non_negative(p.contact_weight, "space-time contact_weight");
   check_non_negative(p.comfort_weight, "space-time comfort_weight");
@@ -29,7 +35,8 @@ void validate(const SpaceTimeParams& p) {
   check_non_negative(p.extrapolation, "space-time extrapolation");
   EMONAV_CHECK(!std::isnan(p.discount_time) && p.discount_time > 0,
                "space-time discount_time must be > 0 (inf: none), got " << p.discount_time);
-  EMONAV_CHECK(p.beam >= 1, "space-time beam must be >= 1");
+  EMONAV_CHECK(p.beam >= 1 && p.beam <= 100000,
+               "space-time beam must be in [1, 100000], got " << p.beam);
   check_positive(p.corridor, "space-time corridor");
   EMONAV_CHECK(std::round(p.horizon / p.dt) <= 1000,
                "space-time horizon / dt must be at most 1000 layers, got " << p.horizon / p.dt);
@@ -65,6 +72,14 @@ void SpaceTimePlanner::check(const SpaceTimeProblem& pb) const {
                                                                  << pb.goal.y << ")");
   check_positive(pb.goal_tolerance, "space-time goal_tolerance");
   check_positive(pb.max_speed, "space-time max_speed");
+  EMONAV_CHECK(limits::in_world(pb.start) && limits::in_world(pb.goal),
+               "space-time start and goal must be within +-" << limits::kMaxCoordinate << " m");
+  // The lattice spans max_speed·horizon each way, `cell` apart, for every layer.
+  const double side = 2 * (pb.max_speed * params_.horizon / params_.cell + 2);
+  EMONAV_CHECK(side * side * static_cast<double>(steps_) <= kMaxLatticeCells,
+               "space-time lattice too large: max_speed " << pb.max_speed << " m/s over "
+                                                          << params_.horizon << " s at cell "
+                                                          << params_.cell << " m");
   check_non_negative(pb.robot_radius, "space-time robot_radius");
   check_non_negative(pb.comfort_scale, "space-time comfort_scale");
   const std::size_t n = pb.comfort.size(), K = steps_;

@@ -4,6 +4,9 @@ argparse.ArgumentTypeError quoting the bad text, so argparse prints one clear li
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+
+from emonav import io
 
 
 def positive_int(text: str) -> int:
@@ -34,3 +37,30 @@ def names(text: str) -> list[str]:
     if not found:
         raise argparse.ArgumentTypeError(f"expected names like straight,orca, got {text!r}")
     return found
+
+
+def seed(text: str) -> int:
+    """A random seed: an integer in [0, 2**63)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a seed (integer >= 0), got {text!r}") from None
+    if not 0 <= value < 2**63:
+        raise argparse.ArgumentTypeError(f"expected a seed in [0, 2**63), got {value}")
+    return value
+
+
+def output_file(text: str) -> Path:
+    """A file to write: refused now (before any work) when it is a folder or cannot be written."""
+    try:
+        return io.check_output_file(text, "")
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).strip()) from None
+
+
+def output_folder(text: str) -> Path:
+    """A folder to write files into: refused now when it is a file or cannot be written."""
+    try:
+        return io.check_output_folder(text, "")
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).strip()) from None

@@ -466,6 +466,8 @@ class EnkfEstimator:
     """
     def __init__(self, params: EnkfParams, obstacles: ObstacleMap | None) -> None: ...
     def bounds(self) -> typing.Annotated[list[float], "FixedSize(6)"]: ...
+    def clear_finished(self) -> None: ...
+    def dropped(self) -> list[int]: ...
     def estimates(self) -> dict[str, numpy.ndarray]: ...
     def finish_all(self) -> None: ...
     def finished(self) -> dict[str, numpy.ndarray]: ...
@@ -902,7 +904,8 @@ class NavigatorStep:
     tracks, positions every search.dt from path_time [s] (empty without look-ahead);
     recovering : recovering from a stall (caution 0, half speed); following : the preferred
     velocity tracks the path (else the route); path_cost, route_cost : the search's costs of
-    its path and of the route's way.
+    its path and of the route's way; rejected : (R,) int64 the tracks held back from the
+    estimator this cycle (a jump faster than max_person_speed, or a non-finite estimate).
     """
     @property
     def at_goal(self) -> bool: ...
@@ -932,6 +935,8 @@ class NavigatorStep:
     def preferred_velocity(self) -> numpy.typing.NDArray[numpy.float64]: ...
     @property
     def recovering(self) -> bool: ...
+    @property
+    def rejected(self) -> numpy.typing.NDArray[numpy.int64]: ...
     @property
     def route_cost(self) -> float: ...
     @property
@@ -1352,6 +1357,9 @@ class NavigatorParams:
 
     estimation_period : float = 0.4
         frames go to the estimator this often [s], > 0
+    max_person_speed : float = 10.0
+        a track faster than this between calls is a glitch: it skips the estimator
+        and starts afresh [m/s], > 0
     label_threshold : float = 0.55
         θ of the label rule (Eq. 2), in [0, 1]
     bound_gamma : float = 0.05
@@ -1480,6 +1488,12 @@ class NavigatorParams:
     def look_ahead(self) -> bool:
         """
         plan beyond the GVO's horizon with the space-time search
+        """
+    @property
+    def max_person_speed(self) -> float:
+        """
+        a track faster than this between calls is a glitch: it skips the estimator and
+        starts afresh [m/s], > 0
         """
     @property
     def pedestrian_radius(self) -> float:

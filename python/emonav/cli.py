@@ -19,11 +19,11 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from emonav import __version__
-from emonav._argtypes import names, positive_int
+from emonav._argtypes import names, output_file, output_folder, positive_int, seed
 from emonav.bench.cli import register as register_bench
 
 
@@ -71,7 +71,7 @@ def _face_main(rest: Sequence[str]) -> int:
     parser = argparse.ArgumentParser(prog="emonav")
     register(parser.add_subparsers(dest="command", required=True))
     face_args = parser.parse_args(["face", *rest])
-    return int(face_args.func(face_args))
+    return run_command(face_args.func, face_args)
 
 
 def _cmd_face(args: argparse.Namespace) -> int:
@@ -117,7 +117,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=["gvo", "proxemic", "proxemic-neutral"],
         help="comma-separated; the first is the baseline (default: gvo,proxemic,proxemic-neutral)",
     )
-    demo.add_argument("--seed", type=int, default=0, help="episode seed (default: 0)")
+    demo.add_argument("--seed", type=seed, default=0, help="episode seed (default: 0)")
     demo.add_argument("--no-gif", action="store_true", help="skip the animation")
     demo.add_argument(
         "--synthetic", action="store_true", help="use the synthetic ORCA crowd even with data"
@@ -137,11 +137,13 @@ def build_parser() -> argparse.ArgumentParser:
     est.add_argument(
         "--scene", required=True, help="eth, hotel, zara01, … or a path to a scene folder/file"
     )
-    est.add_argument("--json", type=Path, help="write per-pedestrian results and a summary")
-    est.add_argument("--plots", type=Path, help="folder for the parameter and emotion plots")
+    est.add_argument("--json", type=output_file, help="write per-pedestrian results and a summary")
+    est.add_argument(
+        "--plots", type=output_folder, help="folder for the parameter and emotion plots"
+    )
     est.add_argument("--members", type=positive_int, default=64, help="ensemble size (default 64)")
     est.add_argument("--sigma", type=float, default=0.05, help="tracker noise σ [m] (default 0.05)")
-    est.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    est.add_argument("--seed", type=seed, default=0, help="random seed (default 0)")
     est.set_defaults(func=_cmd_estimate)
 
     face = sub.add_parser(
@@ -167,11 +169,37 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command == "demo":
         args.episodes_given = args.episodes is not None
         args.episodes = args.episodes if args.episodes is not None else 20
+    return run_command(args.func, args)
+
+
+#: Exit codes: 2 for bad input (argparse's own), 1 for a failure while working, 130 on Ctrl-C.
+EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED = 2, 1, 130
+
+
+def run_command(func: Callable[[argparse.Namespace], int], args: argparse.Namespace) -> int:
+    """Every command's error policy: one line on stderr and an exit code, never a traceback.
+    Bad input (ValueError, a missing or wrong kind of file) exits 2; a failure while working (a
+    full disk, a permission refused, a robot that stopped answering) exits 1."""
     try:
-        return int(args.func(args))
-    except (ValueError, FileNotFoundError) as exc:  # bad input: a message, not a traceback
-        print(f"emonav: error: {exc}", file=sys.stderr)
-        return 2
+        return int(func(args))
+    except (ValueError, FileNotFoundError, IsADirectoryError, NotADirectoryError) as exc:
+        print(f"emonav: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as exc:
+        where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
+        print(f"emonav: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        return EXIT_FAILURE
+    except (RuntimeError, MemoryError) as exc:
+        print(f"emonav: error: {type(exc).__name__}: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_FAILURE
+    except KeyboardInterrupt:
+        print("emonav: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip() or type(exc).__name__
+    return " ".join(text.split()) if "\n" in text else text
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -236,22 +236,23 @@ def main(
     )
     report = {"data": {"synthetic": data.synthetic, "description": data.description}, **report}
     print(nav.format_table(report))
-    written = [
-        io.write_text(out / "metrics.md", markdown_table(report, data.description)),
-        io.write_json(out / "metrics.json", _finite(report)),
-    ]
-    written += nav.write_plots(s, eps, results, report, out, labels, gif=False)
-    if gif:
-        k = showcase_episode(report, planners)
-        shown = [n for n in planners if n in ("gvo", "proxemic")] or planners[:2]
-        print(f"animating episode {k} ({', '.join(shown)})", file=sys.stderr, flush=True)
-        written.append(
-            figures.animate_episode(
-                s,
-                eps[k],
-                {n: results[n][k][1] for n in shown},
-                labels,
-                out / f"demo_{s.name}_episode_{k:03d}.gif",
+    with io.atomic_folder(out) as tmp:  # all the files, or none of them
+        written = [
+            io.write_text(tmp / "metrics.md", markdown_table(report, data.description)),
+            io.write_json(tmp / "metrics.json", _finite(report)),
+        ]
+        written += nav.write_plots(s, eps, results, report, tmp, labels, gif=False)
+        if gif:
+            k = showcase_episode(report, planners)
+            shown = [n for n in planners if n in ("gvo", "proxemic")] or planners[:2]
+            print(f"animating episode {k} ({', '.join(shown)})", file=sys.stderr, flush=True)
+            written.append(
+                figures.animate_episode(
+                    s,
+                    eps[k],
+                    {n: results[n][k][1] for n in shown},
+                    labels,
+                    tmp / f"demo_{s.name}_episode_{k:03d}.gif",
+                )
             )
-        )
-    return written
+        return [out / p.relative_to(tmp) for p in written]

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from emonav import _core
-from emonav._validate import FloatArray, as_float_array, as_points
+from emonav._validate import FloatArray, as_float_array, as_ids, as_points
 from emonav.obstacles import ObstacleMap
 
 EnkfParams = _core.EnkfParams
@@ -87,16 +87,23 @@ class EnkfEstimator:
         self._impl = _core.EnkfEstimator(self.params, obstacles._impl if obstacles else None)
 
     def update(self, time: float, ids: Any, positions: Any) -> None:
-        """One frame: ids (N,) int and positions (N, 2) [m] of everyone seen at `time` [s]."""
-        id_arr = as_float_array(ids, "ids")
-        if id_arr.ndim != 1:
-            raise ValueError(f"ids must have shape (N,), got {id_arr.shape}")
-        if not np.all(np.isfinite(id_arr) & (id_arr == np.round(id_arr))):
-            raise ValueError("ids must be integers")
+        """One frame: ids (N,) int64 and positions (N, 2) [m] of everyone seen at `time` [s].
+
+        A track whose state would become non-finite is dropped (see dropped()); a bad frame
+        raises ValueError and changes nothing."""
+        id_arr = as_ids(ids, "ids", unique=False)  # the core names a duplicate and its time
         pos = as_float_array(positions, "positions")
         if pos.shape != (len(id_arr), 2):
             raise ValueError(f"positions must have shape ({len(id_arr)}, 2), got {pos.shape}")
-        self._impl.update(float(time), id_arr.astype(np.int64), np.ascontiguousarray(pos))
+        self._impl.update(float(time), id_arr, np.ascontiguousarray(pos))
+
+    def dropped(self) -> list[int]:
+        """The ids the last update() dropped because their state became non-finite."""
+        return list(self._impl.dropped())
+
+    def clear_finished(self) -> None:
+        """Forgets the finished tracks (a long-running loop that never reads finished())."""
+        self._impl.clear_finished()
 
     def estimates(self) -> Estimates:
         """The pedestrians being tracked."""

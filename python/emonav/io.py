@@ -1,9 +1,12 @@
-"""Atomic file output: a file is either written whole or not at all (never half-written)."""
+"""Atomic output: a file, or a folder of files, is either written whole or not at all (never
+half-written); output paths are checked before the work, so that a bad one costs nothing."""
 
 from __future__ import annotations
 
 import json
 import os
+import shutil
+import stat
 import tempfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -14,8 +17,9 @@ from typing import Any
 @contextmanager
 def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     """Yields a temporary path beside `path`; on success it replaces `path` in one rename, on
-    error it is removed and `path` is left as it was. The parent folder is created if needed."""
-    target = Path(path)
+    error it is removed and `path` is left as it was. The parent folder is created if needed; a
+    symbolic link is kept, its target replaced."""
+    target = Path(os.path.realpath(path)) if Path(path).is_symlink() else Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix, dir=target.parent)
     os.close(fd)
@@ -51,3 +55,71 @@ def write_with(path: str | os.PathLike[str], writer: Callable[[Path], None]) -> 
     with atomic_path(path) as tmp:
         writer(tmp)
     return Path(path)
+
+
+@contextmanager
+def atomic_folder(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """Yields a temporary folder beside `path` to write a set of files into; on success they move
+    into `path` (created if needed; files of the same name replaced, others kept), on error the
+    temporary folder goes and `path` is left as it was."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
+    try:
+        yield tmp
+        os.chmod(tmp, 0o777 & ~_umask())
+        if not target.exists():
+            os.replace(tmp, target)
+            return
+        for entry in sorted(tmp.iterdir()):
+            dest = target / entry.name
+            if entry.is_dir() and dest.is_dir() and not dest.is_symlink():
+                shutil.rmtree(dest)
+            os.replace(entry, dest)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def check_output_file(path: str | os.PathLike[str], what: str) -> Path:
+    """`path` as a Path, or ValueError naming `what` when a file cannot be written there: it is a
+    folder or a special file, or its first existing parent is not a writable folder."""
+    p = Path(path)
+    if p.is_dir():
+        raise ValueError(f"{what} {p}: is a folder, not a file")
+    if p.exists() and not p.is_file():
+        raise ValueError(f"{what} {p}: is not a regular file")
+    if p.is_file() and not os.access(p, os.W_OK):
+        raise ValueError(f"{what} {p}: is not writable")
+    _check_parent(p, what)
+    return p
+
+
+def check_output_folder(path: str | os.PathLike[str], what: str) -> Path:
+    """`path` as a Path, or ValueError naming `what` when a folder of files cannot be written
+    there: it is a file, or it (or its first existing parent) is not a writable folder."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ValueError(f"{what} {p}: is not a folder")
+    if p.is_dir() and not os.access(p, os.W_OK | os.X_OK):
+        raise ValueError(f"{what} {p}: is not writable")
+    _check_parent(p, what)
+    return p
+
+
+def _check_parent(p: Path, what: str) -> None:
+    probe = p.absolute().parent
+    while not probe.exists():  # missing folders are created: check the first that exists
+        probe = probe.parent
+    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
+        raise ValueError(f"{what} {p}: cannot write into {probe}")
+
+
+def check_input_file(path: str | os.PathLike[str], what: str) -> Path:
+    """`path` as a Path, or an error naming `what`: FileNotFoundError when it does not exist,
+    ValueError when it is not a regular file (a folder, a FIFO that would block, a device)."""
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"{what} {p}: no such file")
+    if not stat.S_ISREG(p.stat().st_mode):
+        raise ValueError(f"{what} {p}: is not a regular file")
+    return p

@@ -32,10 +32,9 @@ from enum import Enum
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from emonav import _core
-from emonav._validate import FloatArray, as_float_array, as_points, per_agent
+from emonav._validate import FloatArray, IntArray, as_float_array, as_ids, as_points, per_agent
 from emonav.obstacles import ObstacleMap
 
 RobotModel = _core.RobotModel
@@ -49,7 +48,6 @@ RobotState = _core.RobotState
 """A robot's state: ``position``, ``velocity`` (world frame), ``heading`` [rad] and ``turn``
 (unicycle: yaw rate [rad/s]; bicycle: steering angle [rad]). Build one with :func:`robot_state`."""
 
-IntArray = NDArray[np.int64]
 
 #: Comfort distance cd_e per emotion label (hard constraint) [m], IROS paper Table III.
 COMFORT_DISTANCE: Mapping[str, float] = {
@@ -278,20 +276,7 @@ def _distances(value: Any, name: str, n: int) -> FloatArray:
 
 
 def _ids(value: Any, n: int | None = None) -> IntArray:
-    arr = as_float_array(value, "ids")
-    if arr.size == 0:
-        arr = arr.reshape(0)
-    if arr.ndim != 1 or (n is not None and arr.shape[0] != n):
-        raise ValueError(f"ids must have shape ({'N' if n is None else n},), got {arr.shape}")
-    whole = np.isfinite(arr) & (arr == np.round(arr))
-    if not whole.all():
-        i = int(np.flatnonzero(~whole)[0])
-        raise ValueError(f"ids[{i}] must be a whole number, got {arr[i]}")
-    out = arr.astype(np.int64)
-    uniq, counts = np.unique(out, return_counts=True)
-    if (counts > 1).any():
-        raise ValueError(f"ids has a duplicate: {int(uniq[counts > 1][0])}")
-    return out
+    return as_ids(value, "ids", n)
 
 
 def _frame(ids: Any, positions: Any) -> tuple[IntArray, FloatArray]:

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from emonav import _core
-from emonav._validate import FloatArray, as_float_array, as_points, per_agent
+from emonav._validate import FloatArray, as_float_array, as_ids, as_points, per_agent
 from emonav.obstacles import ObstacleMap
 
 PredictionParams = _core.PredictionParams
@@ -175,9 +175,4 @@ class Predictor:
 
 
 def _ids(ids: Any) -> np.ndarray:
-    arr = as_float_array(ids, "ids")
-    if arr.ndim != 1:
-        raise ValueError(f"ids must have shape (N,), got {arr.shape}")
-    if not np.all(np.isfinite(arr) & (arr == np.round(arr))):
-        raise ValueError("ids must be integers")
-    return arr.astype(np.int64)
+    return as_ids(ids, "ids", unique=False)  # the core names a duplicate

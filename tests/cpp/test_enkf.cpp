@@ -255,7 +255,9 @@ TEST(Enkf, BadFramesAreRejectedNamingTheProblemAndChangeNothing) {
   EXPECT_EQ(error_of([&] { est.members(99); }), "no initialised track with id 99");
   EnkfParams p;
   p.members = 1;
-  EXPECT_EQ(error_of([&] { EnkfEstimator e(p); }), "members must be >= 2, got 1");
+  EXPECT_EQ(error_of([&] { EnkfEstimator e(p); }), "members must be in [2, 10000], got 1");
+  p.members = 10001;  // an ensemble beyond limits.hpp's is refused before it is allocated
+  EXPECT_EQ(error_of([&] { EnkfEstimator e(p); }), "members must be in [2, 10000], got 10001");
   p = EnkfParams{};
   p.radius_max = 0.2;
   EXPECT_EQ(error_of([&] { EnkfEstimator e(p); }),

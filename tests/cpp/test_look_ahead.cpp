@@ -75,7 +75,7 @@ TEST(LookAhead, BadSettingsAreNamed) {
   EXPECT_EQ(error_of([&] { validate(n); }), "navigator caution must be in [0, 1], got 1.5");
   n.caution = 0.5;
   n.search.beam = 0;
-  EXPECT_EQ(error_of([&] { validate(n); }), "space-time beam must be >= 1");
+  EXPECT_EQ(error_of([&] { validate(n); }), "space-time beam must be in [1, 100000], got 0");
 }
 
 // A wall of people standing across the way, 1.8 m apart: every way through enters two comfort

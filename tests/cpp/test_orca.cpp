@@ -281,7 +281,7 @@ TEST(Orca, InvalidParametersAreRejectedQuotingTheValue) {
             "time_step must be finite and > 0, got -0.1");
   EXPECT_EQ(
       error_of([&] { solver.velocity({}, AgentParams{}, {{{1, 1}, {}, -2.0}}, nullptr, 0.1); }),
-      "neighbor 0 radius must be finite and > 0, got -2");
+      "neighbor 0 radius must be finite and in (0, 100], got -2");
 }
 
 }  // namespace

@@ -471,7 +471,7 @@ def test_the_look_ahead_reports_its_path_and_takes_the_way_round_someone_standin
 def test_caution_is_checked_and_scales_the_distances_kept() -> None:
     with pytest.raises(ValueError, match=r"navigator caution must be in \[0, 1\], got 1.5"):
         NavigatorParams(caution=1.5)
-    with pytest.raises(ValueError, match="space-time beam must be >= 1"):
+    with pytest.raises(ValueError, match=r"space-time beam must be in \[1, 100000\], got 0"):
         NavigatorParams(search={"beam": 0})
     hard = []
     for caution in (0.0, 0.5, 1.0):

@@ -183,9 +183,13 @@ class EnkfEstimator {
 
   /// Processes one frame: every pedestrian seen at `time`. Tracks seen for the first time wait for
   /// a second observation; tracks absent from the frame end (their last estimate moves to
-  /// finished()). Throws invalid_argument, changing nothing, on a non-finite time or position, a
-  /// duplicate id, or a time not after the previous frame's; the message names the id and value.
+  /// finished()). Throws invalid_argument, changing nothing, on a time or position that is not
+  /// finite or outside limits.hpp's bounds, a duplicate id, or a time not after the previous
+  /// frame's; the message names the id and value. A track whose state would become non-finite is
+  /// dropped whole (its id listed in dropped()); the other tracks go on.
   void update(double time, const std::vector<Observation>& frame);
+  /// The ids dropped by the last update() because their state became non-finite, sorted.
+  const std::vector<long>& dropped() const { return dropped_; }
 
   /// Estimates of the pedestrians being tracked (initialised), sorted by id.
   std::vector<PedestrianEstimate> estimates() const;
@@ -193,6 +197,12 @@ class EnkfEstimator {
   const std::vector<PedestrianEstimate>& finished() const { return finished_; }
   /// Ends every track now (moving them to finished()).
   void finish_all();
+  /// Forgets the finished tracks' estimates (a long-running loop that never reads finished()
+  /// calls this so that memory does not grow with everyone ever seen).
+  void clear_finished() {
+    finished_.clear();
+    finished_.shrink_to_fit();
+  }
   /// The ensemble of track `id`: M members of [px, py, vx, vy, vpx, vpy, τ, r], row-major (M × 8).
   /// Throws invalid_argument when no initialised track has this id.
   std::vector<double> members(long id) const;
@@ -208,6 +218,7 @@ class EnkfEstimator {
   // A frame's stages (enkf.cpp).
   void start_track(const Observation& o, double time, const std::pair<double, Vec2>& first);
   void update_predicted_tracks();
+  void drop_non_finite_tracks();
   // The forecast (enkf_forecast.cpp).
   void predict(Track& track, const Vec2& z, double dt);
   void forecast_members(Track& track, double dt);
@@ -231,6 +242,7 @@ class EnkfEstimator {
   std::map<long, std::unique_ptr<Track>> tracks_;
   std::map<long, std::pair<double, Vec2>> pending_;  // first observation of new ids
   std::vector<PedestrianEstimate> finished_;
+  std::vector<long> dropped_;
   double last_time_ = 0;
   bool has_time_ = false;
   EnkfTiming timing_;

@@ -33,14 +33,25 @@ class invalid_argument : public std::invalid_argument {
 
 namespace emonav {
 
-/// Throws invalid_argument "<what> must be > 0, got <value>" unless value is finite and > 0.
+/// The largest value check_positive() and check_non_negative() accept: a physical parameter
+/// (a length in metres, a duration in seconds, a weight) beyond a million is a typo, and
+/// accepting it lets products of parameters overflow.
+inline constexpr double kMaxParameter = 1e6;
+
+/// Throws invalid_argument "<what> must be > 0, got <value>" unless value > 0 (NaN fails), and
+/// "<what> must be <= 1e+06, got <value>" beyond kMaxParameter.
 inline void check_positive(double value, const char* what) {
-  EMONAV_CHECK(std::isfinite(value) && value > 0, what << " must be > 0, got " << value);
+  EMONAV_CHECK(value > 0, what << " must be > 0, got " << value);
+  EMONAV_CHECK(value <= kMaxParameter,
+               what << " must be <= " << kMaxParameter << ", got " << value);
 }
 
-/// Throws invalid_argument "<what> must be >= 0, got <value>" unless value is finite and ≥ 0.
+/// Throws invalid_argument "<what> must be >= 0, got <value>" unless value ≥ 0 (NaN fails), and
+/// "<what> must be <= 1e+06, got <value>" beyond kMaxParameter.
 inline void check_non_negative(double value, const char* what) {
-  EMONAV_CHECK(std::isfinite(value) && value >= 0, what << " must be >= 0, got " << value);
+  EMONAV_CHECK(value >= 0, what << " must be >= 0, got " << value);
+  EMONAV_CHECK(value <= kMaxParameter,
+               what << " must be <= " << kMaxParameter << ", got " << value);
 }
 
 }  // namespace emonav

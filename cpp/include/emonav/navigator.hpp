@@ -63,9 +63,13 @@ inline EnkfParams navigator_enkf_params() {
 struct NavigatorParams {
   EnkfParams enkf = navigator_enkf_params();  ///< the estimator
   double estimation_period = 0.4;             ///< frames go to the estimator this often [s], > 0
-  Tem tem;                                    ///< TEM matrix (the paper's by default)
-  double label_threshold = kLabelThreshold;   ///< θ, in [0, 1]
-  double bound_gamma = kBoundGamma;           ///< γ, in [0, 1)
+  /// A track that moved faster than this since the last call [m/s], > 0, is a tracker glitch or
+  /// an id switch: it stays out of the estimator and the patterns (its track starts afresh from
+  /// the new place) and is planned around standing where it is seen.
+  double max_person_speed = 10.0;
+  Tem tem;                                   ///< TEM matrix (the paper's by default)
+  double label_threshold = kLabelThreshold;  ///< θ, in [0, 1]
+  double bound_gamma = kBoundGamma;          ///< γ, in [0, 1)
   Proxemics proxemics = Proxemics::kEmotion;
   double pedestrian_radius = 0.25;  ///< physical radius for kOff [m], > 0
   /// Added to every comfort distance the planner keeps (not to the evaluation's) [m], ≥ 0: room
@@ -138,6 +142,9 @@ struct NavigatorCommand {
   /// standing (< 0.3 m/s): the robot heads for the nearest point 0.3 m outside it and waits
   /// there, instead of circling them (goal_router.hpp). Never with proxemics off.
   bool goal_blocked = false;
+  /// Tracks held back from the estimator this call, sorted: a jump faster than
+  /// max_person_speed, or an estimate that became non-finite (dropped, to start afresh).
+  std::vector<long> rejected;
   PlanResult plan;
   Vec2 preferred_velocity;
   /// The look-ahead's path the preferred velocity tracks (empty without look-ahead), and when
@@ -188,6 +195,7 @@ class Navigator {
     std::set<long> ids;
     std::map<long, const EmotionVector*> face_of;
     std::map<long, std::size_t> forecast_row;  ///< a given forecast's row of each track
+    std::set<long> jumped;  ///< tracks faster than max_person_speed since the last call
   };
   /// What the emotion stage and the distances made of the tracks, with the prediction's agents.
   struct Assessment {
@@ -199,7 +207,12 @@ class Navigator {
                      const std::vector<FaceEmotion>& faces, const RobotState& robot,
                      const Prediction* forecast) const;
   void check_time(double time) const;
-  void feed(double time, const std::vector<Observation>& tracks);
+  /// The tracks that moved faster than max_person_speed since the last call.
+  std::set<long> jumps(double time, const std::vector<Observation>& tracks) const;
+  /// Feeds the estimator and the predictor (when due) with the tracks not in `held_back`; returns
+  /// the tracks held back and those the estimator dropped, sorted.
+  std::vector<long> feed(double time, const std::vector<Observation>& tracks,
+                         const std::set<long>& held_back);
   /// Estimates → emotion → clamped P and distances, for every track (steps 2–3).
   Assessment assess(double time, const std::vector<Observation>& tracks, const CheckedInput& input);
   /// One track's estimate (or, untracked, its measured velocity) as the emotion stage's input.

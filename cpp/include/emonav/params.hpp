@@ -7,6 +7,7 @@
 /// overrides are made; from C++, set_param() sets a field from text (a configuration file, a
 /// ROS parameter) with the same checks and messages.
 
+#include <cmath>
 #include <cstdint>
 #include <sstream>
 #include <string>
@@ -88,6 +89,34 @@ void set_param(P& p, const std::string& name, const std::string& text, const cha
         }
       },
       f.member);
+}
+
+/// The largest count parameter check_magnitudes() accepts.
+inline constexpr int kMaxCountParameter = 1000000;
+
+/// Throws invalid_argument "<what> <field> must be <= 1e+06 in magnitude, got v" for the first
+/// finite number field of `p` beyond kMaxParameter, or count field beyond kMaxCountParameter:
+/// every Params struct's validate() calls it first, so that no parameter is large enough for a
+/// product of parameters to overflow. Infinities and NaN are left to validate()'s own checks
+/// (some fields take +inf as "none"); unsigned fields (seeds) are not bounded.
+template <class P>
+void check_magnitudes(const P& p, const char* what) {
+  for (const ParamField<P>& f : param_table<P>())
+    std::visit(
+        [&](auto member) {
+          using T = std::remove_reference_t<decltype(p.*member)>;
+          if constexpr (std::is_same_v<T, double>) {
+            const double v = p.*member;
+            EMONAV_CHECK(!std::isfinite(v) || std::abs(v) <= kMaxParameter,
+                         what << (*what ? " " : "") << f.name << " must be <= " << kMaxParameter
+                              << " in magnitude, got " << v);
+          } else if constexpr (std::is_same_v<T, int>) {
+            EMONAV_CHECK(p.*member <= kMaxCountParameter,
+                         what << (*what ? " " : "") << f.name
+                              << " must be <= " << kMaxCountParameter << ", got " << p.*member);
+          }
+        },
+        f.member);
 }
 
 }  // namespace emonav

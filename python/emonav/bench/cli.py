@@ -1,15 +1,14 @@
-"""The benchmark commands: `emonav bench perf`, `bench predict`, `bench enkf`; `bench nav` and
-`bench front` are emonav.bench.nav_cli's, `bench track` the perception's (emonav.perception.cli).
-Each handler imports its benchmark only when it runs."""
+"""The benchmark commands: `emonav bench perf`, `bench predict`, `bench enkf`, `bench soak`;
+`bench nav` and `bench front` are emonav.bench.nav_cli's, `bench track` the perception's
+(emonav.perception.cli). Each handler imports its benchmark only when it runs."""
 
 from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 from typing import Any
 
-from emonav._argtypes import positive_int
+from emonav._argtypes import output_file, output_folder, positive_int, seed
 from emonav.bench.nav_cli import register as register_nav
 
 
@@ -151,10 +150,27 @@ def _cmd_bench_predict(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench_soak(args: argparse.Namespace) -> int:
+    from emonav import io
+    from emonav.bench import soak
+
+    rep = soak.run(
+        args.steps,
+        people=args.people,
+        block=args.block,
+        seed=args.seed,
+        progress=lambda msg: print(msg, file=sys.stderr, flush=True),
+    )
+    print(soak.format_report(rep))
+    if args.json:
+        print(f"wrote {io.write_json(args.json, rep)}")
+    return 0
+
+
 def register(bench_sub: Any) -> None:
-    """Adds `perf`, `nav`, `front`, `predict` and `enkf` to `emonav bench`'s subparsers."""
+    """Adds `perf`, `nav`, `front`, `predict`, `enkf` and `soak` to `emonav bench`'s subparsers."""
     perf = bench_sub.add_parser("perf", help="speed figures, side by side with RVO2")
-    perf.add_argument("--json", type=Path, help="also write the figures to this JSON file")
+    perf.add_argument("--json", type=output_file, help="also write the figures to this JSON file")
     perf.add_argument("--sizes", type=_sizes, default=(100, 1000), help="crowd sizes")
     perf.add_argument("--steps", type=positive_int, default=100, help="steps per run")
     perf.add_argument("--repeats", type=positive_int, default=5, help="interleaved repetitions")
@@ -169,8 +185,8 @@ def register(bench_sub: Any) -> None:
         "--suite",
         help="dev: the five development scenes at 4.8 s and 8 s, choices leave-one-scene-out",
     )
-    bpred.add_argument("--json", type=Path, help="write the report")
-    bpred.add_argument("--plots", type=Path, help="folder for the worst and best windows")
+    bpred.add_argument("--json", type=output_file, help="write the report")
+    bpred.add_argument("--plots", type=output_folder, help="folder for the worst and best windows")
     bpred.add_argument(
         "--limit", type=positive_int, help="only the first N observation instants (a quick run)"
     )
@@ -181,8 +197,19 @@ def register(bench_sub: Any) -> None:
     validation = bench_sub.add_parser(
         "enkf", help="EnKF-EM against synthetic truth (ORCA crowds with Table I parameters)"
     )
-    validation.add_argument("--json", type=Path, help="also write the figures to this JSON file")
+    validation.add_argument(
+        "--json", type=output_file, help="also write the figures to this JSON file"
+    )
     validation.add_argument(
         "--seeds", type=_seeds, default=tuple(range(30)), help="crowd seeds (default 0–29)"
     )
     validation.set_defaults(func=_cmd_bench_enkf)
+    bsoak = bench_sub.add_parser(
+        "soak", help="memory and step time over a long run with people coming and going"
+    )
+    bsoak.add_argument("--steps", type=positive_int, default=100_000, help="steps of 0.1 s")
+    bsoak.add_argument("--people", type=positive_int, default=20, help="people at once")
+    bsoak.add_argument("--block", type=positive_int, default=5000, help="steps per report line")
+    bsoak.add_argument("--seed", type=seed, default=0, help="crowd seed (default 0)")
+    bsoak.add_argument("--json", type=output_file, help="write the report")
+    bsoak.set_defaults(func=_cmd_bench_soak)

@@ -8,7 +8,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from emonav._argtypes import names
+from emonav._argtypes import names, output_file
 from emonav.bench.nav_cli import (
     add_episodes,
     add_overrides,
@@ -152,6 +152,10 @@ def add_front(bench_sub: Any) -> None:
     add_robot(bfront)
     add_overrides(bfront)
     bfront.add_argument("--out", default="out", help="folder of the default outputs (default out)")
-    bfront.add_argument("--json", type=Path, help="the JSON (default OUT/front_SCENE_KNOB.json)")
-    bfront.add_argument("--plot", type=Path, help="the PNG (default OUT/front_SCENE_KNOB.png)")
+    bfront.add_argument(
+        "--json", type=output_file, help="the JSON (default OUT/front_SCENE_KNOB.json)"
+    )
+    bfront.add_argument(
+        "--plot", type=output_file, help="the PNG (default OUT/front_SCENE_KNOB.png)"
+    )
     bfront.set_defaults(func=_cmd_bench_front)

@@ -13,7 +13,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from emonav._argtypes import names, positive_int
+from emonav._argtypes import names, output_file, output_folder, positive_int, seed
 
 #: The named scene lists of `--suite` (emonav.datasets' tuples, named here so that building the
 #: parser imports no dataset code).
@@ -344,8 +344,10 @@ def _add_nav(bench_sub: Any) -> None:
     )
     bnav.add_argument("--baseline", help="planner the others are paired against (default: first)")
     add_episodes(bnav, several=True)
-    bnav.add_argument("--json", type=Path, help="write the report")
-    bnav.add_argument("--plots", type=Path, help="folder for paths, summary charts and a GIF")
+    bnav.add_argument("--json", type=output_file, help="write the report")
+    bnav.add_argument(
+        "--plots", type=output_folder, help="folder for paths, summary charts and a GIF"
+    )
     bnav.add_argument("--no-gif", action="store_true", help="skip the animation")
     bnav.add_argument(
         "--jobs",
@@ -377,7 +379,7 @@ def _add_nav(bench_sub: Any) -> None:
 def add_episodes(parser: argparse.ArgumentParser, *, several: bool = False) -> None:
     """--episodes, --seed, --episodes-file (`several`: the command takes several scenes)."""
     parser.add_argument("--episodes", type=positive_int, default=50, help="episodes (default 50)")
-    parser.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    parser.add_argument("--seed", type=seed, default=0, help="episode seed (default 0)")
     per_scene = " (with several scenes, one file per scene beside it: F_SCENE.json)"
     parser.add_argument(
         "--episodes-file",

@@ -27,14 +27,39 @@ class Rows:
 
 
 def integer_column(path: Path, values: FloatArray, lines: IntArray, what: str) -> IntArray:
-    """`values` as int64; a value with a fractional part is an error naming its line."""
+    """`values` as int64; a value with a fractional part, or beyond ±2**53 (where a number read
+    as a float no longer names one integer), is an error naming its line."""
     bad = values != np.round(values)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise ValueError(
             f"{where(path, int(lines[i]))}: {what} must be a whole number, got {values[i]}"
         )
+    huge = np.abs(values) > MAX_EXACT_INTEGER
+    if huge.any():
+        i = int(np.flatnonzero(huge)[0])
+        raise ValueError(
+            f"{where(path, int(lines[i]))}: {what} {values[i]:g} is beyond ±2**53, "
+            "where it no longer names one integer"
+        )
     return values.astype(np.int64)
+
+
+#: The largest whole number a float64 still names exactly.
+MAX_EXACT_INTEGER = 2.0**53
+#: The largest coordinate a scene may hold [m] (the C++ core's limits::kMaxCoordinate).
+MAX_COORDINATE = 1e6
+
+
+def check_coordinates(path: Path, x: FloatArray, y: FloatArray, lines: IntArray) -> None:
+    """Every |x|, |y| within MAX_COORDINATE metres, or ValueError naming the first bad line."""
+    bad = (np.abs(x) > MAX_COORDINATE) | (np.abs(y) > MAX_COORDINATE)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ValueError(
+            f"{where(path, int(lines[i]))}: position ({x[i]:g}, {y[i]:g}) is outside "
+            f"±{MAX_COORDINATE:g} m"
+        )
 
 
 def make_rows(
@@ -43,6 +68,11 @@ def make_rows(
     """Rows with integer frames and ids, checked by :func:`check_tracks`."""
     if len(line) == 0:
         raise ValueError(f"{path}: no annotation rows")
+    check_coordinates(path, np.asarray(x), np.asarray(y), line)
+    if np.all(frame == frame[0]):
+        raise ValueError(
+            f"{path}: every row is in frame {frame[0]:g}; a scene needs at least two frames"
+        )
     rows = Rows(
         path,
         integer_column(path, frame, line, "frame"),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import stat
 from collections.abc import Callable
 from pathlib import Path
 
@@ -143,4 +144,6 @@ def load_scene(
             f"{str(name_or_path)!r} is neither a known scene ({', '.join(KNOWN_SCENES)}) nor an "
             "existing file or folder"
         )
+    if not (path.is_dir() or stat.S_ISREG(path.stat().st_mode)):
+        raise ValueError(f"{path}: is neither a regular file nor a folder (a pipe or a device?)")
     return _LOADERS[detect_format(path)](path, None, fps)
