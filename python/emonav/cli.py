@@ -21,6 +21,7 @@ import argparse
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import NoReturn
 
 from emonav import __version__
 from emonav._argtypes import names, output_file, output_folder, positive_int, seed
@@ -68,7 +69,7 @@ def _face_main(rest: Sequence[str]) -> int:
             file=sys.stderr,
         )
         return 2
-    parser = argparse.ArgumentParser(prog="emonav")
+    parser = Parser(prog="emonav")
     register(parser.add_subparsers(dest="command", required=True))
     face_args = parser.parse_args(["face", *rest])
     return run_command(face_args.func, face_args)
@@ -95,10 +96,16 @@ def _cmd_estimate(args: argparse.Namespace) -> int:
     return 0
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse with the error policy's one line: ``emonav demo: error: …`` and exit 2, without
+    the usage block (``--help`` shows it)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="emonav", description="Emotion-aware social robot navigation."
-    )
+    parser = Parser(prog="emonav", description="Emotion-aware social robot navigation.")
     parser.add_argument("--version", action="version", version=f"emonav {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 

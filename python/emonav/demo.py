@@ -25,7 +25,7 @@ import numpy as np
 from emonav import figures, io, replay
 from emonav._validate import FloatArray
 from emonav.bench import nav
-from emonav.datasets import Scene, load_scene
+from emonav.datasets import Scene, find_data_root, load_scene
 from emonav.orca import AgentParams, Crowd
 
 DEFAULT_SCENE = "hotel"
@@ -100,14 +100,17 @@ def synthetic_crossing(*, seed: int = 0, duration: float = 90.0, time_step: floa
 
 
 def demo_scene(name: str = DEFAULT_SCENE, *, synthetic: bool = False, seed: int = 0) -> DemoScene:
-    """The recorded scene `name`, or — when it is not available or `synthetic` is asked for —
-    the synthetic ORCA crossing."""
+    """The recorded scene `name`, or — when there is no data folder at all, or `synthetic` is
+    asked for — the synthetic ORCA crossing. With a data folder, a scene that does not load is
+    an error (a typo must not pass for a run on recorded data)."""
     if not synthetic:
         try:
-            scene = load_scene(name)
-        except (FileNotFoundError, ValueError) as exc:
+            if not Path(name).exists():
+                find_data_root()
+        except FileNotFoundError as exc:
             reason = f"scene {name!r} is not available ({exc})"
         else:
+            scene = load_scene(name)
             return DemoScene(
                 scene,
                 False,

@@ -88,13 +88,23 @@ def test_demo_on_hotel_when_the_data_is_there(
 def test_demo_without_data_says_so_and_runs_synthetic(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    def missing(name: str) -> None:
-        raise FileNotFoundError(f"no data folder for {name}")
+    def missing() -> None:
+        raise FileNotFoundError("no data folder: tried here")
 
-    monkeypatch.setattr(demo, "load_scene", missing)
+    monkeypatch.setattr(demo, "find_data_root", missing)
     d = demo.demo_scene("hotel")
     assert d.synthetic and d.scene.name == "synthetic"
-    assert "no data folder for hotel" in d.description and "EMONAV_DATA" in d.description
+    assert "no data folder: tried here" in d.description and "EMONAV_DATA" in d.description
+
+
+def test_demo_with_data_refuses_an_unknown_scene_instead_of_going_synthetic(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    assert cli.main(["demo", "--scene", "nowhere", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "'nowhere' is neither a known scene" in err
+    assert not out.exists()
 
 
 def test_demo_rejects_an_unknown_planner(
