@@ -135,6 +135,25 @@ std::vector<ParamExtra<NavigatorParams>> navigator_extras() {
                             << py::repr(h).cast<std::string>());
          }
        }},
+      {"tem_intercept",
+       "(3,) TEM intercept c of E = A·P + c (0 for the paper's reading; TEM.navigator_fields() "
+       "gives A and c of every reading)",
+       [](const P& p) {
+         const auto& c = p.tem.intercept;
+         return py::object(py::make_tuple(c[0], c[1], c[2]));
+       },
+       [](P& p, py::handle h) {
+         const py::array_t<double> a = py::module_::import("numpy").attr("asarray")(h, "float64");
+         EMONAV_CHECK(a.ndim() == 1 && a.shape(0) == 3,
+                      "tem_intercept must be a finite (3,) vector, got "
+                          << py::repr(h).cast<std::string>());
+         for (int i = 0; i < 3; ++i) {
+           p.tem.intercept[i] = a.data()[i];
+           EMONAV_CHECK(std::isfinite(p.tem.intercept[i]),
+                        "tem_intercept must be a finite (3,) vector, got "
+                            << py::repr(h).cast<std::string>());
+         }
+       }},
   };
 }
 

@@ -61,5 +61,17 @@ if ! "$VENV/bin/python" -c 'import sys; from emonav.face.weights import fer_path
     echo "$fetch_log" | tail -n 3 | sed 's/^/setup:   /'
   fi
 fi
+# MediaPipe's BlazeFace models (the `blazeface` face detector and its tests), extracted from the
+# mediapipe 0.10.21 wheel (pip download --no-deps; mediapipe is never installed). Not optional:
+# a failed download stops the set-up, so that no test of the detector skips unnoticed.
+if ! "$VENV/bin/python" -c 'import sys; from emonav.face.blazeface import blazeface_paths; p = blazeface_paths(); sys.exit(0 if p["short"].is_file() and p["full"].is_file() else 1)' 2>/dev/null; then
+  echo "setup: fetching MediaPipe's BlazeFace models into the user cache"
+  if ! "$VENV/bin/emonav" face weights fetch blazeface; then
+    echo "setup: error: could not fetch the BlazeFace models (above); without them the face" >&2
+    echo "setup: detector tests cannot run. Retry with network, or pass a downloaded wheel:" >&2
+    echo "setup:   .venv/bin/emonav face weights fetch blazeface --wheel mediapipe-0.10.21-*.whl" >&2
+    exit 1
+  fi
+fi
 version=$("$VENV/bin/python" -c 'import emonav; print(emonav.__version__)')
 echo "setup: ready (emonav $version in $VENV)"

@@ -28,6 +28,17 @@ def positive_float(text: str) -> float:
     return value
 
 
+def non_negative_float(text: str) -> float:
+    """A finite number ≥ 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number ≥ 0, got {text!r}") from None
+    if not (value >= 0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a finite number ≥ 0, got {value}")
+    return value
+
+
 def names(text: str) -> list[str]:
     """Comma-separated names, at least one (spaces around each dropped)."""
     found = [s.strip() for s in text.split(",") if s.strip()]

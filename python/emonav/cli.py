@@ -71,7 +71,11 @@ def _face_main(rest: Sequence[str]) -> int:
     parser = argparse.ArgumentParser(prog="emonav")
     register(parser.add_subparsers(dest="command", required=True))
     face_args = parser.parse_args(["face", *rest])
-    return int(face_args.func(face_args))
+    try:
+        return int(face_args.func(face_args))
+    except (ValueError, FileNotFoundError) as exc:  # bad input: a message, not a traceback
+        print(f"emonav: error: {exc}", file=sys.stderr)
+        return 2
 
 
 def _cmd_face(args: argparse.Namespace) -> int:

@@ -98,3 +98,91 @@ def test_bad_input_is_named() -> None:
     with pytest.raises(ValueError, match=r"lower must not exceed upper"):
         clamp([[1, 1, 1]], [[2, 2, 2]], [[1, 1, 1]])
     assert EMOTIONS[-1] == "neutral"
+
+
+# --- the readings of the paper's matrix (TEM(normalisation=…, speed_sign=…)) ---------------
+
+HAND_P = np.array([1.0, 0.5, 1.5])  # τ 1 s, r 0.5 m, s 1.5 m/s
+
+
+@pytest.mark.parametrize(
+    ("normalisation", "speed_sign", "expected"),
+    [
+        # literal: M · P; h = -0.15 - 0.18, a = 0.24 - 0.305 + 0.30, s = -0.02 + 0.395 + 0.165
+        ("literal", "matrix", [-0.33, 0.235, 0.54]),
+        # speed column negated: h = -0.15 + 0.18, a = 0.24 - 0.305 - 0.30, s = -0.02 + 0.395 - 0.165
+        ("literal", "text", [0.03, -0.365, 0.21]),
+        # standardised: P_n = ((1 - 1.25)/√0.57, (0.5 - 0.61)/√0.05, (1.5 - 1.39)/√0.11)
+        (
+            "standardised",
+            "matrix",
+            PAPER_MATRIX
+            @ np.array([-0.25 / np.sqrt(0.57), -0.11 / np.sqrt(0.05), 0.11 / np.sqrt(0.11)]),
+        ),
+        # range: P_n = ((1 - 0.09)/2.12, (0.5 - 0.30)/0.62, (1.5 - 0.93)/1.40)
+        ("range", "matrix", PAPER_MATRIX @ np.array([0.91 / 2.12, 0.20 / 0.62, 0.57 / 1.40])),
+        (
+            "range",
+            "text",
+            (PAPER_MATRIX * [1, 1, -1]) @ np.array([0.91 / 2.12, 0.20 / 0.62, 0.57 / 1.40]),
+        ),
+    ],
+)
+def test_every_reading_on_a_hand_computed_P(
+    normalisation: str, speed_sign: str, expected: object
+) -> None:
+    tem = TEM(normalisation=normalisation, speed_sign=speed_sign)
+    np.testing.assert_allclose(tem.raw(HAND_P)[0], expected, atol=1e-12)
+    np.testing.assert_allclose(tem(HAND_P)[0], np.clip(expected, 0, 1), atol=1e-12)
+    # the affine form (what C++ and the Navigator take) is the same map
+    a, c = tem.affine()
+    np.testing.assert_allclose(a @ HAND_P + c, expected, atol=1e-12)
+    # and the inverse undoes it
+    np.testing.assert_allclose(tem.inverse(tem.raw(HAND_P)), [HAND_P], atol=1e-12)
+
+
+def test_standardised_reading_maps_table_one_mean_to_zero_and_can_say_happy() -> None:
+    tem = TEM(normalisation="standardised")
+    np.testing.assert_allclose(tem.raw([1.25, 0.61, 1.39]), [[0, 0, 0]], atol=1e-15)
+    # a short horizon and a slow walk: the happy row is positive
+    e = tem([0.2, 0.61, 1.0])[0]
+    assert e[0] == pytest.approx(-0.15 * (-1.05 / np.sqrt(0.57)) - 0.12 * (-0.39 / np.sqrt(0.11)))
+    assert e[0] > 0
+
+
+def test_range_reading_is_zero_at_table_one_minimum_and_still_never_happy() -> None:
+    tem = TEM(normalisation="range")
+    np.testing.assert_allclose(tem.raw([0.09, 0.30, 0.93]), [[0, 0, 0]], atol=1e-15)
+    E = tem(table_one_parameters(500))
+    assert (E[:, 0] == 0).all()  # P_n ≥ 0 in the range and the happy row ≤ 0
+
+
+def test_reading_refit_and_bounds_use_the_normalised_parameters() -> None:
+    P = table_one_parameters(300, seed=4)
+    truth = TEM(normalisation="standardised")
+    fitted = TEM.fit(P, truth.raw(P), normalisation="standardised")
+    np.testing.assert_allclose(fitted.matrix, PAPER_MATRIX, atol=1e-12)
+    assert fitted.normalisation == "standardised"
+    raw = truth.raw(P[:5])
+    lo, hi = bounds(raw, label(np.clip(raw, 0, 1)), tem=truth)
+    assert (lo <= P[:5] + 1e-9).all() and (P[:5] <= hi + 1e-9).all()
+
+
+def test_unknown_readings_are_refused() -> None:
+    with pytest.raises(ValueError, match=r"normalisation must be one of .*got 'z-score'"):
+        TEM(normalisation="z-score")
+    with pytest.raises(ValueError, match=r"speed_sign must be one of .*got 'prose'"):
+        TEM(speed_sign="prose")
+
+
+def test_the_navigator_takes_every_reading() -> None:
+    from emonav.navigation import NavigatorParams
+
+    tem = TEM(normalisation="standardised", speed_sign="text")
+    params = NavigatorParams(**tem.navigator_fields())
+    a, c = tem.affine()
+    np.testing.assert_allclose(np.asarray(params.tem_matrix), a, atol=1e-15)
+    np.testing.assert_allclose(np.asarray(params.tem_intercept), c, atol=1e-15)
+    assert NavigatorParams().tem_intercept == (0.0, 0.0, 0.0)
+    with pytest.raises(ValueError, match=r"tem_intercept must be a finite \(3,\) vector"):
+        NavigatorParams(tem_intercept=[0.0, float("nan"), 0.0])

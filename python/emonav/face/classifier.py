@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -16,7 +16,7 @@ from emonav.face.model import INPUT_SIZE, MiniXception, fold_batch_norm
 from emonav.face.preprocess import preprocess
 from emonav.face.weights import load_weights
 
-__all__ = ["FaceClassifier", "FaceEmotions"]
+__all__ = ["FaceClassifier", "FaceEmotions", "FaceEnsemble", "load_classifier"]
 
 F64 = NDArray[np.float64]
 
@@ -56,7 +56,9 @@ class FaceClassifier:
     into the convolutions (`fold_batch_norm`, 0.7× the time), in channels-last layout (about 3×
     faster on CPU for this network's depthwise convolutions), in batches of `batch_size`; it
     uses PyTorch's current thread setting (`torch.set_num_threads`). `model` itself is left
-    as loaded (eval mode), for training or inspection.
+    as loaded (eval mode), for training or inspection. With `flip`, each face is also classified
+    mirrored left–right and the two softmax outputs are averaged (test-time augmentation: twice
+    the time).
     """
 
     model: MiniXception
@@ -64,6 +66,7 @@ class FaceClassifier:
     source: str = "custom"
     meta: Mapping[str, Any] = field(default_factory=dict)
     batch_size: int = 64
+    flip: bool = False
 
     def __post_init__(self) -> None:
         if len(self.classes) != self.model.num_classes:
@@ -105,6 +108,12 @@ class FaceClassifier:
             raise ValueError(f"x must be float32 (from preprocess), got {arr.dtype}")
         if len(arr) and (not np.isfinite(arr).all() or arr.min() < -1.0 or arr.max() > 1.0):
             raise ValueError("x must be finite and in [−1, 1] (from preprocess)")
+        out = self._softmax(arr)
+        if self.flip:
+            out = 0.5 * (out + self._softmax(arr[..., ::-1]))
+        return out
+
+    def _softmax(self, arr: NDArray[np.float32]) -> F64:
         out = np.empty((len(arr), len(self.classes)), dtype=np.float64)
         with torch.inference_mode():
             for start in range(0, len(arr), self.batch_size):
@@ -134,3 +143,63 @@ class FaceClassifier:
         labels = tuple(FOUR_CLASSES[i] for i in p4.argmax(axis=1)) if len(p4) else ()
         e_f = emotion_vector(p4) if len(p4) else np.empty((0, 3))
         return FaceEmotions(p, self.classes, p4, e_f, labels)
+
+
+class FaceEnsemble:
+    """Several classifiers averaged over the four classes: p4 = Σ_i w_i · p4_i / Σ_i w_i, each
+    member's softmax first restricted to (angry, happy, sad, neutral) and renormalised (the
+    members may have 4 or 7 classes). The same interface as `FaceClassifier` (`probabilities`
+    gives the 4-class average, `classes` is FOUR_CLASSES).
+
+    Parameters
+    ----------
+    members : the classifiers (≥ 1)
+    weights : one weight ≥ 0 per member, not all 0 (default: equal)
+    """
+
+    def __init__(self, members: Sequence[FaceClassifier], weights: Any = None) -> None:
+        if not members:
+            raise ValueError("an ensemble needs at least one classifier")
+        w = np.ones(len(members)) if weights is None else np.asarray(weights, np.float64)
+        if w.shape != (len(members),) or not np.isfinite(w).all() or (w < 0).any() or w.sum() <= 0:
+            raise ValueError(
+                f"weights must be {len(members)} finite numbers ≥ 0, not all 0, got {weights!r}"
+            )
+        self.members = list(members)
+        self.weights: F64 = w / w.sum()
+        self.classes: tuple[str, ...] = FOUR_CLASSES
+        self.source = "+".join(m.source for m in self.members)
+        self.meta: Mapping[str, Any] = {"members": [m.source for m in self.members]}
+
+    def probabilities(self, x: Any) -> F64:
+        """(N, 4) the weighted mean of the members' 4-class probabilities for preprocessed x."""
+        total = np.zeros((len(np.asarray(x)), 4))
+        for w, m in zip(self.weights, self.members, strict=True):
+            p = m.probabilities(x)
+            total += w * (restrict_to_four(p, m.classes) if len(p) else p.reshape(0, 4))
+        return total
+
+    def classify(self, faces: Any) -> FaceEmotions:
+        """Expression estimates for a batch of face crops (see `FaceClassifier.classify`)."""
+        return self.emotions(self.probabilities(preprocess(faces)))
+
+    def emotions(self, probabilities: Any) -> FaceEmotions:
+        """FaceEmotions from (N, 4) probabilities."""
+        p = np.asarray(probabilities, dtype=np.float64).reshape(-1, 4)
+        labels = tuple(FOUR_CLASSES[i] for i in p.argmax(axis=1)) if len(p) else ()
+        e_f = emotion_vector(p) if len(p) else np.empty((0, 3))
+        return FaceEmotions(p, FOUR_CLASSES, p, e_f, labels)
+
+
+def load_classifier(
+    weights: str | os.PathLike[str] = "emonav", *, flip: bool = False
+) -> FaceClassifier | FaceEnsemble:
+    """A classifier by weights name or path ("emonav", "fer", a file), or an equal-weight
+    ensemble of several joined by "+" ("emonav+fer"); `flip`: test-time left–right flips in
+    every member."""
+    text = os.fspath(weights)
+    parts = text.split("+") if "+" in text and not os.path.exists(text) else [text]
+    if any(not part for part in parts):
+        raise ValueError(f"weights {text!r}: an empty name between '+'")
+    members = [FaceClassifier.load(part, flip=flip) for part in parts]
+    return members[0] if len(members) == 1 else FaceEnsemble(members)

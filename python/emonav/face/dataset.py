@@ -30,6 +30,8 @@ class ImageFolder:
     counts : images per class
     skipped : images per sub-folder that is not one of `classes` (not loaded)
     root : the folder
+    unreadable : (path, reason) of each image file that could not be read (with
+        `skip_unreadable`; otherwise the first one raises)
     """
 
     images: NDArray[np.uint8]
@@ -38,6 +40,7 @@ class ImageFolder:
     counts: dict[str, int]
     skipped: dict[str, int]
     root: Path
+    unreadable: tuple[tuple[str, str], ...] = ()
 
     def __len__(self) -> int:
         return len(self.labels)
@@ -54,6 +57,7 @@ def load_image_folder(
     limit_per_class: int | None = None,
     seed: int = 0,
     size: int = INPUT_SIZE,
+    skip_unreadable: bool = False,
 ) -> ImageFolder:
     """Loads the images of `classes` from `root/<class>/`, as size×size grayscale (default 64).
 
@@ -63,9 +67,12 @@ def load_image_folder(
     classes : the classes to load, in label order; each must have a sub-folder with images
     limit_per_class : keep at most this many images per class (a seeded random subset), ≥ 1
     seed : seed of that subset
+    skip_unreadable : leave out image files that cannot be read (empty, truncated, not an
+        image), listing them in `unreadable`, instead of raising
 
     Raises FileNotFoundError naming the folder when it or a class sub-folder is missing, and
-    ValueError for a class folder without images or a file that is not an image.
+    ValueError for a class folder without images (readable ones, with `skip_unreadable`) or a
+    file that is not an image.
     """
     folder = Path(root)
     if not folder.is_dir():
@@ -77,6 +84,7 @@ def load_image_folder(
     images: list[NDArray[np.uint8]] = []
     labels: list[int] = []
     counts: dict[str, int] = {}
+    unreadable: list[tuple[str, str]] = []
     for label, name in enumerate(classes):
         sub = subdirs.get(name.lower())
         if sub is None:
@@ -89,10 +97,20 @@ def load_image_folder(
         if limit_per_class is not None and len(files) > limit_per_class:
             keep = np.sort(rng.choice(len(files), limit_per_class, replace=False))
             files = [files[i] for i in keep]
+        read = 0
         for f in files:
-            images.append(resize_face(read_gray(f), size))
-        labels += [label] * len(files)
-        counts[name] = len(files)
+            try:
+                images.append(resize_face(read_gray(f), size))
+            except (ValueError, OSError) as exc:
+                if not skip_unreadable:
+                    raise
+                unreadable.append((str(f), str(exc)))
+                continue
+            read += 1
+        if read == 0:
+            raise ValueError(f"{sub} holds no readable images ({len(files)} unreadable)")
+        labels += [label] * read
+        counts[name] = read
     wanted = {c.lower() for c in classes}
     skipped = {
         name: len(_images_in(path)) for name, path in sorted(subdirs.items()) if name not in wanted
@@ -104,4 +122,5 @@ def load_image_folder(
         counts=counts,
         skipped=skipped,
         root=folder,
+        unreadable=tuple(unreadable),
     )

@@ -1,9 +1,13 @@
 """Face detection behind one small interface, and the detect → crop → classify pipeline.
 
-`FaceDetector` is the interface: `detect(image) -> (K, 4) int64 boxes (x, y, w, h)`. The
-default is OpenCV's Haar cascade (`HaarFaceDetector`), found in the `opencv-python-headless<5`
-wheel (`cv2.data.haarcascades`) or in Debian's `opencv-data`. A better detector (a DNN, MTCNN,
-…) is a subclass registered by name with `register_detector`, then chosen by `make_detector`.
+`FaceDetector` is the interface: `detect(image) -> (K, 4) int64 boxes (x, y, w, h)`, and
+`detect_scored(image)` with a confidence per box. Two are registered (`DETECTORS`):
+"haar", OpenCV's Haar cascade (`HaarFaceDetector`, the default), found in the
+`opencv-python-headless<5` wheel (`cv2.data.haarcascades`) or in Debian's `opencv-data`; and
+"blazeface", MediaPipe's BlazeFace run with ai-edge-litert (`BlazeFaceDetector`, its models
+fetched into the user cache by `emonav face weights fetch blazeface`; see emonav.face.blazeface).
+Another detector is a subclass registered by name with `register_detector`, then chosen by
+`make_detector`.
 """
 
 from __future__ import annotations
@@ -20,11 +24,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from emonav.face.classes import EMOTION_ORDER, FOUR_CLASSES
-from emonav.face.classifier import FaceClassifier, FaceEmotions
+from emonav.face.classifier import FaceClassifier, FaceEmotions, FaceEnsemble
 from emonav.face.preprocess import as_image, crop_face, to_gray
 
 __all__ = [
     "DETECTORS",
+    "BlazeFaceDetector",
     "FaceDetection",
     "FaceDetector",
     "HaarFaceDetector",
@@ -58,6 +63,13 @@ class FaceDetector(abc.ABC):
         -------
         (K, 4) int64 boxes (x, y, w, h) in pixels, K ≥ 0, w, h > 0, sorted left to right.
         """
+
+    def detect_scored(self, image: Any) -> tuple[Boxes, NDArray[np.float64]]:
+        """(boxes, scores): every candidate the detector can rank, each with a confidence
+        (higher: surer), for precision–recall curves; `detect` keeps those its settings accept.
+        The default scores every box of `detect` 1."""
+        boxes = self.detect(image)
+        return boxes, np.ones(len(boxes))
 
 
 def haar_cascade_path(name: str = "haarcascade_frontalface_default.xml") -> Path:
@@ -129,9 +141,109 @@ class HaarFaceDetector(FaceDetector):
         boxes = np.asarray(found, dtype=np.int64).reshape(-1, 4)
         return boxes[np.argsort(boxes[:, 0], kind="stable")]
 
+    def detect_scored(self, image: Any) -> tuple[Boxes, NDArray[np.float64]]:
+        """Candidates grouped from at least one raw window, scored by how many raw windows each
+        groups (OpenCV's numDetections: the quantity `min_neighbors` thresholds)."""
+        gray = to_gray(image)
+        if self.equalize:
+            gray = np.asarray(cv2.equalizeHist(gray), dtype=np.uint8)
+        found, counts = self._cascade.detectMultiScale2(
+            gray,
+            scaleFactor=self.scale_factor,
+            minNeighbors=1,
+            minSize=(self.min_size, self.min_size),
+        )
+        boxes = np.asarray(found, dtype=np.int64).reshape(-1, 4)
+        scores = np.asarray(counts, dtype=np.float64).reshape(-1)
+        order = np.argsort(boxes[:, 0], kind="stable")
+        return boxes[order], scores[order]
+
+
+class BlazeFaceDetector(FaceDetector):
+    """MediaPipe's BlazeFace (emonav.face.blazeface), run with ai-edge-litert on one thread.
+
+    Parameters
+    ----------
+    model : "short" (128 px input, faces large in the image) or "full" (192 px, farther faces)
+    min_score : keep faces scoring at least this, in (0, 1) (default: MediaPipe's, 0.5 short,
+        0.6 full)
+    tile : besides the whole image, run on square windows of this side [px] (≥ 16) overlapping
+        by a quarter, so small faces reach the model larger; None (default): the whole image
+    min_size : smallest face side kept [px], ≥ 1
+    path : the .tflite file (default: the cached model, `blazeface_paths()[model]`)
+    threads : TFLite threads, ≥ 1
+    """
+
+    name = "blazeface"
+
+    def __init__(
+        self,
+        *,
+        model: str = "short",
+        min_score: float | None = None,
+        tile: int | None = None,
+        min_size: int = 1,
+        path: str | os.PathLike[str] | None = None,
+        threads: int = 1,
+    ) -> None:
+        from emonav.face.blazeface import BlazeFaceRunner
+
+        self._runner = BlazeFaceRunner(
+            model, path=Path(path) if path is not None else None, threads=threads
+        )
+        self.model = model
+        score = self._runner.spec.min_score if min_score is None else float(min_score)
+        if not 0.0 < score < 1.0:
+            raise ValueError(f"min_score must be in (0, 1), got {min_score}")
+        if tile is not None and tile < 16:
+            raise ValueError(f"tile must be ≥ 16 px, got {tile}")
+        if min_size < 1:
+            raise ValueError(f"min_size must be ≥ 1, got {min_size}")
+        self.min_score = score
+        self.tile = tile
+        self.min_size = min_size
+        self.path = self._runner.path
+
+    def detect_scored(self, image: Any) -> tuple[Boxes, NDArray[np.float64]]:
+        """Faces scoring ≥ 0.1 (well under any useful threshold), merged over the windows by
+        weighted non-maximum suppression, with their scores."""
+        return self._detect(image, 0.1)
+
+    def detect(self, image: Any) -> Boxes:
+        return self._detect(image, self.min_score)[0]
+
+    def _detect(self, image: Any, threshold: float) -> tuple[Boxes, NDArray[np.float64]]:
+        from emonav.face.blazeface import tile_squares, weighted_nms
+
+        img = as_image(image)
+        rgb = img if img.ndim == 3 and img.shape[2] == 3 else np.repeat(to_gray(img)[..., None], 3, 2)
+        h, w = rgb.shape[:2]
+        boxes, scores = [], []
+        for x0, y0, side in tile_squares(w, h, self.tile):
+            square = np.zeros((side, side, 3), np.uint8)
+            part = rgb[y0 : y0 + side, x0 : x0 + side]
+            square[: part.shape[0], : part.shape[1]] = part
+            b, sc = self._runner.run(square)
+            keep = sc >= threshold
+            boxes.append(b[keep] * side + np.array([x0, y0, x0, y0], np.float64))
+            scores.append(sc[keep])
+        merged, merged_scores = weighted_nms(np.concatenate(boxes), np.concatenate(scores))
+        x0 = np.clip(np.round(merged[:, 0]), 0, w)
+        y0 = np.clip(np.round(merged[:, 1]), 0, h)
+        x1 = np.clip(np.round(merged[:, 2]), 0, w)
+        y1 = np.clip(np.round(merged[:, 3]), 0, h)
+        out = np.stack([x0, y0, x1 - x0, y1 - y0], axis=1).astype(np.int64)
+        keep = (out[:, 2] >= self.min_size) & (out[:, 3] >= self.min_size)
+        out, merged_scores = out[keep], merged_scores[keep]
+        order = np.argsort(out[:, 0], kind="stable")
+        return out[order], merged_scores[order]
+
 
 #: Detector factories by name; `make_detector(name, **kwargs)` builds one.
-DETECTORS: dict[str, Callable[..., FaceDetector]] = {"haar": HaarFaceDetector}
+DETECTORS: dict[str, Callable[..., FaceDetector]] = {
+    "haar": HaarFaceDetector,
+    "blazeface": BlazeFaceDetector,
+}
 
 
 def register_detector(name: str, factory: Callable[..., FaceDetector]) -> None:
@@ -187,7 +299,7 @@ def detect_emotions(
     image: Any,
     *,
     detector: FaceDetector | None = None,
-    classifier: FaceClassifier | None = None,
+    classifier: FaceClassifier | FaceEnsemble | None = None,
     margin: float = 0.1,
 ) -> FaceDetection:
     """Detects the faces in `image` and classifies their expressions in one batch.

@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from emonav import io
 from emonav.face.classes import FER_CLASSES, FOUR_CLASSES
-from emonav.face.classifier import FaceClassifier
+from emonav.face.classifier import FaceClassifier, FaceEnsemble
 from emonav.face.dataset import load_image_folder
 
 __all__ = ["Evaluation", "evaluate", "plot_confusion"]
@@ -38,6 +38,7 @@ class Evaluation:
     weights : the weights' source
     data : the folder
     skipped : images per sub-folder not evaluated
+    unreadable : (path, reason) of each image file that could not be read (left out)
     """
 
     n: int
@@ -47,6 +48,7 @@ class Evaluation:
     weights: str
     data: str
     skipped: dict[str, int]
+    unreadable: tuple[tuple[str, str], ...] = ()
     n_7class: int | None = None
     accuracy_7class: float | None = None
     recall_7class: dict[str, float] | None = None
@@ -63,6 +65,7 @@ class Evaluation:
             "weights": self.weights,
             "data": self.data,
             "skipped": self.skipped,
+            "unreadable": [{"path": p, "reason": r} for p, r in self.unreadable],
         }
         if self.confusion_7class is not None:
             out |= {
@@ -87,7 +90,7 @@ def _recall(m: NDArray[np.int64], classes: tuple[str, ...]) -> dict[str, float]:
 
 
 def evaluate(
-    classifier: FaceClassifier,
+    classifier: FaceClassifier | FaceEnsemble,
     data: str | os.PathLike[str],
     *,
     limit_per_class: int | None = None,
@@ -97,6 +100,7 @@ def evaluate(
 
     The four classes must be present; for 7-class weights all seven FER classes are evaluated
     where present. `limit_per_class` takes a seeded random subset of each class (for quick runs).
+    An image file that cannot be read is left out and listed in `unreadable`.
     """
     seven = classifier.classes == FER_CLASSES
     root = Path(data)
@@ -105,7 +109,9 @@ def evaluate(
         wanted = tuple(c for c in FER_CLASSES if c in present or c in FOUR_CLASSES)
     else:
         wanted = FOUR_CLASSES
-    folder = load_image_folder(root, wanted, limit_per_class=limit_per_class, seed=seed)
+    folder = load_image_folder(
+        root, wanted, limit_per_class=limit_per_class, seed=seed, skip_unreadable=True
+    )
     x = folder.images.astype(np.float32)[:, None] / np.float32(127.5) - np.float32(1.0)
     emotions = classifier.emotions(classifier.probabilities(x))
     names = np.array(folder.classes)[folder.labels]
@@ -122,6 +128,7 @@ def evaluate(
         weights=classifier.source,
         data=str(root),
         skipped=skipped,
+        unreadable=folder.unreadable,
     )
     if not seven:
         return result
