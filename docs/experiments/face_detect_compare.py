@@ -70,10 +70,14 @@ def paste(bg: np.ndarray, faces: list[np.ndarray], size: int, rng: np.random.Gen
         for _ in range(200):
             x = int(rng.integers(0, 640 - size))
             y = int(rng.integers(0, 480 - size))
-            if all(x + size + 8 <= bx or bx + size + 8 <= x or y + size + 8 <= by or
-                   by + size + 8 <= y for bx, by, _, _ in boxes):
+            if all(
+                x + size + 8 <= bx or bx + size + 8 <= x or y + size + 8 <= by or by + size + 8 <= y
+                for bx, by, _, _ in boxes
+            ):
                 break
-        img[y : y + size, x : x + size] = cv2.resize(face, (size, size), interpolation=cv2.INTER_AREA)
+        img[y : y + size, x : x + size] = cv2.resize(
+            face, (size, size), interpolation=cv2.INTER_AREA
+        )
         boxes.append((x, y, size, size))
     return img, np.asarray(boxes, np.float64)
 
@@ -108,7 +112,9 @@ def match(dets: np.ndarray, scores: np.ndarray, truth: np.ndarray) -> np.ndarray
 
 
 def evaluate(det: FaceDetector, images: list[dict[str, Any]], default_threshold: float) -> Any:
-    per_size: dict[int, dict[str, list[Any]]] = {s: {"scores": [], "tp": [], "n": []} for s in SIZES}
+    per_size: dict[int, dict[str, list[Any]]] = {
+        s: {"scores": [], "tp": [], "n": []} for s in SIZES
+    }
     seconds = []
     for item in images:
         t0 = time.perf_counter()

@@ -5,6 +5,7 @@ windows below the SVM's decision boundary survive as low-score detections for By
 stage), body-box correction (x + 0.25w, 0.5w, y + 0.125h, 0.75h), score = logistic(weight).
 Usage: python hog_cache.py [--scale 1.0] [--out /tmp/pets09_hog.npz]
 """
+
 import argparse
 import time
 from pathlib import Path
@@ -13,7 +14,9 @@ import cv2
 import numpy as np
 
 ap = argparse.ArgumentParser()
-ap.add_argument("--scale", type=float, default=1.0, help="downscale frames first (0.75: another camera)")
+ap.add_argument(
+    "--scale", type=float, default=1.0, help="downscale frames first (0.75: another camera)"
+)
 ap.add_argument("--out", default="/tmp/pets09_hog.npz")
 ap.add_argument("--hit", type=float, default=0.0)
 ap.add_argument("--first", type=int, default=1)

@@ -92,7 +92,9 @@ def main() -> int:
             "P_p90": np.percentile(P, 90, axis=0).tolist(),
             "rank_correlation_of_P": spearmanr(P).statistic.tolist(),
         }
-        print(f"{name}: {int(keep.sum())} of {len(keep)} converged; median P {stats[name]['P_median']}")
+        print(
+            f"{name}: {int(keep.sum())} of {len(keep)} converged; median P {stats[name]['P_median']}"
+        )
     readings = study(scene_P)
     for rname, rd in readings.items():
         print(f"\n{rname}")

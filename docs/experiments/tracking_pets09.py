@@ -61,7 +61,11 @@ def main() -> None:
     params = _core.TrackerParams()
     for kv in args.set:
         k, v = kv.split("=")
-        setattr(params, k, type(getattr(params, k))(float(v) if v[0].isdigit() or v[0] == "." else v == "True"))
+        setattr(
+            params,
+            k,
+            type(getattr(params, k))(float(v) if v[0].isdigit() or v[0] == "." else v == "True"),
+        )
     tracker = _core.Tracker(params, cal.homography)
 
     acc = mm.MOTAccumulator(auto_id=False)
@@ -95,14 +99,26 @@ def main() -> None:
         ev = acc.mot_events.loc[f]
         pos = dict(zip(hids.tolist(), out.positions[keep]))
         gw = dict(zip(gids.tolist(), g[gi, 7:9]))
-        for _, e in ev[ev.Type.isin(["MATCH", "SWITCH", "TRANSFER", "ASCEND", "MIGRATE"])].iterrows():
+        for _, e in ev[
+            ev.Type.isin(["MATCH", "SWITCH", "TRANSFER", "ASCEND", "MIGRATE"])
+        ].iterrows():
             if not np.isnan(e.OId) and not np.isnan(e.HId):
                 ground_err.append(float(np.linalg.norm(pos[int(e.HId)] - gw[int(e.OId)])))
     mh = mm.metrics.create()
     s = mh.compute(
         acc,
-        metrics=["mota", "idf1", "num_switches", "num_false_positives", "num_misses",
-                 "precision", "recall", "num_objects", "mostly_tracked", "num_unique_objects"],
+        metrics=[
+            "mota",
+            "idf1",
+            "num_switches",
+            "num_false_positives",
+            "num_misses",
+            "precision",
+            "recall",
+            "num_objects",
+            "mostly_tracked",
+            "num_unique_objects",
+        ],
         name="pets09",
     )
     res = {k: float(s[k].iloc[0]) for k in s.columns}
@@ -112,9 +128,19 @@ def main() -> None:
         scale=args.scale,
         ground_error_median_m=float(np.median(ground_err)),
         tracker_ms_per_frame=1e3 * spent / len(frames),
-        params={k: getattr(params, k) for k in dir(params) if not k.startswith("_") and k != "validate"},
+        params={
+            k: getattr(params, k) for k in dir(params) if not k.startswith("_") and k != "validate"
+        },
     )
-    print(json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in res.items() if k != "params"}))
+    print(
+        json.dumps(
+            {
+                k: (round(v, 4) if isinstance(v, float) else v)
+                for k, v in res.items()
+                if k != "params"
+            }
+        )
+    )
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
 

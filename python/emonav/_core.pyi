@@ -1405,6 +1405,9 @@ class NavigatorParams:
         face: 'happy', 'angry', 'sad' (default, the most cautious) or 'neutral'
     tem_matrix
         (3, 3) TEM matrix, rows (happy, angry, sad), columns (τ, r, s)
+    tem_intercept
+        (3,) TEM intercept c of E = A·P + c (0 for the paper's reading;
+        TEM.navigator_fields() gives A and c of every reading)
     """
     @staticmethod
     def fields() -> list[tuple[str, str, typing.Any, str]]:
@@ -1533,6 +1536,12 @@ class NavigatorParams:
     def stall_time(self) -> float:
         """
         a stall: this long [s] (> 0) …
+        """
+    @property
+    def tem_intercept(self) -> typing.Any:
+        """
+        (3,) TEM intercept c of E = A·P + c (0 for the paper's reading;
+        TEM.navigator_fields() gives A and c of every reading)
         """
     @property
     def tem_matrix(self) -> typing.Any:

@@ -173,9 +173,7 @@ class TEM:
         return np.asarray(_core.tem_inverse(rows, a.ravel().tolist(), c.tolist()), np.float64)
 
     @classmethod
-    def fit(
-        cls, P: Any, E: Any, *, intercept: bool = False, normalisation: str = "literal"
-    ) -> TEM:
+    def fit(cls, P: Any, E: Any, *, intercept: bool = False, normalisation: str = "literal") -> TEM:
         """Multiple linear regression of E (N, 3) on P_n = `normalise(P, normalisation)` (N, 3),
         least squares, as in the paper; with `intercept`, also a constant per emotion. Needs
         N ≥ 3 (4 with the intercept). The result has the same `normalisation`."""

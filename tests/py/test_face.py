@@ -614,5 +614,5 @@ def test_face_eval_skips_and_reports_an_unreadable_image(
     assert rec["n"] == 12  # the three readable images of each class
     assert [u["path"] for u in rec["unreadable"]] == [str(root / "sad" / "broken.png")]
     assert "left out, unreadable: 1 file(s)" in err and "broken.png" in err
-    with pytest.raises(ValueError, match="broken.png is not an image"):
+    with pytest.raises(ValueError, match=r"broken\.png is not an image"):
         load_image_folder(root, FOUR_CLASSES)

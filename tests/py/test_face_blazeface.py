@@ -182,7 +182,9 @@ def test_ensemble_weights_average_the_four_class_probabilities(tmp_path: Path) -
     x = face.preprocess(np.random.default_rng(2).integers(0, 256, (4, 48, 48), np.uint8))
     ens = face.FaceEnsemble([four, seven], weights=[3, 1])
     np.testing.assert_allclose(ens.weights, [0.75, 0.25])
-    want = 0.75 * four.probabilities(x) + 0.25 * restrict_to_four(seven.probabilities(x), FER_CLASSES)
+    want = 0.75 * four.probabilities(x) + 0.25 * restrict_to_four(
+        seven.probabilities(x), FER_CLASSES
+    )
     got = ens.probabilities(x)
     np.testing.assert_allclose(got, want, atol=1e-12)
     np.testing.assert_allclose(got.sum(axis=1), 1.0, atol=1e-12)

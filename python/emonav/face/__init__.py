@@ -23,6 +23,7 @@ from emonav.face.associate import (
     associate_faces,
     faces_per_track,
 )
+from emonav.face.blazeface import blazeface_paths, fetch_blazeface
 from emonav.face.classes import (
     EMOTION_ORDER,
     FER_CLASSES,
@@ -30,7 +31,6 @@ from emonav.face.classes import (
     emotion_vector,
     restrict_to_four,
 )
-from emonav.face.blazeface import blazeface_paths, fetch_blazeface
 from emonav.face.classifier import FaceClassifier, FaceEmotions, FaceEnsemble, load_classifier
 from emonav.face.detect import (
     BlazeFaceDetector,

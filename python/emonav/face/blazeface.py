@@ -34,7 +34,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from emonav import io
-from emonav.face.preprocess import as_image
 
 __all__ = [
     "BLAZEFACE_MODELS",

@@ -179,8 +179,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         print(f"  not evaluated (not the model's classes): {result.skipped}")
     if result.unreadable:
         print(f"  left out, unreadable: {len(result.unreadable)} file(s)", file=sys.stderr)
-        for path, reason in result.unreadable[:5]:
-            print(f"    {path}: {reason}", file=sys.stderr)
+        for bad, reason in result.unreadable[:5]:
+            print(f"    {bad}: {reason}", file=sys.stderr)
     if args.json:
         io.write_json(args.json, result.as_dict())
         print(f"wrote {args.json}")

@@ -216,16 +216,18 @@ class BlazeFaceDetector(FaceDetector):
         from emonav.face.blazeface import tile_squares, weighted_nms
 
         img = as_image(image)
-        rgb = img if img.ndim == 3 and img.shape[2] == 3 else np.repeat(to_gray(img)[..., None], 3, 2)
+        rgb = (
+            img if img.ndim == 3 and img.shape[2] == 3 else np.repeat(to_gray(img)[..., None], 3, 2)
+        )
         h, w = rgb.shape[:2]
         boxes, scores = [], []
-        for x0, y0, side in tile_squares(w, h, self.tile):
+        for tx, ty, side in tile_squares(w, h, self.tile):
             square = np.zeros((side, side, 3), np.uint8)
-            part = rgb[y0 : y0 + side, x0 : x0 + side]
+            part = rgb[ty : ty + side, tx : tx + side]
             square[: part.shape[0], : part.shape[1]] = part
             b, sc = self._runner.run(square)
             keep = sc >= threshold
-            boxes.append(b[keep] * side + np.array([x0, y0, x0, y0], np.float64))
+            boxes.append(b[keep] * side + np.array([tx, ty, tx, ty], np.float64))
             scores.append(sc[keep])
         merged, merged_scores = weighted_nms(np.concatenate(boxes), np.concatenate(scores))
         x0 = np.clip(np.round(merged[:, 0]), 0, w)
