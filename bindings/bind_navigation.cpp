@@ -144,9 +144,9 @@ std::vector<ParamExtra<NavigatorParams>> navigator_extras() {
        },
        [](P& p, py::handle h) {
          const py::array_t<double> a = py::module_::import("numpy").attr("asarray")(h, "float64");
-         EMONAV_CHECK(a.ndim() == 1 && a.shape(0) == 3,
-                      "tem_intercept must be a finite (3,) vector, got "
-                          << py::repr(h).cast<std::string>());
+         EMONAV_CHECK(
+             a.ndim() == 1 && a.shape(0) == 3,
+             "tem_intercept must be a finite (3,) vector, got " << py::repr(h).cast<std::string>());
          for (int i = 0; i < 3; ++i) {
            p.tem.intercept[i] = a.data()[i];
            EMONAV_CHECK(std::isfinite(p.tem.intercept[i]),
