@@ -23,6 +23,7 @@ from emonav.face.associate import (
     associate_faces,
     faces_per_track,
 )
+from emonav.face.blazeface import blazeface_paths, fetch_blazeface
 from emonav.face.classes import (
     EMOTION_ORDER,
     FER_CLASSES,
@@ -30,8 +31,9 @@ from emonav.face.classes import (
     emotion_vector,
     restrict_to_four,
 )
-from emonav.face.classifier import FaceClassifier, FaceEmotions
+from emonav.face.classifier import FaceClassifier, FaceEmotions, FaceEnsemble, load_classifier
 from emonav.face.detect import (
+    BlazeFaceDetector,
     FaceDetection,
     FaceDetector,
     HaarFaceDetector,
@@ -48,24 +50,29 @@ __all__ = [
     "EMOTION_ORDER",
     "FER_CLASSES",
     "FOUR_CLASSES",
+    "BlazeFaceDetector",
     "CameraIntrinsics",
     "CameraMount",
     "FaceClassifier",
     "FaceDetection",
     "FaceDetector",
     "FaceEmotions",
+    "FaceEnsemble",
     "FaceTrackAssociation",
     "HaarFaceDetector",
     "LoadedWeights",
     "MiniXception",
     "annotate",
     "associate_faces",
+    "blazeface_paths",
     "cache_dir",
     "crop_face",
     "detect_emotions",
     "emotion_vector",
     "faces_per_track",
+    "fetch_blazeface",
     "fetch_fer",
+    "load_classifier",
     "load_weights",
     "make_detector",
     "preprocess",
