@@ -142,6 +142,7 @@ if(BUILD_TESTING AND NOT SKBUILD)
     tests/cpp/test_gvo.cpp
     tests/cpp/test_gvo_stages.cpp
     tests/cpp/test_kdtree.cpp
+    tests/cpp/test_limits.cpp
     tests/cpp/test_look_ahead.cpp
     tests/cpp/test_navigator.cpp
     tests/cpp/test_obstacles.cpp

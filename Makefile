@@ -8,7 +8,7 @@ OUT       := out
 CXX_SOURCES := $(wildcard cpp/include/emonav/*.hpp cpp/src/*.cpp cpp/src/*.hpp bindings/*.cpp \
                  bindings/*.hpp tests/cpp/*.cpp tests/cpp/*.hpp examples/*.cpp benchmarks/*.cpp)
 
-.PHONY: setup test demo lint cpp-test py-test bench stubs format clean
+.PHONY: setup test demo lint cpp-test py-test bench fuzz soak stubs format clean
 
 setup:
 	@scripts/setup.sh
@@ -47,6 +47,14 @@ format: setup
 
 bench: setup
 	$(BIN)/emonav bench perf --json $(OUT)/bench_perf.json
+
+# The long fuzzing profile: 10,000 cases per public entry point (make test runs 40 of each).
+fuzz: setup
+	EMONAV_FUZZ=long $(BIN)/pytest -q tests/py/test_fuzz.py
+
+# Memory and step time over 100,000 Navigator steps with people coming and going.
+soak: setup
+	$(BIN)/emonav bench soak --json $(OUT)/bench_soak.json
 
 clean:
 	rm -rf build $(OUT) $(VENV) *.egg-info

@@ -124,6 +124,12 @@ void EnkfEstimator::update(double time, const std::vector<Observation>& frame) {
   // Check everything before changing anything.
   const std::set<long> seen = checked_ids(time, frame, has_time_, last_time_);
   dropped_.clear();
+  // After a gap longer than any model step (the stream stopped), everyone starts afresh.
+  if (has_time_ && time - last_time_ > limits::kMaxDuration) {
+    for (const auto& [id, t] : tracks_) finished_.push_back(estimate_of(*t));
+    tracks_.clear();
+    pending_.clear();
+  }
 
   // End the tracks that are absent from this frame (and forget unconfirmed ones).
   for (auto it = tracks_.begin(); it != tracks_.end();) {

@@ -34,7 +34,7 @@ def _sgan(path: Path, rows: list[str]) -> Path:
     [
         (["estimate", "--scene", "hotel", "--seed", "-1"], "argument --seed: expected a seed"),
         (["estimate", "--scene", "hotel", "--seed", str(2**70)], "--seed: expected a seed"),
-        (["estimate", "--scene", "hotel", "--members", "100000000"], "members must be in [2, "),
+        (["estimate", "--scene", "hotel", "--members", "100000000"], "members must be <= 1000000"),
         (["bench", "nav", "--scene", "hotel", "--gvo", "horizon=1e7"], "gvo horizon must be <= "),
         (["bench", "nav", "--scene", "hotel", "--gvo", "horizon=100"], "horizon must be <= 60 s"),
     ],

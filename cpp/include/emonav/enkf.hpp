@@ -186,7 +186,9 @@ class EnkfEstimator {
   /// finished()). Throws invalid_argument, changing nothing, on a time or position that is not
   /// finite or outside limits.hpp's bounds, a duplicate id, or a time not after the previous
   /// frame's; the message names the id and value. A track whose state would become non-finite is
-  /// dropped whole (its id listed in dropped()); the other tracks go on.
+  /// dropped whole (its id listed in dropped()); the other tracks go on. After a gap of more
+  /// than limits::kMaxDuration (600 s) since the previous frame every track ends and the frame
+  /// starts afresh.
   void update(double time, const std::vector<Observation>& frame);
   /// The ids dropped by the last update() because their state became non-finite, sorted.
   const std::vector<long>& dropped() const { return dropped_; }

@@ -104,7 +104,7 @@ void check_magnitudes(const P& p, const char* what) {
   for (const ParamField<P>& f : param_table<P>())
     std::visit(
         [&](auto member) {
-          using T = std::remove_reference_t<decltype(p.*member)>;
+          using T = std::remove_cv_t<std::remove_reference_t<decltype(p.*member)>>;
           if constexpr (std::is_same_v<T, double>) {
             const double v = p.*member;
             EMONAV_CHECK(!std::isfinite(v) || std::abs(v) <= kMaxParameter,

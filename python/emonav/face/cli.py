@@ -25,7 +25,14 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from emonav._argtypes import non_negative_float, positive_float, positive_int
+from emonav._argtypes import (
+    non_negative_float,
+    output_file,
+    output_folder,
+    positive_float,
+    positive_int,
+    seed,
+)
 
 __all__ = ["register"]
 
@@ -250,8 +257,8 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
 
     d = sub.add_parser("detect", help="find faces in an image and classify their expressions")
     d.add_argument("image", type=Path, help="image file (PNG, JPEG, …)")
-    d.add_argument("--out", type=Path, help="write the image with boxes and labels (PNG)")
-    d.add_argument("--json", type=Path, help="write the faces as JSON")
+    d.add_argument("--out", type=output_file, help="write the image with boxes and labels (PNG)")
+    d.add_argument("--json", type=output_file, help="write the faces as JSON")
     d.add_argument("--weights", default="emonav", help=weights_help)
     d.add_argument("--flip", action="store_true", help=flip_help)
     d.add_argument(
@@ -278,7 +285,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     t = sub.add_parser("train", help="train 4-class weights on an image folder (FER-2013 layout)")
     t.add_argument("--train", type=Path, required=True, help="training folder, a folder per class")
     t.add_argument("--val", type=Path, required=True, help="validation folder (early stopping)")
-    t.add_argument("--out", type=Path, required=True, help="weights file to write (.npz)")
+    t.add_argument("--out", type=output_file, required=True, help="weights file to write (.npz)")
     t.add_argument("--epochs", type=positive_int, default=12, help="most epochs (default 12)")
     t.add_argument("--max-minutes", type=positive_float, default=28.0, help="time budget")
     t.add_argument("--batch-size", type=positive_int, default=64)
@@ -290,7 +297,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
         default=0,
         help="train the first N epochs on random 48×48 crops (faster; default 0)",
     )
-    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--seed", type=seed, default=0)
     t.add_argument("--init", help="start from these weights ('fer', 'emonav' or a file)")
     t.add_argument(
         "--teacher", help="distil from these weights ('fer', 'emonav' or a file) besides the labels"
@@ -311,8 +318,8 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     e.add_argument("--data", type=Path, required=True, help="folder with a sub-folder per class")
     e.add_argument("--weights", default="emonav", help=weights_help)
     e.add_argument("--flip", action="store_true", help=flip_help)
-    e.add_argument("--json", type=Path, help="write the figures as JSON")
-    e.add_argument("--plots", type=Path, help="folder for confusion-matrix PNGs")
+    e.add_argument("--json", type=output_file, help="write the figures as JSON")
+    e.add_argument("--plots", type=output_folder, help="folder for confusion-matrix PNGs")
     e.add_argument("--limit-per-class", type=positive_int, help="a seeded subset per class")
     e.set_defaults(func=_guard(_cmd_eval))
 

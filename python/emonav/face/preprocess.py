@@ -31,6 +31,37 @@ __all__ = [
 U8 = NDArray[np.uint8]
 
 
+#: The largest image the face channel takes [pixels]: 40 megapixels (a 8000 × 5000 photo);
+#: beyond, detection takes minutes and gigabytes (the camera gives 0.3 to 2 megapixels).
+MAX_IMAGE_PIXELS = 40_000_000
+
+
+def check_image_size(width: int, height: int, name: str = "image") -> None:
+    """ValueError naming `name` when width × height exceeds MAX_IMAGE_PIXELS."""
+    if width * height > MAX_IMAGE_PIXELS:
+        raise ValueError(
+            f"{name} is {width} x {height} = {width * height / 1e6:.0f} megapixels, more than "
+            f"{MAX_IMAGE_PIXELS / 1e6:.0f}: downscale it first"
+        )
+
+
+def _check_file_size(p: Path) -> None:
+    """The image's size from its header (nothing decoded yet), checked; undecodable headers
+    are left to OpenCV's own error."""
+    try:
+        from PIL import Image
+    except ImportError:  # pragma: no cover - Pillow comes with matplotlib
+        return
+    try:
+        with Image.open(p) as im:
+            width, height = im.size
+    except Image.DecompressionBombError as exc:  # beyond twice Pillow's own limit
+        raise ValueError(f"{p}: {exc}") from None
+    except Exception:  # not an image Pillow knows: OpenCV decides below
+        return
+    check_image_size(width, height, str(p))
+
+
 def as_image(image: Any, name: str = "image") -> U8:
     """`image` checked and converted to uint8: (H, W), (H, W, 3) RGB or (H, W, 4) RGBA.
 
@@ -46,6 +77,7 @@ def as_image(image: Any, name: str = "image") -> U8:
         raise ValueError(f"{name} is empty: shape {arr.shape}")
     if not (arr.ndim == 2 or (arr.ndim == 3 and arr.shape[2] in (1, 3, 4))):
         raise ValueError(f"{name} must have shape (H, W), (H, W, 3) or (H, W, 4), got {arr.shape}")
+    check_image_size(arr.shape[1], arr.shape[0], name)
     if arr.dtype == np.uint8:
         return arr
     if np.issubdtype(arr.dtype, np.floating):
@@ -77,6 +109,7 @@ def read_image(path: str | os.PathLike[str]) -> U8:
     p = Path(path)
     if not p.is_file():
         raise FileNotFoundError(f"image file not found: {p}")
+    _check_file_size(p)
     data = np.fromfile(p, dtype=np.uint8)
     bgr = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
     if bgr is None:
@@ -89,6 +122,7 @@ def read_gray(path: str | os.PathLike[str]) -> U8:
     p = Path(path)
     if not p.is_file():
         raise FileNotFoundError(f"image file not found: {p}")
+    _check_file_size(p)
     data = np.fromfile(p, dtype=np.uint8)
     gray = cv2.imdecode(data, cv2.IMREAD_GRAYSCALE) if data.size else None
     if gray is None:
