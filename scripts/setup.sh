@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Set-up from nothing on Debian 12, idempotent: the Debian packages the build needs (installed
 # only when missing), the virtual environment .venv, and emonav installed into it (editable, with
-# its test extras). Re-running it rebuilds only what changed.
+# its test and pepper extras). Re-running it rebuilds only what changed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -41,7 +41,7 @@ stamp="$VENV/.emonav-build-inputs"
 inputs=$(cat pyproject.toml CMakeLists.txt cpp/include/emonav/*.hpp cpp/src/* bindings/* | sha256sum)
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$inputs" ] || ! "$VENV/bin/python" -c "import emonav" 2>/dev/null; then
   echo "setup: building and installing emonav into $VENV"
-  "${PIP[@]}" install --no-build-isolation -e ".[test]"
+  "${PIP[@]}" install --no-build-isolation -e ".[test,pepper]"
   echo "$inputs" > "$stamp"
 fi
 # HOTA for `emonav bench track`: trackeval without its declared dependencies (it requires

@@ -11,6 +11,9 @@ emonav estimate --scene S [--json FILE] [--plots DIR]
 emonav track SOURCE --out tracks.txt [--homography H] [--detector NAME] [--ground CSV]
              [--overlay overlay.mp4] [--emotions]
 emonav calibrate (--points CSV | --mot gt.txt | --h H.txt) --out calibration.json
+emonav pepper-sim [--listen tcp://127.0.0.1:9559] [--scene S] [--start X,Y] [--faces DIR] …
+emonav run --robot tcp://HOST:PORT|sim --tracks SOURCE|sim --goal X,Y [--start X,Y] [--camera]
+           [--max-time S] [--log run.jsonl] [--dry-run]
 emonav face …
 emonav --version
 """
@@ -156,6 +159,9 @@ def build_parser() -> argparse.ArgumentParser:
     from emonav.perception.cli import register as register_perception
 
     register_perception(sub, bench_sub)
+    from emonav.robot_link.cli import register as register_robot
+
+    register_robot(sub)
     return parser
 
 

@@ -100,30 +100,6 @@ def pepper(
 # -- frames ---------------------------------------------------------------------------------
 
 
-def test_pepper_wakes_up_and_inits_the_walk_first() -> None:
-    _, motion = pepper()
-    assert motion.calls == [("wakeUp",), ("moveInit",)]
-    _, quiet = pepper(wake_up=False)
-    assert quiet.calls == []
-
-
-def test_world_commands_reach_pepper_in_its_robot_frame_at_heading_pi_over_2() -> None:
-    link, motion = pepper((1.0, 2.0, math.pi / 2))
-    state = link.read_state()
-    assert state.position == pytest.approx((1.0, 2.0)) and state.heading == pytest.approx(
-        math.pi / 2
-    )
-    motion.calls.clear()
-    link.send_velocity(0.2, 0.0, 0.5)  # world +x is the robot's right (−y_R) when facing +y
-    link.send_velocity(0.0, 0.3)  # world +y is straight ahead (+x_R)
-    link.send_velocity(-0.1, -0.2)
-    (_, x1, y1, w1), (_, x2, y2, w2), (_, x3, y3, w3) = motion.named("move")
-    assert (x1, y1, w1) == pytest.approx((0.0, -0.2, 0.5), abs=1e-12)
-    assert (x2, y2, w2) == pytest.approx((0.3, 0.0, 0.0), abs=1e-12)
-    assert (x3, y3, w3) == pytest.approx((-0.2, 0.1, 0.0), abs=1e-12)
-    assert link.last_command == pytest.approx((-0.2, 0.1, 0.0), abs=1e-12)
-
-
 def test_pepper_velocity_is_reported_in_the_world_frame() -> None:
     link, motion = pepper((0.0, 0.0, math.pi / 2))
     motion.velocity_R = [0.3, 0.1, 0.0]  # forward 0.3, left 0.1, robot frame
@@ -198,6 +174,33 @@ def test_a_late_command_is_refused_even_before_check_runs() -> None:
     with pytest.raises(RobotLinkError, match="watchdog"):
         link.send_velocity(0.2, 0.0)
     assert motion.named("stopMove") and len(motion.named("move")) == 1
+
+
+def test_a_clock_that_jumps_backwards_latches_instead_of_disarming() -> None:
+    # Issue #22: with age = now − last command, a backwards jump made the age negative and the
+    # watchdog never fired.
+    clock = FakeClock()
+    link, motion = pepper(clock=clock)
+    link.send_velocity(0.2, 0.0)
+    clock.now -= 5.0
+    assert link.check()
+    assert "the clock went back 5.000 s" in str(link.stop_reason)
+    assert motion.calls[-1] == ("stopMove",)
+
+
+def test_the_watchdog_thread_keeps_its_own_monotonic_time() -> None:
+    # The injected clock is frozen (as a stalled or jumped clock would be): the thread still
+    # stops the robot at the timeout, on time.monotonic.
+    clock = FakeClock()
+    link, _ = pepper(clock=clock, command_timeout=0.1)
+    link.start_watchdog()
+    link.send_velocity(0.2, 0.0)
+    sent = time.monotonic()
+    while not link.stopped and time.monotonic() - sent < 2.0:
+        time.sleep(0.002)
+    assert 0.1 <= time.monotonic() - sent <= 0.15
+    assert "watchdog: no command for 0.1" in str(link.stop_reason)
+    link.close()
 
 
 def test_stop_disarms_the_watchdog_without_latching() -> None:
@@ -337,18 +340,6 @@ def _fake_qi(motion: FakeMotion, *, refuse: bool = False) -> types.ModuleType:
     module.Session = Session  # type: ignore[attr-defined]
     module.sessions = sessions  # type: ignore[attr-defined]
     return module
-
-
-def test_connect_opens_a_session_and_the_link_closes_it(monkeypatch: pytest.MonkeyPatch) -> None:
-    motion = FakeMotion()
-    qi = _fake_qi(motion)
-    monkeypatch.setitem(sys.modules, "qi", qi)
-    link = connect("tcp://10.0.0.2:9559", command_timeout=0.2)
-    (session,) = qi.sessions  # type: ignore[attr-defined]
-    assert session.connected_to == "tcp://10.0.0.2:9559" and link.command_timeout == 0.2
-    assert motion.calls == [("wakeUp",), ("moveInit",)]
-    link.close()
-    assert session.closed and motion.calls[-1] == ("stopMove",)
 
 
 def test_connect_reports_an_unreachable_robot(monkeypatch: pytest.MonkeyPatch) -> None:

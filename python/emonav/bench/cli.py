@@ -63,6 +63,11 @@ def _cmd_bench_perf(args: argparse.Namespace) -> int:
     track_figures, track_note = track.perf_figures(args.repeats)
     figures.update(track_figures)
     progress(f"perception: done ({track_note})")
+    from emonav.bench import pepper
+
+    pepper_figures, pepper_note = pepper.perf_figures(args.repeats)
+    figures.update(pepper_figures)
+    progress(f"pepper: done ({pepper_note})")
     try:
         from emonav.face.bench import face_ms_per_face_b16
     except ImportError as exc:

@@ -11,9 +11,13 @@ turning them into the robot's own frame inside. Whatever goes wrong, the robot s
 
 The first three latch: the link is ``stopped`` and refuses commands (:class:`RobotLinkError`)
 until :meth:`RobotLink.reset`. The watchdog is a :meth:`RobotLink.check` that the control loop
-calls every cycle (and every call into the link makes), plus an optional background thread
-(:meth:`RobotLink.start_watchdog`) for a loop that hangs; its clock is injectable, so it is tested
-without sleeping. The backends (:mod:`emonav.robot_link.pepper`,
+calls every cycle (and every call into the link makes), on the link's injectable clock (a clock
+that goes backwards latches too), plus a background thread (:meth:`RobotLink.start_watchdog`) on
+``time.monotonic`` whatever the injected clock, which wakes at the command's deadline. Neither
+takes the lock that serialises the robot calls: a call that hangs (a read, a move) holds that
+lock, and the watchdog still sends the stop beside it (issue #22: the base must not keep moving
+past the timeout). So a backend's ``_stop_motion`` must be callable from another thread while
+another robot call is in flight. The backends (:mod:`emonav.robot_link.pepper`,
 :mod:`emonav.robot_link.simulated`) implement four robot calls.
 """
 
@@ -104,9 +108,13 @@ class RobotLink(ABC):
         if not callable(clock):
             raise ValueError(f"clock must be callable, got {clock!r}")
         self._clock = clock
-        self._lock = threading.RLock()
+        self._lock = threading.RLock()  # serialises the robot calls of the control loop
+        # The watchdog's own state, never held across a robot call (a hung call must not keep
+        # the watchdog from stopping the base).
+        self._wd_lock = threading.Lock()
         self._armed = False  # a command was sent since the last stop: the watchdog runs
-        self._last_command_time = 0.0
+        self._last_command_time = 0.0  # on `clock`
+        self._last_command_mono = 0.0  # on time.monotonic, for the thread
         self._last_command: tuple[float, float, float] = (0.0, 0.0, 0.0)
         self._heading: float | None = None  # from the last read_state
         self._stop_reason: str | None = None
@@ -185,7 +193,8 @@ class RobotLink(ABC):
         The command is turned into the robot frame with the heading of the last
         :meth:`read_state` (read now if there was none) and clamped to ``max_speed`` (scaled, the
         direction kept) and ``max_yaw_rate``. Raises :class:`RobotLinkError` while stopped (or
-        when the robot call fails, which latches), and ``ValueError`` for a non-finite or
+        when the robot call fails, which latches, or when the watchdog latched while the call was
+        in flight, which stops the robot again), and ``ValueError`` for a non-finite or
         non-numeric command, which also stops the robot and latches.
         """
         with self._lock:
@@ -214,22 +223,33 @@ class RobotLink(ABC):
                 vx_R, vy_R = vx_R * self._max_speed / speed, vy_R * self._max_speed / speed
             w = max(-self._max_yaw_rate, min(self._max_yaw_rate, cmd[2]))
             self._robot_call("sending a velocity", self._move, vx_R, vy_R, w)
-            self._last_command = (vx_R, vy_R, w)
-            self._last_command_time = self._clock()
-            self._armed = True
+            with self._wd_lock:
+                late = self._stop_reason
+                if late is None:
+                    self._last_command = (vx_R, vy_R, w)
+                    self._last_command_time = self._clock()
+                    self._last_command_mono = time.monotonic()
+                    self._armed = True
+            if late is not None:
+                # The watchdog latched while the move was in flight: its stop may have reached
+                # the base before this move did, so stop again.
+                self._send_stop()
+                raise RobotLinkError(f"the link stopped while sending ({late}); robot stopped")
 
     def stop(self) -> None:
         """Stops the robot (not latched: a later command moves it again). Raises
         :class:`RobotLinkError` when the stop could not be sent; the link then latches."""
         with self._lock:
-            self._armed = False
-            self._last_command = (0.0, 0.0, 0.0)
+            with self._wd_lock:
+                self._armed = False
+                self._last_command = (0.0, 0.0, 0.0)
             try:
                 self._stop_motion()
             except Exception as exc:
-                self._stop_confirmed = False
-                if self._stop_reason is None:
-                    self._stop_reason = f"stopping failed: {exc!r}"
+                with self._wd_lock:
+                    self._stop_confirmed = False
+                    if self._stop_reason is None:
+                        self._stop_reason = f"stopping failed: {exc!r}"
                 raise RobotLinkError(
                     f"could not stop the robot ({exc!r}): it may still be moving"
                 ) from exc
@@ -237,31 +257,43 @@ class RobotLink(ABC):
 
     def check(self) -> bool:
         """The watchdog: stops and latches the link when the last command is older than
-        ``command_timeout``. Returns :attr:`stopped`."""
-        with self._lock:
+        ``command_timeout`` on the link's clock, or when that clock went backwards since the
+        command (a jump must not disarm it). Returns :attr:`stopped`. Never waits for a robot
+        call in flight: it can run on any thread."""
+        reason = None
+        with self._wd_lock:
             if self._armed and self._stop_reason is None:
                 age = self._clock() - self._last_command_time
                 if age > self._timeout:
-                    self._latch(
+                    reason = (
                         f"watchdog: no command for {age:.3f} s (command_timeout {self._timeout} s)"
                     )
-            return self.stopped
+                elif age < 0:
+                    reason = f"watchdog: the clock went back {-age:.3f} s since the last command"
+        if reason is not None:
+            self._latch(reason)
+        return self.stopped
 
     def reset(self) -> None:
         """Clears the latched stop: commands are accepted again. Make sure the cause is gone."""
         with self._lock:
             self._check_open()
-            self._stop_reason = None
-            self._armed = False
+            with self._wd_lock:
+                self._stop_reason = None
+                self._armed = False
             self._heading = None  # the next command re-reads the pose
 
     def start_watchdog(self, interval: float | None = None) -> None:
-        """Runs :meth:`check` every `interval` [s] (default command_timeout / 4) on a daemon
-        thread until :meth:`stop_watchdog` or :meth:`close`, so a hung loop still stops the
-        robot. Starting it twice is a no-op."""
+        """Runs the watchdog on a daemon thread until :meth:`stop_watchdog` or :meth:`close`, so
+        a hung loop or a hung robot call still stops the robot. The thread keeps its own time
+        (``time.monotonic``, whatever the link's clock) and wakes at each command's deadline, so
+        the stop goes out within a few milliseconds of ``command_timeout``; between deadlines it
+        runs :meth:`check` every `interval` [s] (default command_timeout / 4) and re-sends a stop
+        that did not get through. Starting it twice is a no-op."""
         period = self._timeout / 4 if interval is None else _positive(interval, "interval")
-        with self._lock:
-            self._check_open()
+        with self._wd_lock:
+            if self._closed:
+                raise RobotLinkError(f"the {type(self).__name__} is closed")
             if self._thread is not None and self._thread.is_alive():
                 return
             self._thread_stop.clear()
@@ -331,11 +363,16 @@ class RobotLink(ABC):
             ) from exc
 
     def _latch(self, reason: str) -> None:
-        """Enters the stopped state and stops the robot, never raising."""
-        if self._stop_reason is None:
-            self._stop_reason = reason
-        self._armed = False
-        self._last_command = (0.0, 0.0, 0.0)
+        """Enters the stopped state and stops the robot, never raising; callable from any
+        thread, without the robot-call lock."""
+        with self._wd_lock:
+            if self._stop_reason is None:
+                self._stop_reason = reason
+            self._armed = False
+            self._last_command = (0.0, 0.0, 0.0)
+        self._send_stop()
+
+    def _send_stop(self) -> None:
         try:
             self._stop_motion()
             self._stop_confirmed = True
@@ -343,7 +380,27 @@ class RobotLink(ABC):
             self._stop_confirmed = False
 
     def _watch(self, period: float) -> None:
-        while not self._thread_stop.wait(period):
+        while not self._thread_stop.is_set():
+            with self._wd_lock:
+                armed = self._armed and self._stop_reason is None
+                sent = self._last_command_mono
+            wait = period
+            if armed:
+                left = sent + self._timeout - time.monotonic()
+                if left <= 0:
+                    with self._wd_lock:  # still the same command, unanswered by a new one?
+                        expired = self._armed and self._last_command_mono == sent
+                    if expired:
+                        self._latch(
+                            f"watchdog: no command for {self._timeout - left:.3f} s "
+                            f"(command_timeout {self._timeout} s)"
+                        )
+                    continue
+                wait = min(period, left)
+            elif self.stopped and not self._stop_confirmed:
+                self._send_stop()  # a stop that did not get through is tried again
+            if self._thread_stop.wait(wait):
+                break
             try:
                 self.check()
             except Exception:  # pragma: no cover - check itself never raises

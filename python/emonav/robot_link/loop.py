@@ -38,6 +38,27 @@ class NavigationSummary:
     final_state: RobotState | None
 
 
+FaceSource = Callable[[RobotState, Any, Any], Mapping[int, Any]]
+"""(robot state, ids, positions) → {track id: E_f}: the robot camera's faces of a cycle."""
+
+
+@dataclass(frozen=True)
+class CycleRecord:
+    """One control cycle of :func:`run_navigation`: t [s] on the loop's clock, the robot's
+    state, the navigator's step, the tracker's ids and positions (after dropping non-finite
+    rows), the faces used, and each stage's latency [ms]: ``tracking``, ``faces``,
+    ``navigator`` (estimation, emotion, prediction and planning: one C++ call), ``link`` (the
+    state read and the command) and the whole ``cycle``."""
+
+    t: float
+    state: RobotState
+    step: NavigatorStep
+    ids: Any
+    positions: Any
+    faces: Mapping[int, Any]
+    stage_ms: Mapping[str, float]
+
+
 def _unpack_frame(frame: Any) -> tuple[Any, Any, Mapping[int, Any] | None]:
     if not isinstance(frame, tuple | list) or len(frame) not in (2, 3):
         raise ValueError(
@@ -78,13 +99,18 @@ def run_navigation(
     sleep: Callable[[float], None] = time.sleep,
     watchdog_thread: bool = True,
     on_step: Callable[[float, RobotState, NavigatorStep], None] | None = None,
+    face_source: FaceSource | None = None,
+    on_cycle: Callable[[CycleRecord], None] | None = None,
 ) -> NavigationSummary:
     """Drives `link` to `goal` with `navigator`, one control cycle every `period` [s].
 
     Each cycle: ``tracker(t)`` with t = ``clock()`` → ``(ids, positions[, faces])`` (world frame;
     rows with non-finite positions are dropped and counted); ``link.read_state()``;
     ``navigator.step(t, ...)``; ``link.send_velocity(*step.control)``; ``on_step(t, state,
-    step)`` if given; then ``sleep`` the rest of the period. The navigator's robot must be
+    step)`` if given; then ``sleep`` the rest of the period. With `face_source` (e.g.
+    :class:`~emonav.robot_link.camera.CameraFaces`), ``face_source(state, ids, positions)`` gives
+    the faces of a tracker that gave none. `on_cycle` receives a :class:`CycleRecord` per cycle
+    (its stages' latencies, the command, the people). The navigator's robot must be
     holonomic (its control is a world velocity) and `period` shorter than the link's
     command_timeout. With `watchdog_thread` the link's background watchdog runs during the loop
     (started and ended here unless it was already running).
@@ -135,11 +161,18 @@ def run_navigation(
                 break
             if link.check():
                 raise RobotLinkError(f"the link stopped: {link.stop_reason}")
+            c0 = time.perf_counter()
             ids, positions, faces = _unpack_frame(tracker(t))
             ids, positions, faces, n_bad = _drop_non_finite(ids, positions, faces)
             dropped += n_bad
+            c1 = time.perf_counter()
             state = link.read_state()
+            c2 = time.perf_counter()
+            if face_source is not None and faces is None:
+                faces = face_source(state, ids, positions)
+            c3 = time.perf_counter()
             step = navigator.step(t, ids, positions, state, faces)
+            c4 = time.perf_counter()
             steps += 1
             blocked = step.goal_blocked
             blocked_steps += int(blocked)
@@ -148,10 +181,30 @@ def run_navigation(
                 nearest = min(nearest, d)
             if on_step is not None:
                 on_step(t, state, step)
+            if not step.at_goal:
+                link.send_velocity(step.control[0], step.control[1], 0.0)
+            c5 = time.perf_counter()
+            if on_cycle is not None:
+                on_cycle(
+                    CycleRecord(
+                        t,
+                        state,
+                        step,
+                        ids,
+                        positions,
+                        faces or {},
+                        {
+                            "tracking": 1e3 * (c1 - c0),
+                            "faces": 1e3 * (c3 - c2),
+                            "navigator": 1e3 * (c4 - c3),
+                            "link": 1e3 * (c2 - c1 + c5 - c4),
+                            "cycle": 1e3 * (c5 - c0),
+                        },
+                    )
+                )
             if step.at_goal:
                 reason = "goal"
                 break
-            link.send_velocity(step.control[0], step.control[1], 0.0)
             rest = per - (clock() - t)
             if rest > 0:
                 sleep(rest)
@@ -180,6 +233,8 @@ def run_navigation(
 
 
 __all__ = [
+    "CycleRecord",
+    "FaceSource",
     "NavigationSummary",
     "run_navigation",
 ]

@@ -6,12 +6,21 @@ from __future__ import annotations
 
 import importlib
 import math
+import sys
 import time
 from collections.abc import Sequence
 from typing import Any, Protocol
 
 from emonav.navigation import RobotState, robot_state
-from emonav.robot_link.link import Clock, RobotLink, RobotLinkError, _number, _rotate, _wrap_angle
+from emonav.robot_link.link import (
+    Clock,
+    RobotLink,
+    RobotLinkError,
+    _number,
+    _positive,
+    _rotate,
+    _wrap_angle,
+)
 
 
 class QiSession(Protocol):
@@ -25,6 +34,13 @@ class QiSession(Protocol):
 #: here too makes ``last_command`` say what the robot was actually asked to do.
 PEPPER_MAX_SPEED = 0.35
 PEPPER_MAX_YAW_RATE = 1.0
+
+
+def is_qi_proxy(obj: Any) -> bool:
+    """`obj` is a remote qi object (its calls take ``_async=True`` and return a qi.Future)."""
+    qi = sys.modules.get("qi")
+    core = getattr(qi, "qi_python", None)
+    return core is not None and isinstance(obj, core.Object)
 
 
 class PepperLink(RobotLink):
@@ -46,11 +62,19 @@ class PepperLink(RobotLink):
     of O in the tracker's world frame W [m, m, rad], registers the two (identity by default:
     start the robot where W's origin is, facing +x, or measure it).
 
+    Every robot call over a ``qi`` session waits at most ``call_timeout`` [s] for its answer
+    (``wakeUp``/``moveInit``: ``wake_timeout``): a call that does not answer in time raises
+    TimeoutError inside the link, which latches and stops the robot; the watchdog thread sends
+    its ``stopMove`` beside a call in flight (qi serves concurrent calls), so a hung read never
+    keeps the base moving past ``command_timeout``.
+
     Parameters
     ----------
     session : a connected ``qi.Session`` (or anything with ``service("ALMotion")``)
     wake_up : call ``wakeUp()`` and ``moveInit()`` first
     use_sensors : passed to ``getRobotPosition`` (True: the measured odometry)
+    call_timeout : longest wait for one ALMotion call's answer [s], > 0 (qi sessions only)
+    wake_timeout : the same for ``wakeUp`` and ``moveInit`` [s], > 0
     command_timeout, max_speed, max_yaw_rate, clock : see :class:`RobotLink`
     """
 
@@ -64,6 +88,8 @@ class PepperLink(RobotLink):
         command_timeout: float = 0.3,
         max_speed: float = PEPPER_MAX_SPEED,
         max_yaw_rate: float = PEPPER_MAX_YAW_RATE,
+        call_timeout: float = 0.2,
+        wake_timeout: float = 30.0,
         clock: Clock = time.monotonic,
         _owned_session: Any = None,
     ) -> None:
@@ -78,17 +104,41 @@ class PepperLink(RobotLink):
             raise ValueError(f"odometry_pose must be 3 finite numbers (x, y, θ), got {pose}")
         self._X_WO = (pose[0], pose[1], pose[2])
         self._use_sensors = bool(use_sensors)
+        self._call_timeout = _positive(call_timeout, "call_timeout")
+        wake_s = _positive(wake_timeout, "wake_timeout")
         self._session = _owned_session
         try:
             self._motion = session.service("ALMotion")
         except Exception as exc:
             raise RobotLinkError(f"NAOqi has no ALMotion service: {exc!r}") from exc
+        # A qi proxy answers `_async=True` with a future, waited on with a timeout; anything
+        # else (a plain object standing in for the service) is called directly.
+        self._timed = is_qi_proxy(self._motion)
         if wake_up:
             try:
-                self._motion.wakeUp()
-                self._motion.moveInit()
+                self._call("wakeUp", timeout=wake_s)
+                self._call("moveInit", timeout=wake_s)
             except Exception as exc:
                 raise RobotLinkError(f"ALMotion.wakeUp/moveInit failed: {exc!r}") from exc
+
+    @property
+    def session(self) -> Any:
+        """The qi session :func:`connect` opened (None when the link was given one)."""
+        return self._session
+
+    def _call(self, name: str, *args: Any, timeout: float | None = None) -> Any:
+        """ALMotion.`name`(*args), waiting at most `timeout` (default call_timeout) [s]."""
+        method = getattr(self._motion, name)
+        if not self._timed:
+            return method(*args)
+        wait = self._call_timeout if timeout is None else timeout
+        future = method(*args, _async=True)
+        try:
+            return future.value(max(1, round(wait * 1000)))
+        except RuntimeError as exc:
+            if "timeout" in str(exc).lower():
+                raise TimeoutError(f"ALMotion.{name} did not answer within {wait} s") from None
+            raise
 
     @staticmethod
     def _triple(value: Any, what: str) -> tuple[float, float, float]:
@@ -102,9 +152,9 @@ class PepperLink(RobotLink):
 
     def _read_state_raw(self) -> RobotState:
         x_O, y_O, th_O = self._triple(
-            self._motion.getRobotPosition(self._use_sensors), "getRobotPosition"
+            self._call("getRobotPosition", self._use_sensors), "getRobotPosition"
         )
-        vx_R, vy_R, _wz = self._triple(self._motion.getRobotVelocity(), "getRobotVelocity")
+        vx_R, vy_R, _wz = self._triple(self._call("getRobotVelocity"), "getRobotVelocity")
         x0, y0, th0 = self._X_WO
         px, py = _rotate(x_O, y_O, th0)  # p_W = R(θ0) p_O + t0
         heading = _wrap_angle(th0 + th_O)
@@ -112,10 +162,10 @@ class PepperLink(RobotLink):
         return robot_state((x0 + px, y0 + py), (vx_W, vy_W), heading)
 
     def _move(self, vx_R: float, vy_R: float, wz: float) -> None:
-        self._motion.move(vx_R, vy_R, wz)
+        self._call("move", vx_R, vy_R, wz)
 
     def _stop_motion(self) -> None:
-        self._motion.stopMove()
+        self._call("stopMove")
 
     def _release(self) -> None:
         if self._session is not None:

@@ -5,6 +5,7 @@ time."""
 from __future__ import annotations
 
 import math
+import threading
 import time
 from typing import Any
 
@@ -36,8 +37,10 @@ class SimulatedLink(RobotLink):
     steps of at most ``substep`` [s], up to the clock's present whenever the link is used.
 
     ``disconnect()`` makes every later robot call raise ConnectionError, to rehearse a link
-    drop. The holonomic model's heading follows its velocity and it has no yaw control: a
-    non-zero wz is refused with ValueError.
+    drop; ``hang_reads(seconds)`` makes every later state read block that long first, to
+    rehearse a hung robot call (the watchdog's stop still gets through: the model is guarded
+    by its own lock, not held while a read hangs). The holonomic model's heading follows its
+    velocity and it has no yaw control: a non-zero wz is refused with ValueError.
     """
 
     def __init__(
@@ -61,6 +64,8 @@ class SimulatedLink(RobotLink):
         self._control: tuple[float, float] = (0.0, 0.0)  # world velocity, held
         self._t = clock()
         self._connected = True
+        self._hang = 0.0
+        self._model_lock = threading.Lock()
 
     @property
     def robot(self) -> RobotModel:
@@ -69,12 +74,26 @@ class SimulatedLink(RobotLink):
     @property
     def true_state(self) -> RobotState:
         """The simulated state now (no link involved: for checks and plots)."""
-        self._advance()
-        return self._state
+        with self._model_lock:
+            self._advance()
+            return self._state
+
+    @property
+    def true_control(self) -> tuple[float, float]:
+        """The world velocity the simulated base is holding [m/s] (for checks)."""
+        with self._model_lock:
+            return self._control
 
     def disconnect(self) -> None:
         """Simulates a dropped link: every later robot call raises ConnectionError."""
         self._connected = False
+
+    def hang_reads(self, seconds: float) -> None:
+        """Every later state read blocks `seconds` [s] (real time), ≥ 0, before answering."""
+        h = _number(seconds, "seconds")
+        if not (math.isfinite(h) and h >= 0):
+            raise ValueError(f"seconds must be finite and >= 0, got {h}")
+        self._hang = h
 
     def send_velocity(self, vx: float, vy: float, wz: float = 0.0) -> None:
         if isinstance(wz, int | float) and math.isfinite(wz) and wz != 0.0:
@@ -96,18 +115,23 @@ class SimulatedLink(RobotLink):
 
     def _read_state_raw(self) -> RobotState:
         self._require_link()
-        self._advance()
-        return self._state
+        if self._hang > 0:
+            time.sleep(self._hang)
+        with self._model_lock:
+            self._advance()
+            return self._state
 
     def _move(self, vx_R: float, vy_R: float, wz: float) -> None:
         self._require_link()
-        self._advance()
-        self._control = _rotate(vx_R, vy_R, self._state.heading)  # back to W
+        with self._model_lock:
+            self._advance()
+            self._control = _rotate(vx_R, vy_R, self._state.heading)  # back to W
 
     def _stop_motion(self) -> None:
         self._require_link()
-        self._advance()
-        self._control = (0.0, 0.0)  # the model brakes within its acceleration limit
+        with self._model_lock:
+            self._advance()
+            self._control = (0.0, 0.0)  # the model brakes within its acceleration limit
 
 
 __all__ = [
