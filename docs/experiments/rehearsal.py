@@ -33,10 +33,10 @@ def one_run(scene: str, seed: int) -> dict[str, object]:
     gx, gy = episode.goal
     with tempfile.TemporaryDirectory() as tmp:
         log = Path(tmp) / "run.jsonl"
-        args = ["--scene", scene, "--scene-start", f"{episode.start_time}", "--start", f"{sx},{sy}"]
+        args = ["--scene", scene, f"--scene-start={episode.start_time}", f"--start={sx},{sy}"]
         with EmulatorProcess(args) as sim:
-            code = emonav(["run", "--robot", sim.url, "--tracks", "sim", "--goal", f"{gx},{gy}",
-                           "--start", f"{sx},{sy}", "--max-time", f"{episode.timeout}",
+            code = emonav(["run", "--robot", sim.url, "--tracks", "sim", f"--goal={gx},{gy}",
+                           f"--start={sx},{sy}", f"--max-time={episode.timeout}",
                            "--log", str(log)])  # fmt: skip
             session = qi.Session()
             session.connect(sim.url)

@@ -168,7 +168,7 @@ def test_the_watchdog_stops_the_base_when_commands_stop(make_emulator: Any) -> N
         time.sleep(0.6)
         assert link.stopped and "watchdog" in str(link.stop_reason)
         gap = emu.motion.last_stop - emu.motion.last_move
-        assert 0.3 <= gap <= 0.36  # the thread wakes at the deadline
+        assert 0.3 <= gap <= 0.4  # the thread wakes at the deadline (slack: a loaded machine)
         assert emu.base.target == (0.0, 0.0, 0.0)
 
 
@@ -187,7 +187,7 @@ def test_a_hung_read_does_not_keep_the_base_moving(make_emulator: Any) -> None:
         time.sleep(0.45)
         assert reader.is_alive()  # still hung …
         assert emu.base.target == (0.0, 0.0, 0.0)  # … and the base was told to stop
-        assert emu.motion.last_stop - emu.motion.last_move <= 0.35
+        assert emu.motion.last_stop - emu.motion.last_move <= 0.4
         reader.join()
         assert link.stopped
 

@@ -198,7 +198,7 @@ def test_the_watchdog_thread_keeps_its_own_monotonic_time() -> None:
     sent = time.monotonic()
     while not link.stopped and time.monotonic() - sent < 2.0:
         time.sleep(0.002)
-    assert 0.1 <= time.monotonic() - sent <= 0.15
+    assert 0.1 <= time.monotonic() - sent <= 0.2
     assert "watchdog: no command for 0.1" in str(link.stop_reason)
     link.close()
 

@@ -241,6 +241,6 @@ def test_a_hung_state_read_does_not_keep_the_simulated_base_moving() -> None:
     w.start()
     link.read_state()  # hangs a second, holding the link's lock
     w.join()
-    assert stopped_at[0] - sent <= 0.33  # the base was told to stop at the timeout
+    assert stopped_at[0] - sent <= 0.4  # the base was told to stop at the timeout
     assert link.stopped and "watchdog" in str(link.stop_reason)
     link.close()

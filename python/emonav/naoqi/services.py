@@ -248,7 +248,7 @@ class ALVideoDevice:
         if (w, hgt) != (rgb.shape[1], rgb.shape[0]):
             import cv2
 
-            rgb = cv2.resize(rgb, (w, hgt), interpolation=cv2.INTER_AREA)
+            rgb = np.asarray(cv2.resize(rgb, (w, hgt), interpolation=cv2.INTER_AREA), np.uint8)
         buffer, layers = encode(rgb, space)
         now = time.time()
         hfov, vfov = TOP_CAMERA_FOV

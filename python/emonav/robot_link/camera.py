@@ -150,7 +150,7 @@ class PepperCamera:
 class CameraFaces:
     """The robot camera's faces for :meth:`Navigator.step`: each call reads a frame, detects
     and classifies its faces (emonav.face.detect_emotions with `detector` and `classifier`,
-    default Haar and the shipped 4-class weights) and matches them to the tracks by bearing and
+    default Haar with a 1.2 pyramid step and the shipped 4-class weights) and matches them to the tracks by bearing and
     size (emonav.face.associate_faces with the frame's intrinsics and the head's pose on the
     robot). Returns {track id: E_f = (happy, angry, sad)}; ``last`` keeps the last detection."""
 
@@ -170,7 +170,12 @@ class CameraFaces:
         self._classifier = (
             classifier if classifier is not None else face.FaceClassifier.load("emonav")
         )
-        self._detector = detector
+        # A coarser pyramid than the detector's default (1.2, not 1.1): half the time on a
+        # 640×480 frame (57 → 30 ms measured on the loaded development machine), still finding
+        # faces of 30 px and more (about 3 m away on Pepper's top camera).
+        self._detector = (
+            detector if detector is not None else face.HaarFaceDetector(scale_factor=1.2)
+        )
         self._bearing_tolerance = bearing_tolerance
         self._use_range = use_range
         self.last: Any = None
