@@ -120,7 +120,10 @@ def test_killing_the_emulator_mid_run_stops_run_with_the_reason_logged(
     assert code == 1
     cycles, end = read_log(log)
     assert not end["reached"] and end["stop_reason"] is not None
-    assert "failed" in end["reason"] and "run: " in out
+    assert not end["stop_confirmed"]  # the robot is gone: the stop could not be confirmed
+    # Whichever call met the dead emulator first: the link's read, or the crowd's.
+    assert "failed" in end["reason"] or "not connected" in end["reason"]
+    assert "run: " in out
     assert 5 <= len(cycles) <= 20  # about a second of cycles at 10 Hz
 
 
