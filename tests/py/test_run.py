@@ -134,6 +134,9 @@ def test_run_refuses_bad_arguments(capsys: Any, tmp_path: Path) -> None:
         main(["run", "--robot", "sim", "--tracks", "sim", "--goal", "1,0", "--max-time", "-1"]) == 2
     )
     assert "--max-time must be finite and > 0 s, got -1.0" in capsys.readouterr().err
+    assert main(["run", "--robot", "sim", "--tracks", "sim", "--goal", "1,0",
+                 "--stale-after", "0"]) == 2  # fmt: skip
+    assert "--stale-after must be in (0, 10] s, got 0.0" in capsys.readouterr().err
     assert (
         main(
             [

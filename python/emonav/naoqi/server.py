@@ -159,7 +159,7 @@ class Emulator:
         with self._stats_lock:
             return {
                 "collisions": self.collisions,
-                "min_distance": self.min_distance if math.isfinite(self.min_distance) else -1.0,
+                "min_distance": self.min_distance,  # inf: nobody was ever there
                 "moves": self.motion.moves,
                 "stops": self.motion.stops,
                 "last_move": self.motion.last_move,

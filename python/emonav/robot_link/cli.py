@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -47,6 +48,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     if not (math.isfinite(args.max_time) and args.max_time > 0):
         raise ValueError(f"--max-time must be finite and > 0 s, got {args.max_time}")
+    if not (math.isfinite(args.stale_after) and 0 < args.stale_after <= 10):
+        raise ValueError(f"--stale-after must be in (0, 10] s, got {args.stale_after}")
     start = (*args.start, 0.0) if len(args.start) == 2 else tuple(args.start)
     log = RunLog(args.log)  # checks the path before any work
     scene = None
@@ -89,25 +92,28 @@ def cmd_run(args: argparse.Namespace) -> int:
             closers.append(camera)
             faces = CameraFaces(camera)
         drive = DryRunLink(link) if args.dry_run else link
+        began = time.monotonic()
         summary, reason, log = run_robot(
             drive,
-            LiveTracker(poll),
+            LiveTracker(poll, stale_after=args.stale_after),
             (args.goal[0], args.goal[1]),
             face_source=faces,
             max_time=args.max_time,
             period=args.period,
             log=log,
         )
-        seconds = summary.time if summary is not None else 0.0
-        print(f"run: {reason}" + (f" after {seconds:.1f} s" if summary else ""))
+        seconds = time.monotonic() - began
+        print(f"run: {reason} after {seconds:.1f} s")
         if log.cycles:
-            print(format_stages(log.stage_ms, log.cycles, seconds or float("nan")))
+            print(format_stages(log.stage_ms, log.cycles, seconds))
         if emulator is not None:
             s = emulator.stats()
-            print(
-                f"emulator: {s['collisions']} collisions while moving, "
+            closest = (
                 f"closest {s['min_distance']:.2f} m to a person's centre beyond the base"
+                if math.isfinite(s["min_distance"])
+                else "nobody in the crowd"
             )
+            print(f"emulator: {s['collisions']} collisions while moving, {closest}")
         if args.log:
             print(f"wrote {args.log}")
         ok = summary is not None
@@ -148,6 +154,12 @@ def register(sub: Any) -> None:
     p.add_argument("--max-time", type=float, default=120.0, help="give up after [s] (default 120)")
     p.add_argument("--period", type=float, default=0.1, help="control period [s] (default 0.1)")
     p.add_argument("--log", type=Path, help="write every cycle as JSON lines")
+    p.add_argument(
+        "--stale-after",
+        type=float,
+        default=0.5,
+        help="stop when the tracker's newest frame is older than this [s] (default 0.5)",
+    )
     p.add_argument("--dry-run", action="store_true", help="plan without commanding the robot")
     p.add_argument("--homography", type=Path, help="with a video: image → ground calibration")
     p.add_argument("--detector", default="fused", help="with a video: the detector")

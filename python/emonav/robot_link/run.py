@@ -109,7 +109,9 @@ class VideoTracker:
     """The overhead tracker on a video, folder of frames or camera (emonav.perception): frames
     read and tracked on a thread at the source's frame rate; ``poll()`` gives the newest."""
 
-    def __init__(self, source: str, homography: Any, detector: str = "fused") -> None:
+    def __init__(
+        self, source: str, homography: Any, detector: str = "fused", *, first_frame: float = 60.0
+    ) -> None:
         from emonav import _core
         from emonav.perception.pipeline import _perception
         from emonav.perception.source import resolve_source
@@ -125,6 +127,17 @@ class VideoTracker:
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="emonav-tracker", daemon=True)
         self._thread.start()
+        # The detector's first frame takes longer (loading, warming up): wait for it here, so
+        # the loop's 0.5 s staleness applies from the first frame on.
+        deadline = time.monotonic() + first_frame
+        while self._latest is None and self.error is None and time.monotonic() < deadline:
+            if not self._thread.is_alive():
+                break
+            time.sleep(0.02)
+        if self._latest is None:
+            self.close()
+            why = f": {self.error}" if self.error is not None else ""
+            raise RuntimeError(f"{source}: the tracker gave no frame within {first_frame} s{why}")
 
     def _run(self) -> None:
         t0 = time.monotonic()
