@@ -140,10 +140,13 @@ if(BUILD_TESTING AND NOT SKBUILD)
     tests/cpp/test_enkf.cpp
     tests/cpp/test_forecast_adapter.cpp
     tests/cpp/test_gvo.cpp
+    tests/cpp/test_gvo_feasibility.cpp
     tests/cpp/test_gvo_stages.cpp
     tests/cpp/test_kdtree.cpp
     tests/cpp/test_look_ahead.cpp
+    tests/cpp/test_navgrid.cpp
     tests/cpp/test_navigator.cpp
+    tests/cpp/test_navigator_twin.cpp
     tests/cpp/test_obstacles.cpp
     tests/cpp/test_orca.cpp
     tests/cpp/test_params.cpp
@@ -151,6 +154,7 @@ if(BUILD_TESTING AND NOT SKBUILD)
     tests/cpp/test_prediction.cpp
     tests/cpp/test_replay.cpp
     tests/cpp/test_robot.cpp
+    tests/cpp/test_robot_box.cpp
     tests/cpp/test_spacetime.cpp
     tests/cpp/test_stages.cpp
     tests/cpp/test_tracking.cpp

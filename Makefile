@@ -8,7 +8,7 @@ OUT       := out
 CXX_SOURCES := $(wildcard cpp/include/emonav/*.hpp cpp/src/*.cpp cpp/src/*.hpp bindings/*.cpp \
                  bindings/*.hpp tests/cpp/*.cpp tests/cpp/*.hpp examples/*.cpp benchmarks/*.cpp)
 
-.PHONY: setup test demo lint cpp-test py-test bench stubs format clean
+.PHONY: setup test demo lint cpp-test py-test sanitize bench stubs format clean
 
 setup:
 	@scripts/setup.sh
@@ -27,6 +27,15 @@ cpp-test: setup
 
 py-test: setup
 	$(BIN)/pytest
+
+# The C++ tests and examples under AddressSanitizer + UndefinedBehaviorSanitizer (the `sanitize`
+# preset of CMakePresets.json, build/sanitize): any finding fails the run.
+sanitize: setup
+	mkdir -p build
+	PATH=$(abspath $(BIN)):$$PATH $(BIN)/cmake --preset sanitize > build/sanitize.configure.log 2>&1 \
+	  || { cat build/sanitize.configure.log; exit 1; }
+	PATH=$(abspath $(BIN)):$$PATH $(BIN)/cmake --build --preset sanitize
+	$(BIN)/ctest --preset sanitize
 
 lint: setup
 	$(BIN)/ruff check python tests benchmarks examples scripts

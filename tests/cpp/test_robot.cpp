@@ -2,6 +2,7 @@
 // One suite every robot model passes: limits, no NaN, tracking, body geometry, bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -20,7 +21,7 @@ TEST_P(EveryRobot, StepsRespectLimitsUnderRandomAndAbsurdControls) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-5, 5);
   RobotState s;
-  int checked = 0;
+  double fastest = 0;
   for (int k = 0; k < 2000; ++k) {
     Control c{u(rng), u(rng)};
     if (k % 97 == 0) c = {1e9, -1e9};
@@ -30,10 +31,11 @@ TEST_P(EveryRobot, StepsRespectLimitsUnderRandomAndAbsurdControls) {
                 std::isfinite(n.turn));
     ASSERT_TRUE(robot->respects_limits(s, n, 0.1, 1e-9)) << GetParam() << " step " << k;
     ASSERT_LE(norm(n.velocity), robot->max_speed() + 1e-12);
+    fastest = std::max(fastest, norm(n.velocity));
     s = n;
-    ++checked;
   }
-  EXPECT_EQ(checked, 2000);
+  // The absurd controls did push the robot to its limit (so the limits above were exercised).
+  EXPECT_GT(fastest, 0.99 * robot->max_speed()) << GetParam();
 }
 
 TEST_P(EveryRobot, NaNCommandsStopTheRobot) {

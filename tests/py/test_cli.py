@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -121,11 +122,12 @@ def test_bench_perf_writes_named_figures(tmp_path: Path) -> None:
     )
     assert code == 0
     figures = json.loads(target.read_text())
-    assert figures["orca_us_per_agent_step_20"] > 0
-    assert figures["rvo2_us_per_agent_step_20"] > 0
-    assert figures["orca_vs_rvo2_ratio_20"] > 0
-    assert figures["predict_us_50peds_48steps"] > 0
-    assert figures["gvo_extrapolation_ratio_50peds"] > 0
+    # One repetition: each ratio is the quotient of the figures it is made of.
+    assert figures["orca_vs_rvo2_ratio_20"] == pytest.approx(
+        figures["orca_us_per_agent_step_20"] / figures["rvo2_us_per_agent_step_20"], rel=1e-9
+    )
+    for key in ("predict_us_50peds_48steps", "gvo_extrapolation_ratio_50peds"):
+        assert math.isfinite(figures[key]) and figures[key] > 0, key
     assert figures["environment"]["single_threaded"] is True
 
 

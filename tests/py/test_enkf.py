@@ -206,12 +206,13 @@ def test_neighbours_observations_teach_each_radius_more_than_its_own_walk() -> N
     assert both["enkf_median_rel_error_speed"] <= 1.05 * own["enkf_median_rel_error_speed"]
 
 
-def test_perf_figures_are_named_and_positive() -> None:
+def test_perf_figures_ratios_are_their_parts() -> None:
     figures = enkf_bench.perf_figures(repeats=1)
-    assert figures["enkf_us_per_ped_frame"] > 0
-    assert figures["enkf_vs_orca_limit_ratio"] > 0 and figures["orca_query_us"] > 0
-    assert figures["enkf_combined_radius_us_per_ped_frame"] > 0
-    assert figures["enkf_combined_radius_vs_orca_limit_ratio"] > 0
+    # One repetition: each ratio is its update time over M = 64 ORCA queries' time.
+    for name in ("enkf", "enkf_combined_radius"):
+        assert figures[f"{name}_vs_orca_limit_ratio"] == pytest.approx(
+            figures[f"{name}_us_per_ped_frame"] / (64 * figures["orca_query_us"]), rel=1e-9
+        )
     assert figures["enkf_orca_share"] >= 1.0  # its ORCA transitions are part of the update
 
 

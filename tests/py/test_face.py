@@ -5,6 +5,7 @@ the `fer` download are in test_face_fer.py."""
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import math
 import os
@@ -104,10 +105,19 @@ def test_folding_batch_norm_keeps_the_function(shipped: face.FaceClassifier) -> 
 
 def test_channels_last_training_step_runs() -> None:
     # PyTorch 2.13's oneDNN crashed on a strided 1×1 conv backward here; the model avoids it.
-    model = MiniXception(4).to(memory_format=torch.channels_last)
-    x = torch.randn(4, 1, 64, 64).contiguous(memory_format=torch.channels_last)
-    F.cross_entropy(model(x), torch.tensor([0, 1, 2, 3])).backward()
-    assert model.stem1.weight.grad is not None
+    # Its gradients are those of the same model in the default memory format.
+    torch.manual_seed(0)
+    model = MiniXception(4)
+    plain = copy.deepcopy(model)
+    model = model.to(memory_format=torch.channels_last)
+    x = torch.randn(4, 1, 64, 64)
+    y = torch.tensor([0, 1, 2, 3])
+    F.cross_entropy(model(x.contiguous(memory_format=torch.channels_last)), y).backward()
+    F.cross_entropy(plain(x), y).backward()
+    for (name, a), b in zip(model.named_parameters(), plain.parameters(), strict=True):
+        assert a.grad is not None and b.grad is not None, name
+        torch.testing.assert_close(a.grad, b.grad, rtol=1e-4, atol=1e-5, msg=name)
+    assert model.stem1.weight.grad.abs().sum() > 0
 
 
 # --- preprocessing -------------------------------------------------------------------------

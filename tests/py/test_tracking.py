@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -257,4 +258,6 @@ def test_tracker_perf_figure_runs_on_a_deterministic_scene() -> None:
     a, b = track_bench.crowd_detections(frames=5), track_bench.crowd_detections(frames=5)
     assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
     assert all(f.shape[1] == 5 and 40 <= len(f) <= 50 for f in a)
-    assert track_bench.tracker_figures(repeats=1)["tracker_us_per_frame_50"] > 0
+    figures = track_bench.tracker_figures(repeats=1)
+    assert list(figures) == ["tracker_us_per_frame_50"]
+    assert math.isfinite(figures["tracker_us_per_frame_50"])
