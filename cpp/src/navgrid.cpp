@@ -142,6 +142,28 @@ void NavigationGrid::set_goal(const Vec2& goal, const Vec2& robot) {
   }
 }
 
+long NavigationGrid::nearest_with_path(const Vec2& p) const {
+  const long c = cell_of(p);
+  if (c < 0) return -1;
+  const long reach = static_cast<long>(std::ceil(params_.clearance / params_.resolution)) + 1;
+  const long cx = c % static_cast<long>(nx_), cy = c / static_cast<long>(nx_);
+  long best = -1;
+  double best_d = kInf;
+  for (long y = std::max(0L, cy - reach); y <= std::min(static_cast<long>(ny_) - 1, cy + reach);
+       ++y)
+    for (long x = std::max(0L, cx - reach); x <= std::min(static_cast<long>(nx_) - 1, cx + reach);
+         ++x) {
+      const std::size_t cell = static_cast<std::size_t>(y) * nx_ + static_cast<std::size_t>(x);
+      if (!std::isfinite(cost_[cell])) continue;
+      const double d = norm(centre(cell) - p);
+      if (d < best_d && !obstacles_.intersects(p, centre(cell))) {
+        best_d = d;
+        best = static_cast<long>(cell);
+      }
+    }
+  return best;
+}
+
 bool NavigationGrid::has_path(const Vec2& p) const {
   if (!has_goal_) return true;  // no obstacles: the straight line is the path
   const long c = cell_of(p);
@@ -159,9 +181,13 @@ Vec2 NavigationGrid::direction(const Vec2& p) const {
   if (dist < 1e-9) return {};
   const Vec2 straight = to_goal / dist;
   const double radius = params_.clearance;
-  if (!has_goal_ || obstacles_.visible(p, goal_, radius) || !has_path(p)) return straight;
+  if (!has_goal_ || obstacles_.visible(p, goal_, radius)) return straight;
+  // Within a wall's inflated band (where corner cutting can lead): rejoin the path at the
+  // nearest cell that has one, on this side of the wall.
+  const long c0 = has_path(p) ? cell_of(p) : nearest_with_path(p);
+  if (c0 < 0) return straight;
   // Walk the descending path; aim at the farthest point still in view.
-  long c = cell_of(p);
+  long c = c0;
   Vec2 target = centre(static_cast<std::size_t>(c));
   const double max_steps = params_.lookahead / params_.resolution;
   for (int k = 0; k < static_cast<int>(max_steps) && c >= 0; ++k) {

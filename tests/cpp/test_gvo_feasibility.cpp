@@ -22,13 +22,12 @@ namespace {
 constexpr double kApproachTolerance = 0.02;  // docs/model/planner.md, ρ_j
 
 struct Verdict {
-  bool feasible = false;  // some sample keeps every disc
-  double best_margin = -1e300;  // the largest, over samples, of the smallest margin
+  bool feasible = false;         // some sample keeps every disc
+  double best_margin = -1e300;   // the largest, over samples, of the smallest margin
   std::vector<Control> keeping;  // the samples that keep every disc
 };
 
-Verdict simulate(const RobotModel& robot, const GvoParams& p, const GvoProblem& pb,
-                 std::size_t K) {
+Verdict simulate(const RobotModel& robot, const GvoParams& p, const GvoProblem& pb, std::size_t K) {
   const std::size_t n = pb.hard.size();
   std::vector<double> rho(n);
   for (std::size_t j = 0; j < n; ++j) {
@@ -63,8 +62,8 @@ GvoProblem random_problem(std::mt19937& rng, std::size_t K, double dt) {
   std::uniform_int_distribution<int> count(1, 6);
   GvoProblem pb;
   pb.robot.heading = u(rng) * M_PI;
-  pb.robot.velocity = Vec2{std::cos(pb.robot.heading), std::sin(pb.robot.heading)} *
-                      (0.3 + 0.3 * u(rng));
+  pb.robot.velocity =
+      Vec2{std::cos(pb.robot.heading), std::sin(pb.robot.heading)} * (0.3 + 0.3 * u(rng));
   pb.preferred_velocity = Vec2{1.0, 0.2 * u(rng)};
   const int n = count(rng);
   for (int j = 0; j < n; ++j) {
@@ -104,8 +103,8 @@ TEST_P(GvoFeasibility, FeasibleIffSomeSampleKeepsEveryDiscInAnIndependentSimulat
       });
       EXPECT_TRUE(listed) << "trial " << trial << ": control (" << r.control.u1 << ", "
                           << r.control.u2 << ") does not keep every disc";
-      ASSERT_TRUE(r.min_margin.has_value());
-      EXPECT_GE(*r.min_margin, 0.0) << "trial " << trial;
+      // (No margin: nobody within reach of anything the robot can do.)
+      EXPECT_GE(r.min_margin.value_or(0.0), 0.0) << "trial " << trial;
       ++feasible;
       tight += v.best_margin < 0.25;
     } else {

@@ -31,7 +31,7 @@ TEST(NavigationGrid, CostRoundAWallIsTheShortestPathWithinTheGridsDetour) {
   const double c = p.clearance, d = std::hypot(2.0, 2.0);  // origin to the wall's end
   const double tangent = std::sqrt(d * d - c * c);
   const double arc = c * 2 * (3 * M_PI / 4 - std::acos(c / d));  // heading turns 2 × 52.1°
-  const double shortest = 2 * tangent + arc;                        // ≈ 6.25 m
+  const double shortest = 2 * tangent + arc;                     // ≈ 6.25 m
   const double cost = grid.cost_to_go({0, 0});
   // An 8-connected grid's path is at most cos 22.5° + (√2 − 1) sin 22.5° ≈ 8.24 % longer than
   // the straight line it follows, plus a cell at each end; never shorter than the shortest way
@@ -56,7 +56,8 @@ TEST(NavigationGrid, FollowingTheDirectionGoesRoundTheWallToTheGoal) {
     const Vec2 d = grid.direction(q);
     ASSERT_NEAR(norm(d), 1.0, 1e-12) << "step " << k;
     const Vec2 next = q + d * 0.02;
-    ASSERT_FALSE(wall().intersects(q, next)) << "step " << k << " at (" << q.x << ", " << q.y << ")";
+    ASSERT_FALSE(wall().intersects(q, next))
+        << "step " << k << " at (" << q.x << ", " << q.y << ")";
     closest = std::min(closest, wall().distance(next));
     walked += 0.02;
     q = next;
@@ -73,11 +74,11 @@ TEST(NavigationGrid, FollowingTheDirectionGoesRoundTheWallToTheGoal) {
 
 TEST(NavigationGrid, AWalledOffGoalHasNoPathAndTheStraightLine) {
   // A closed square of walls round the goal; the robot outside.
-  const ObstacleMap box({ObstacleMap::Segment{Vec2{3, -1}, Vec2{5, -1}},
-                         ObstacleMap::Segment{Vec2{5, -1}, Vec2{5, 1}},
-                         ObstacleMap::Segment{Vec2{5, 1}, Vec2{3, 1}},
-                         ObstacleMap::Segment{Vec2{3, 1}, Vec2{3, -1}}},
-                        {});
+  const ObstacleMap box(
+      {ObstacleMap::Segment{Vec2{3, -1}, Vec2{5, -1}},
+       ObstacleMap::Segment{Vec2{5, -1}, Vec2{5, 1}}, ObstacleMap::Segment{Vec2{5, 1}, Vec2{3, 1}},
+       ObstacleMap::Segment{Vec2{3, 1}, Vec2{3, -1}}},
+      {});
   NavigationGrid grid(box, {});
   const Vec2 goal{4, 0}, robot{0, 0.5};
   grid.set_goal(goal, robot);

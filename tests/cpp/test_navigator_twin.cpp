@@ -88,8 +88,8 @@ std::string difference(const NavigatorCommand& a, const NavigatorCommand& b) {
       return who + "motion parameters";
     if (!same(p.hard, q.hard) || !same(p.soft, q.soft)) return who + "distances";
   }
-  if (a.prediction.ids != b.prediction.ids || a.prediction.positions.size() !=
-                                                  b.prediction.positions.size() ||
+  if (a.prediction.ids != b.prediction.ids ||
+      a.prediction.positions.size() != b.prediction.positions.size() ||
       a.prediction.sigma.size() != b.prediction.sigma.size())
     return "prediction shape";
   for (std::size_t k = 0; k < a.prediction.positions.size(); ++k)
@@ -110,7 +110,7 @@ std::vector<std::function<void(Navigator&)>> bad_calls(double t, double last,
   auto with_faces = [&](std::vector<FaceEmotion> faces) {
     calls.push_back([=](Navigator& n) { n.step(t, off, faces, robot); });
   };
-  with_faces({{99, {0.1, 0.1, 0.8}}});                        // a face of nobody in the frame
+  with_faces({{99, {0.1, 0.1, 0.8}}});                         // a face of nobody in the frame
   with_faces({{12, {0.1, 0.1, 0.8}}, {11, {0.0, 1.5, 0.0}}});  // E_f outside [0, 1]
   with_faces({{13, {NAN, 0.2, 0.2}}});                         // E_f not finite
   with_faces({{11, {-0.1, 0.5, 0.5}}});                        // E_f negative

@@ -90,9 +90,8 @@ TEST(RobotBox, SignedDistanceToAPointAgreesWithTheCornersAtRandomHeadings) {
 }
 
 TEST(RobotBox, FclClearanceToWallsAgreesWithTheCornersAtRandomHeadings) {
-  const std::vector<ObstacleMap::Segment> walls{{Vec2{0, 0}, Vec2{4, 0}},
-                                                {Vec2{-1, 1}, Vec2{-1, 4}},
-                                                {Vec2{1, 2.5}, Vec2{3, 4.5}}};
+  const std::vector<ObstacleMap::Segment> walls{
+      {Vec2{0, 0}, Vec2{4, 0}}, {Vec2{-1, 1}, Vec2{-1, 4}}, {Vec2{1, 2.5}, Vec2{3, 4.5}}};
   const ObstacleMap map(walls, {});
   const CollisionWorld world(map);
   const Footprint fp = make_bicycle()->footprint();

@@ -108,7 +108,7 @@ def test_rejected_calls_leave_every_later_step_bit_identical(look_ahead: bool) -
     hit = emonav.Navigator("holonomic", params=params)
     for nav in (clean, hit):
         nav.set_goal([8.0, 0.3])
-    robot = emonav.robot_state()
+    robot = emonav.robot_state([0.0, 0.0])
     model = clean.robot
     refused = 0
     for k in range(24):

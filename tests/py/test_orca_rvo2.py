@@ -1,11 +1,12 @@
 """emonav's ORCA against the reference implementation, RVO2 (the `pyrvo` wheel).
 
 RVO2 computes in float. emonav's float mode evaluates the same formulas in the same order and
-must reproduce RVO2's velocities on random scenes with and without obstacles, free-running for
-100 steps. emonav's default double mode must agree within float32 rounding: per step, from
-RVO2's state, every velocity within 1e-4 m/s, except in the rare ill-conditioned steps (agents in
-exact contact, nearly antiparallel constraints) where float rounding itself moves the answer by
-more — and there float mode, fed the same state, still matches RVO2.
+must reproduce RVO2's positions and velocities exactly, bit for bit, on random scenes with and
+without obstacles, free-running for 100 steps. emonav's default double mode must agree within
+float32 rounding: per step, from RVO2's state, every velocity within 1e-4 m/s, except in the rare
+ill-conditioned steps (agents in exact contact, nearly antiparallel constraints) where float
+rounding itself moves the answer by more — few, mostly small, and there float mode, fed the same
+state, still matches RVO2 exactly.
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ import emonav
 from emonav.orca import preferred_velocities_towards
 
 TOL = 1e-4  # m/s: float32 rounding of velocities of order 1 m/s, accumulated over one step
+LARGE = 0.05  # m/s: double mode's outliers beyond this, at most one per scene
+WORST = 0.6  # m/s: and none beyond this (measured: 0.55)
 DT = 0.1
 SPEED = 1.3
 
@@ -126,17 +129,16 @@ def test_float_mode_reproduces_rvo2_free_running(seed: int, n: int, obstacles: b
     speed = np.full(n, SPEED)
     for step in range(100):
         pos, _ = rvo2_state(sim, n)
-        np.testing.assert_allclose(crowd.positions, pos, atol=TOL * DT, rtol=0)
+        np.testing.assert_array_equal(crowd.positions, pos, err_msg=f"step {step}")
         pref = f32(preferred_velocities_towards(pos, scene.goals, speed, DT))
         set_rvo2_preferred(sim, pref)
         crowd.preferred_velocities = pref
         sim.do_step()
         crowd.step()
         _, vel = rvo2_state(sim, n)
-        err = np.abs(crowd.velocities - vel).max(axis=1)
-        worst = int(err.argmax())
-        assert err[worst] <= TOL, (
-            f"step {step}, agent {worst}: {crowd.velocities[worst]} vs {vel[worst]}"
+        differ = np.flatnonzero((crowd.velocities != vel).any(axis=1))
+        assert len(differ) == 0, (
+            f"step {step}, agent {differ[0]}: {crowd.velocities[differ[0]]} vs {vel[differ[0]]}"
         )
 
 
@@ -149,7 +151,7 @@ def test_double_mode_agrees_within_float_rounding(seed: int, n: int, obstacles: 
     double = emonav_crowd(scene, "double")
     single = emonav_crowd(scene, "float")
     speed = np.full(n, SPEED)
-    beyond = 0
+    beyond, large, worst = 0, 0, 0.0
     for step in range(100):
         pos, vel = rvo2_state(sim, n)
         pref = f32(preferred_velocities_towards(pos, scene.goals, speed, DT))
@@ -159,11 +161,15 @@ def test_double_mode_agrees_within_float_rounding(seed: int, n: int, obstacles: 
             crowd.step()
         sim.do_step()
         _, rvo_vel = rvo2_state(sim, n)
-        err_single = np.abs(single.velocities - rvo_vel).max(axis=1)
-        assert err_single.max() <= TOL, f"float mode differs from RVO2 at step {step}"
+        np.testing.assert_array_equal(single.velocities, rvo_vel, err_msg=f"float, step {step}")
         err_double = np.abs(double.velocities - rvo_vel).max(axis=1)
         beyond += int((err_double > TOL).sum())
-    # Ill-conditioned steps are rare: 41 of the 161,200 agent-steps of these 24 scenes (0.03 %),
-    # at most 1 % in one scene (two agents pressed together for several steps: the leg length
-    # sqrt(d² − (r₁ + r₂)²) cancels catastrophically in float).
-    assert beyond <= max(3, n * 100 // 50), f"{beyond} of {n * 100} agent-steps beyond {TOL}"
+        large += int((err_double > LARGE).sum())
+        worst = max(worst, float(err_double.max()))
+    # Ill-conditioned steps are rare: 35 of the 157,200 agent-steps of these 24 scenes (0.02 %),
+    # at most 1 % in one scene (seed 1, n = 10: two agents pressed together for several steps,
+    # the leg length sqrt(d² − (r₁ + r₂)²) cancels catastrophically in float). All but two are
+    # below 0.05 m/s (the largest 0.042); the two, 0.45 and 0.55 m/s, in different scenes.
+    assert beyond <= max(3, n * 100 // 100), f"{beyond} of {n * 100} agent-steps beyond {TOL}"
+    assert large <= 1, f"{large} agent-steps beyond {LARGE} m/s"
+    assert worst <= WORST, f"an agent-step {worst} m/s off RVO2's"

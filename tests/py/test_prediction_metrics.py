@@ -23,7 +23,9 @@ def _scene(tracks: dict[int, np.ndarray], name: str = "lines") -> Scene:
     t = np.concatenate([DT * np.arange(len(p)) for p in tracks.values()])
     ids = np.concatenate([np.full(len(p), i) for i, p in tracks.items()])
     xy = np.concatenate(list(tracks.values()))
-    return Scene(name, Path(name), t, ids, xy[:, 0], xy[:, 1], DT)
+    return Scene(
+        name=name, source=Path(name), t=t, ped_id=ids, x=xy[:, 0], y=xy[:, 1], time_step=DT
+    )
 
 
 def _line(start: tuple[float, float], velocity: tuple[float, float]) -> np.ndarray:

@@ -80,7 +80,7 @@ def test_the_navigator_labels_as_python_does(theta: float) -> None:
     nav.set_goal([6.0, 0.0])
     starts = np.array([[8.0, 3.0], [-4.0, -3.0], [2.0, 5.0], [9.0, -4.0]])
     velocities = np.array([[-1.6, 0.0], [0.5, 0.1], [0.0, -1.1], [-0.9, 0.6]])
-    robot = emonav.robot_state()
+    robot = emonav.robot_state([0.0, 0.0])
     labelled = 0
     seen: set[str] = set()
     for k in range(40):

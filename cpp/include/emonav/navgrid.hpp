@@ -6,8 +6,10 @@
 /// goal. The preferred direction at a point aims at the farthest point of its descending path
 /// (within `lookahead`) that is in plain view (ObstacleMap::visible with the robot's radius), so
 /// the robot cuts corners the grid would staircase. With nothing between the robot and the goal the
-/// direction is the straight line; with no path (goal walled off, or the robot inside an inflated
-/// obstacle) it is the straight line too, and `has_path()` says so.
+/// direction is the straight line. Within an obstacle's inflated band (corner cutting can lead
+/// there) the robot rejoins the path at the nearest cell that has one, on its side of the walls;
+/// with no path (goal walled off, or no such cell within the clearance) it is the straight line
+/// too, and `has_path()` says so.
 
 #include <cstddef>
 #include <vector>
@@ -47,6 +49,9 @@ class NavigationGrid {
 
  private:
   long cell_of(const Vec2& p) const;
+  /// The cell nearest `p` within the clearance (plus a cell) that has a path and is in plain
+  /// view of `p`, or −1.
+  long nearest_with_path(const Vec2& p) const;
   Vec2 centre(std::size_t cell) const;
 
   ObstacleMap obstacles_;
