@@ -49,7 +49,9 @@ def test_python_constants_are_the_cores_defaults() -> None:
 
 def test_tem_label_bounds_and_clamp_match_the_papers_equations() -> None:
     rng = np.random.default_rng(22)
-    P = np.stack([rng.uniform(0.05, 2.5, 400), rng.uniform(0.2, 1.2, 400), rng.uniform(0.5, 2.5, 400)], 1)
+    P = np.stack(
+        [rng.uniform(0.05, 2.5, 400), rng.uniform(0.2, 1.2, 400), rng.uniform(0.5, 2.5, 400)], 1
+    )
     raw = P @ PAPER_MATRIX.T
     tem = TEM()
     np.testing.assert_allclose(tem.raw(P), raw, rtol=0, atol=1e-14)
