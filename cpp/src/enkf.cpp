@@ -60,13 +60,6 @@ void validate(const EnkfParams& p) {
   for (const auto& [name, value] : counts)
     EMONAV_CHECK(value <= limits::kMaxCount,
                  name << " must be <= " << limits::kMaxCount << ", got " << value);
-  limits::check_range(p.tau_max, 0, limits::kMaxDuration, "tau_max");
-  limits::check_range(p.radius_max, 0, limits::kMaxRadius, "radius_max");
-  limits::check_range(p.speed_max, 0, limits::kMaxSpeed, "speed_max");
-  limits::check_range(p.max_speed, 0, limits::kMaxSpeed, "max_speed");
-  limits::check_range(p.neighbor_dist, 0, limits::kMaxDistance, "neighbor_dist");
-  limits::check_range(p.neighbor_radius, 0, limits::kMaxDistance, "neighbor_radius");
-  limits::check_range(p.measurement_sigma, 0, limits::kMaxDistance, "measurement_sigma");
   EMONAV_CHECK(std::isfinite(p.measurement_sigma) && p.measurement_sigma >= 0,
                "measurement_sigma must be finite and >= 0, got " << p.measurement_sigma);
   EMONAV_CHECK(p.em_window >= 1, "em_window must be >= 1, got " << p.em_window);
@@ -104,6 +97,13 @@ void validate(const EnkfParams& p) {
                "neighbor_observations must be >= 0, got " << p.neighbor_observations);
   EMONAV_CHECK(std::isfinite(p.neighbor_gain) && p.neighbor_gain >= 0 && p.neighbor_gain <= 1,
                "neighbor_gain must be in [0, 1], got " << p.neighbor_gain);
+  limits::check_range(p.tau_max, 0, limits::kMaxDuration, "tau_max");
+  limits::check_range(p.radius_max, 0, limits::kMaxRadius, "radius_max");
+  limits::check_range(p.speed_max, 0, limits::kMaxSpeed, "speed_max");
+  limits::check_range(p.max_speed, 0, limits::kMaxSpeed, "max_speed");
+  limits::check_range(p.neighbor_dist, 0, limits::kMaxDistance, "neighbor_dist");
+  limits::check_range(p.neighbor_radius, 0, limits::kMaxDistance, "neighbor_radius");
+  limits::check_range(p.measurement_sigma, 0, limits::kMaxDistance, "measurement_sigma");
 }
 
 EnkfEstimator::EnkfEstimator(const EnkfParams& params, ObstacleMap obstacles)

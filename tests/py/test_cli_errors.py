@@ -88,7 +88,7 @@ def test_a_fifo_as_scene_is_refused_instead_of_blocking(
 @pytest.mark.parametrize(
     ("rows", "expected"),
     [
-        (["0\t1\t1.0\t2.0"], "a scene needs at least two frames"),
+        (["0\t1\t1.0\t2.0"], "all of its rows are in one frame; a scene needs two"),
         (["0\t1\t1.0\t2.0", "10\t1e19\t1.1\t2.0"], "line 2: pedestrian id 1e+19 is beyond ±2**53"),
         (["0\t1\t1.0\t2.0", "1e300\t1\t1.1\t2.0"], "line 2: frame 1e+300 is beyond ±2**53"),
         (["0\t1\t1.0\t2.0", "10\t1\t1e300\t2.0"], "line 2: position (1e+300, 2) is outside"),

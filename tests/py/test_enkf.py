@@ -144,9 +144,9 @@ def test_bad_frames_raise_naming_the_problem() -> None:
         est.update(0.4, [1, 1], [[0.4, 0], [1, 1]])
     with pytest.raises(ValueError, match=r"positions must have shape \(2, 2\), got \(3, 2\)"):
         est.update(0.4, [1, 2], np.zeros((3, 2)))
-    with pytest.raises(ValueError, match="ids must be integers"):
+    with pytest.raises(ValueError, match=r"ids\[0\] must be a whole number, got 1.5"):
         est.update(0.4, [1.5, 2], np.zeros((2, 2)))
-    with pytest.raises(ValueError, match="members must be >= 2, got 1"):
+    with pytest.raises(ValueError, match=r"members must be in \[2, 10000\], got 1"):
         EnkfParams(members=1)
     with pytest.raises(ValueError, match=r"measurement_sigma must be finite and >= 0, got -1"):
         EnkfParams(measurement_sigma=-1)

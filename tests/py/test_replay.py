@@ -306,7 +306,7 @@ def test_the_gvo_planners_are_tuned_from_the_benchmark(
         (["--navigator", "proxemics=off"], "--navigator proxemics is set by each planner's name"),
         (["--gvo", "control_dt=0.2"], "--gvo control_dt is the episode's control period"),
         (["--navigator", "enkf.membrs=3"], "--navigator enkf.: unknown field 'membrs'"),
-        (["--navigator", "enkf.members=1"], "members must be >= 2, got 1"),
+        (["--navigator", "enkf.members=1"], "members must be in [2, 10000], got 1"),
     ]:
         assert cli.main([*base, *extra]) == 2, extra
         assert message in capsys.readouterr().err, extra

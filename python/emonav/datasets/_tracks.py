@@ -69,10 +69,6 @@ def make_rows(
     if len(line) == 0:
         raise ValueError(f"{path}: no annotation rows")
     check_coordinates(path, np.asarray(x), np.asarray(y), line)
-    if np.all(frame == frame[0]):
-        raise ValueError(
-            f"{path}: every row is in frame {frame[0]:g}; a scene needs at least two frames"
-        )
     rows = Rows(
         path,
         integer_column(path, frame, line, "frame"),

@@ -7,6 +7,8 @@ import stat
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
+
 from emonav.datasets._text import read_lines, where
 from emonav.datasets.mot import load_mot
 from emonav.datasets.opentraj import load_opentraj
@@ -131,7 +133,7 @@ def load_scene(
         path = find_data_root(data_root) / rel
         if not path.exists():
             raise FileNotFoundError(f"scene {name_or_path!r}: {path} does not exist")
-        return _LOADERS[fmt](path, name_or_path, fps)
+        return _at_least_two_frames(_LOADERS[fmt](path, name_or_path, fps))
     path = Path(name_or_path).expanduser()
     if not path.exists() and not path.is_absolute():
         try:
@@ -146,4 +148,11 @@ def load_scene(
         )
     if not (path.is_dir() or stat.S_ISREG(path.stat().st_mode)):
         raise ValueError(f"{path}: is neither a regular file nor a folder (a pipe or a device?)")
-    return _LOADERS[detect_format(path)](path, None, fps)
+    return _at_least_two_frames(_LOADERS[detect_format(path)](path, None, fps))
+
+
+def _at_least_two_frames(scene: Scene) -> Scene:
+    """`scene`, or ValueError naming its file: every command needs time to pass in it."""
+    if len(scene.t) == 0 or np.all(scene.t == scene.t[0]):
+        raise ValueError(f"{scene.source}: all of its rows are in one frame; a scene needs two")
+    return scene
