@@ -7,7 +7,9 @@ straight lines at 0.8–1.6 m/s, each replaced by a newcomer with a fresh id whe
 that over 100,000 steps of 0.1 s thousands of ids pass. The holonomic robot shuttles between two
 corners of the square. Every `block` steps the report takes the RSS and the mean step time. The
 verdict compares the RSS at the end with the RSS after the first tenth of the run (the
-allocator's and the caches' warm-up): flat when within ±`tolerance`.
+allocator's and the caches' warm-up): flat when within ±`tolerance` and growing by at most
+BYTES_PER_PERSON per newcomer over the rest of the run (the ratio alone would let 190 bytes per
+person through: 2 MB of 100).
 """
 
 from __future__ import annotations
@@ -21,6 +23,11 @@ from typing import Any
 import numpy as np
 
 from emonav.navigation import Navigator, robot_state
+
+#: What "flat" allows per newcomer [bytes]: state kept for everyone ever seen (the estimator's
+#: finished tracks were about 190 bytes each) shows far above it, one 4 KiB page of noise in
+#: 10,000 newcomers far below.
+BYTES_PER_PERSON = 20.0
 
 
 def rss_bytes() -> int:
@@ -121,6 +128,8 @@ def run(
                 )
     warm = blocks[len(blocks) // 10 - 1]  # after the first tenth
     growth = blocks[-1]["rss_mib"] / warm["rss_mib"] - 1.0
+    newcomers = blocks[-1]["people_seen"] - warm["people_seen"]
+    per_person = (blocks[-1]["rss_mib"] - warm["rss_mib"]) * 2**20 / max(newcomers, 1)
     steady = [b["step_ms"] for b in blocks[len(blocks) // 10 :]]
     return {
         "steps": steps,
@@ -131,9 +140,10 @@ def run(
         "rss_warm_mib": warm["rss_mib"],
         "rss_end_mib": blocks[-1]["rss_mib"],
         "rss_growth": growth,
+        "bytes_per_person_seen": per_person,
         "step_ms_first": steady[0],
         "step_ms_last": steady[-1],
-        "flat": abs(growth) <= tolerance,
+        "flat": abs(growth) <= tolerance and per_person <= BYTES_PER_PERSON,
         "tolerance": tolerance,
     }
 
@@ -146,6 +156,7 @@ def format_report(report: dict[str, Any]) -> str:
         f"{report['people_seen']} seen, {report['goals_reached']} goals reached\n"
         f"RSS {report['rss_warm_mib']:.1f} MiB after the first tenth -> "
         f"{report['rss_end_mib']:.1f} MiB at the end ({100 * report['rss_growth']:+.2f} %: "
-        f"{verdict} within ±{100 * report['tolerance']:.0f} %)\n"
+        f"{verdict} within ±{100 * report['tolerance']:.0f} %, "
+        f"{report['bytes_per_person_seen']:.1f} bytes per newcomer)\n"
         f"step time {report['step_ms_first']:.3f} ms -> {report['step_ms_last']:.3f} ms"
     )
