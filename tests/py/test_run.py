@@ -121,8 +121,9 @@ def test_killing_the_emulator_mid_run_stops_run_with_the_reason_logged(
     cycles, end = read_log(log)
     assert not end["reached"] and end["stop_reason"] is not None
     assert not end["stop_confirmed"]  # the robot is gone: the stop could not be confirmed
-    # Whichever call met the dead emulator first: the link's read, or the crowd's.
-    assert "failed" in end["reason"] or "not connected" in end["reason"]
+    # Whichever call met the dead emulator first (the link's read, or the crowd's), in libqi's
+    # words for a session that died: a failed call, not connected, or closed.
+    assert any(w in end["reason"] for w in ("failed", "not connected", "Session closed"))
     assert "run: " in out
     assert 5 <= len(cycles) <= 20  # about a second of cycles at 10 Hz
 
