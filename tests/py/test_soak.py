@@ -1,5 +1,5 @@
 """`emonav bench soak`: its crowd brings newcomers, and its verdict catches state kept per person
-ever seen (a planted leak of ~1 KB per newcomer) that the RSS ratio alone would miss."""
+ever seen (a planted leak per newcomer) that the RSS ratio alone would miss."""
 
 from __future__ import annotations
 
@@ -27,12 +27,14 @@ def test_the_soak_catches_state_kept_for_everyone_ever_seen(
 
     def leaky(self: Navigator, time: float, ids: Any, *args: Any, **kw: Any) -> Any:
         for i in ids.tolist():
-            kept.setdefault(i, bytes(4096))  # 4 KiB per person ever seen
+            # 1 MiB a person ever seen, every byte written (fresh pages the RSS must count,
+            # not free memory an earlier test left resident)
+            kept.setdefault(i, b"\x01" * 2**20)
         return step(self, time, ids, *args, **kw)
 
     monkeypatch.setattr(Navigator, "step", leaky)
     rep = soak.run(2000, block=200, people=8)
-    assert rep["bytes_per_person_seen"] > 1000 and not rep["flat"]
+    assert rep["bytes_per_person_seen"] > 100_000 and not rep["flat"]
 
 
 def test_the_soak_needs_ten_blocks() -> None:
