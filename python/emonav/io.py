@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import stat
 import tempfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -112,14 +111,3 @@ def _check_parent(p: Path, what: str) -> None:
         probe = probe.parent
     if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
         raise ValueError(f"{what} {p}: cannot write into {probe}")
-
-
-def check_input_file(path: str | os.PathLike[str], what: str) -> Path:
-    """`path` as a Path, or an error naming `what`: FileNotFoundError when it does not exist,
-    ValueError when it is not a regular file (a folder, a FIFO that would block, a device)."""
-    p = Path(path)
-    if not p.exists():
-        raise FileNotFoundError(f"{what} {p}: no such file")
-    if not stat.S_ISREG(p.stat().st_mode):
-        raise ValueError(f"{what} {p}: is not a regular file")
-    return p

@@ -282,7 +282,9 @@ def test_the_navigator_commands_finite_and_a_refused_call_changes_nothing(
 
 @pytest.fixture(scope="module")
 def classifier() -> Any:
-    face = pytest.importorskip("emonav.face.classifier")
+    face = pytest.importorskip(
+        "emonav.face.classifier", reason="the face channel needs PyTorch: run make setup"
+    )
     return face.FaceClassifier.load("emonav")
 
 

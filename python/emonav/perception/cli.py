@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import os
 from pathlib import Path
 from typing import Any
 
@@ -12,16 +11,8 @@ from emonav import io
 
 def _writable(path: Path | None, flag: str) -> None:
     """Refuses an output path before any work: a folder, or a place that cannot be written."""
-    if path is None:
-        return
-    if path.is_dir():
-        raise ValueError(f"{flag} {path}: is a folder, not a file")
-    parent = path.parent if str(path.parent) else Path(".")
-    probe = parent
-    while not probe.exists():  # atomic writes create missing folders: check the first that exists
-        probe = probe.parent
-    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
-        raise ValueError(f"{flag} {path}: cannot write into {probe}")
+    if path is not None:
+        io.check_output_file(path, flag)
 
 
 def load_homography(path: Path) -> Any:
