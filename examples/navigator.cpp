@@ -6,7 +6,8 @@
 // emonav::Navigator::step, and the robot executes the command. Prints the time to the goal, the
 // closest approach to a pedestrian against the comfort distance the navigator used, and the
 // wall clearance; exits with status 1 if the robot did not arrive, touched the wall or entered a
-// comfort disc while a feasible plan existed. Build: link emonav::emonav.
+// comfort disc (by more than 1 cm of forecast error) in a cycle whose plan was feasible.
+// Build: link emonav::emonav.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -35,6 +36,8 @@ int main() {
   state.position = {-4, -2};
   double min_margin = 1e9, min_wall = 1e9;
   bool intruded_while_feasible = false, arrived = false;
+  constexpr double kForecastSlack = 0.01;  // [m]
+  std::vector<bool> was_outside(pos.size(), true);
   double t = 0;
   for (int k = 0; k < 600 && !arrived; ++k, t += 0.1) {
     std::vector<emonav::Observation> frame;
@@ -50,7 +53,11 @@ int main() {
       const double d = robot->distance_to_body(state, pos[j]);
       const double margin = d - cmd.pedestrians[j].hard;
       min_margin = std::min(min_margin, margin);
-      if (margin < -1e-9 && cmd.feasible) intruded_while_feasible = true;
+      // Entered this cycle (someone already inside is only kept from coming closer), beyond
+      // what a centimetre of forecast error explains.
+      if (margin < -kForecastSlack && was_outside[j] && cmd.feasible)
+        intruded_while_feasible = true;
+      was_outside[j] = margin >= 0;
     }
     min_wall = std::min(min_wall, walls.distance(state.position) - 0.3);
   }

@@ -30,6 +30,7 @@ void validate(const GvoParams& p) {
   check_non_negative(p.fallback_progress_weight, "gvo fallback_progress_weight");
   check_non_negative(p.contact_distance, "gvo contact_distance");
   check_non_negative(p.contact_horizon, "gvo contact_horizon");
+  check_non_negative(p.max_retreat, "gvo max_retreat");
   check_positive(p.hold, "gvo hold");
   EMONAV_CHECK(p.resolution >= 2, "gvo resolution must be >= 2, got " << p.resolution);
   check_positive(p.velocity_time_constant, "gvo velocity_time_constant");
@@ -75,6 +76,7 @@ class Pipeline {
         distance_(*robot_),
         rollout_(*robot_, params_),
         comfort_(pedestrians_, params_.dt),
+        retreat_(params_.limit_retreat, params_.max_retreat),
         contact_(params_.contact_distance,
                  static_cast<std::size_t>(std::lround(params_.contact_horizon / params_.dt))),
         obstacle_(*robot_, world_, params_),
@@ -110,6 +112,7 @@ class Pipeline {
   Pedestrians pedestrians_;
   Rollout rollout_;
   ComfortConstraint comfort_;
+  RetreatConstraint retreat_;
   ContactConstraint contact_;
   ObstacleConstraint obstacle_;
   VelocityCritic velocity_;
@@ -129,6 +132,7 @@ void Pipeline::prepare(const GvoProblem& pb) {
   pedestrians_.prepare(pb, *robot_, steps_, params_.dt, params_.contact_distance);
   obstacle_.prepare(pb.robot.position);
   rollout_.prepare(pb);
+  retreat_.prepare(pb);
   velocity_.prepare(pb.preferred_velocity);
   reach_.prepare(pb.soft);
   smooth_.prepare(pb.previous_control);
@@ -165,6 +169,10 @@ Evaluation Pipeline::evaluate(const Control& u, double best_cost) {
     const RobotState& s = rollout_.next();
     if (mode == Mode::kReport) states_[k] = s;
     if (k == 0) e.first_speed = norm(s.velocity);
+    if (mode == Mode::kSearch && k < rollout_.hold_steps() && retreat_.violated(s)) {
+      e.complete = false;  // backs away faster than max_retreat: not a candidate
+      return e;
+    }
     velocity += velocity_.step(k, s);
     observe_pedestrians<mode>(k, s, e, reach);
     if (obstacle_.active()) obstacle_.observe(s, anchor, e);

@@ -150,6 +150,30 @@ class Rollout {
   std::size_t k_ = 0;
 };
 
+/// Hard constraint (`max_retreat`): while a control is held the robot backs away from its
+/// preferred direction no faster than max_retreat, or than it already does. A sample that does
+/// is neither feasible nor the fallback's.
+class RetreatConstraint {
+ public:
+  RetreatConstraint(bool on, double max_retreat) : on_(on), max_(max_retreat) {}
+  void prepare(const GvoProblem& pb) {
+    const double s = norm(pb.preferred_velocity);
+    active_ = on_ && s > 1e-9;
+    direction_ = active_ ? pb.preferred_velocity * (1.0 / s) : Vec2{};
+    floor_ = std::min(-max_, dot(pb.robot.velocity, direction_)) - 1e-9;
+  }
+  bool violated(const RobotState& s) const {
+    return active_ && dot(s.velocity, direction_) < floor_;
+  }
+
+ private:
+  bool on_;
+  double max_;
+  bool active_ = false;
+  Vec2 direction_;
+  double floor_ = 0;
+};
+
 /// Hard constraint: each pedestrian's required distance (comfort cd_e, or the physical radius).
 class ComfortConstraint {
  public:

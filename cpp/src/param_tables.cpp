@@ -136,6 +136,12 @@ const std::vector<ParamField<GvoParams>>& param_table<GvoParams>() {
        "each control is held this long, then the robot resumes its preferred velocity (resume) or "
        "brakes [s], > 0 (≥ horizon: held throughout)"},
       {"resume", &P::resume, "after hold, track the preferred velocity (false: brake)"},
+      {"limit_retreat", &P::limit_retreat,
+       "while a control is held, back away from the preferred direction no faster than "
+       "max_retreat (false: no such constraint, the paper's GVO)"},
+      {"max_retreat", &P::max_retreat,
+       "the fastest backing away from the preferred direction while a control is held [m/s], "
+       "≥ 0"},
       {"obstacle_margin", &P::obstacle_margin, "clearance kept from static obstacles [m], ≥ 0"},
       {"obstacle_check", &P::obstacle_check,
        "exact FCL queries below this clearance bound [m], > obstacle_margin"},

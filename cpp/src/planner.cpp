@@ -10,6 +10,7 @@
 #include "emonav/error.hpp"
 #include "emonav/navigator.hpp"
 #include "emonav/orca.hpp"
+#include "emonav/params.hpp"
 #include "emonav/replay.hpp"
 
 namespace emonav {
@@ -204,8 +205,10 @@ std::vector<PlannerPreset>& presets() {
        {{"navigator.proxemics", "off"},
         {"navigator.constant_velocity_hypothesis", "false"},
         {"navigator.look_ahead", "false"},
+        {"navigator.gvo.limit_retreat", "false"},
         {"forecast", "predicted"}},
-       "the Navigator, physical radii only, no look-ahead: the paper's baseline"},
+       "the Navigator, physical radii only, no look-ahead, retreat unlimited: the paper's "
+       "baseline"},
       {"proxemic",
        "navigator",
        {{"navigator.proxemics", "emotion"},
@@ -260,6 +263,8 @@ std::string joined(const std::vector<std::string>& names) {
   return out.str();
 }
 
+constexpr const char* kGvoPrefix = "navigator.gvo.";
+
 // One NAME=VALUE change of a preset (planner.hpp, PlannerPreset::changes).
 void apply_change(const std::string& name, const std::string& value, BaselineParams& p) {
   const std::string bad = "preset change " + name + " must be ";
@@ -278,6 +283,9 @@ void apply_change(const std::string& name, const std::string& value, BaselinePar
     EMONAV_CHECK(value == "true" || value == "false",
                  bad << "true or false, got '" << value << "'");
     p.navigator.look_ahead = value == "true";
+  } else if (name.rfind(kGvoPrefix, 0) == 0) {
+    set_param(p.navigator.gvo, name.substr(std::string(kGvoPrefix).size()), value,
+              "preset change navigator.gvo");
   } else if (name == "forecast") {
     EMONAV_CHECK(value == "predicted" || value == "recorded",
                  bad << "predicted or recorded, got '" << value << "'");
@@ -285,7 +293,7 @@ void apply_change(const std::string& name, const std::string& value, BaselinePar
   } else {
     const char* known =
         "forecast, navigator.constant_velocity_hypothesis, navigator.look_ahead, "
-        "navigator.proxemics";
+        "navigator.proxemics, navigator.gvo.FIELD";
     EMONAV_CHECK(false, "unknown preset change '" << name << "': known changes are " << known);
   }
 }

@@ -1028,6 +1028,12 @@ class GvoParams:
         velocity (resume) or brakes [s], > 0 (≥ horizon: held throughout)
     resume : bool = True
         after hold, track the preferred velocity (false: brake)
+    limit_retreat : bool = True
+        while a control is held, back away from the preferred direction no faster
+        than max_retreat (false: no such constraint, the paper's GVO)
+    max_retreat : float = 0.0
+        the fastest backing away from the preferred direction while a control is
+        held [m/s], ≥ 0
     obstacle_margin : float = 0.05
         clearance kept from static obstacles [m], ≥ 0
     obstacle_check : float = 0.1
@@ -1122,6 +1128,18 @@ class GvoParams:
     def horizon(self) -> float:
         """
         forward simulation [s], > 0
+        """
+    @property
+    def limit_retreat(self) -> bool:
+        """
+        while a control is held, back away from the preferred direction no faster than
+        max_retreat (false: no such constraint, the paper's GVO)
+        """
+    @property
+    def max_retreat(self) -> float:
+        """
+        the fastest backing away from the preferred direction while a control is held
+        [m/s], ≥ 0
         """
     @property
     def obstacle_check(self) -> float:

@@ -229,6 +229,56 @@ TEST_P(EveryRobotPlans, InvariantsOnRandomScenes) {
 INSTANTIATE_TEST_SUITE_P(Models, EveryRobotPlans,
                          ::testing::Values("holonomic", "unicycle", "bicycle"));
 
+// The retreat constraint on random problems (n pedestrians within 6 m walking across at up to
+// 1.2 m/s, comfort distances by emotion, the robot already moving somewhere): the chosen plan
+// never backs away from the preferred direction, over the hold, faster than max_retreat or than
+// the robot already did; without the constraint some plans do.
+TEST(Gvo, TheRetreatConstraintBoundsBackingAwayOverTheHold) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-6, 6), uv(-1.2, 1.2), ur(-0.55, 0.55);
+  const std::vector<std::shared_ptr<RobotModel>> robots{
+      std::shared_ptr<RobotModel>(make_holonomic()), std::shared_ptr<RobotModel>(make_unicycle())};
+  int retreated_without = 0;
+  for (const auto& robot : robots)
+    for (const double max_retreat : {0.0, 0.2}) {
+      GvoParams on;
+      on.max_retreat = max_retreat;
+      GvoParams off = on;
+      off.limit_retreat = false;
+      GvoPlanner limited(robot, on), free(robot, off);
+      const std::size_t K = limited.steps(), hold = std::lround(on.hold / on.dt);
+      for (int trial = 0; trial < 60; ++trial) {
+        GvoProblem pb;
+        pb.robot.velocity = {ur(rng), ur(rng)};
+        pb.robot.heading = std::atan2(pb.robot.velocity.y, pb.robot.velocity.x);
+        pb.preferred_velocity = {0.83, 0};
+        std::vector<Vec2> p, v;
+        for (int j = 0; j < 12; ++j) {
+          Vec2 q{u(rng), u(rng)};
+          while (norm(q) < 1.5) q = {u(rng), u(rng)};
+          p.push_back(q);
+          v.push_back({uv(rng), uv(rng)});
+          pb.hard.push_back(proxemic_distances(static_cast<Emotion>(j % 4)).comfort);
+          pb.soft.push_back(proxemic_distances(static_cast<Emotion>(j % 4)).reachability);
+        }
+        pb.forecast = cv_forecast(p, v, K, on.dt);
+        const double floor = std::min(-max_retreat, pb.robot.velocity.x) - 1e-9;
+        const PlanResult a = limited.plan(pb), b = free.plan(pb);
+        for (std::size_t k = 0; k < hold; ++k)
+          ASSERT_GE(a.trajectory[k].velocity.x, floor)
+              << robot->name() << " trial " << trial << " step " << k;
+        bool backed = false;
+        for (std::size_t k = 0; k < hold; ++k) backed |= b.trajectory[k].velocity.x < floor;
+        retreated_without += backed;
+      }
+    }
+  EXPECT_GT(retreated_without, 10);
+  GvoParams bad;
+  bad.max_retreat = -0.1;
+  EXPECT_EQ(error_of([&] { GvoPlanner(robots[0], bad); }),
+            "gvo max_retreat must be >= 0, got -0.1");
+}
+
 TEST(Gvo, BadProblemsAreRejectedNamingThem) {
   const auto robot = std::shared_ptr<RobotModel>(make_holonomic());
   GvoPlanner planner(robot);

@@ -4,7 +4,9 @@
 // the samples are the robot's sample_controls plus track(preferred velocity); each is held for
 // `hold`, then tracks the preferred velocity; every step k = 1…K must keep each pedestrian's
 // body distance ≥ ρ_j, where ρ_j = hard_j, or max(0, now_j − 0.02 m) for someone already inside
-// their disc (now_j: the distance to where the forecast puts them one step before its first).
+// their disc (now_j: the distance to where the forecast puts them one step before its first);
+// a sample whose velocity along the preferred direction ê falls, over the hold, below
+// min(−max_retreat, v_0 · ê) is no candidate at all (the retreat constraint).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -39,15 +41,20 @@ Verdict simulate(const RobotModel& robot, const GvoParams& p, const GvoProblem& 
   robot.sample_controls(pb.robot, p.control_dt, p.resolution, samples);
   samples.insert(samples.begin(), robot.track(pb.robot, pb.preferred_velocity));
   const auto hold = static_cast<std::size_t>(std::max(1L, std::lround(p.hold / p.dt)));
+  const Vec2 e = pb.preferred_velocity / norm(pb.preferred_velocity);
+  const double floor = std::min(-p.max_retreat, dot(pb.robot.velocity, e));
   Verdict v;
   for (const Control& u : samples) {
     RobotState s = pb.robot;
     double worst = 1e300;
+    bool retreats = false;
     for (std::size_t k = 0; k < K; ++k) {
       s = robot.step(s, k < hold ? u : robot.track(s, pb.preferred_velocity), p.dt);
+      retreats |= p.limit_retreat && k < hold && dot(s.velocity, e) < floor - 1e-9;
       for (std::size_t j = 0; j < n; ++j)
         worst = std::min(worst, robot.distance_to_body(s, pb.forecast[j * K + k]) - rho[j]);
     }
+    if (retreats) continue;
     v.best_margin = std::max(v.best_margin, worst);
     if (worst >= 0) v.keeping.push_back(u);
   }

@@ -211,15 +211,17 @@ TEST(Replay, APresetIsItsAlgorithmWithItsParametersSetByHand) {
     Proxemics proxemics;
     bool cautious;
     Forecast forecast;
+    bool limit_retreat = true;
   };
   for (const ByHand& h :
-       {ByHand{"gvo", Proxemics::kOff, false, Forecast::kPredicted},
+       {ByHand{"gvo", Proxemics::kOff, false, Forecast::kPredicted, false},
         ByHand{"proxemic", Proxemics::kEmotion, false, Forecast::kPredicted},
         ByHand{"proxemic-neutral", Proxemics::kNeutral, false, Forecast::kPredicted},
         ByHand{"proxemic-cautious", Proxemics::kEmotion, true, Forecast::kPredicted},
         ByHand{"proxemic-oracle", Proxemics::kEmotion, false, Forecast::kRecorded}}) {
     BaselineParams by_hand;
     by_hand.navigator.proxemics = h.proxemics;
+    by_hand.navigator.gvo.limit_retreat = h.limit_retreat;
     by_hand.navigator.constant_velocity_hypothesis = h.cautious;
     by_hand.forecast = h.forecast;
     auto preset = make_planner(h.preset);
@@ -257,7 +259,19 @@ TEST(Replay, ThePresetTableNamesItsAlgorithmsAndChanges) {
       "preset change navigator.proxemics must be emotion, neutral or off, got 'loud'");
   EXPECT_EQ(error_of([] { register_preset({"x", "navigator", {{"gvo.horizon", "2"}}, ""}); }),
             "unknown preset change 'gvo.horizon': known changes are forecast, "
-            "navigator.constant_velocity_hypothesis, navigator.look_ahead, navigator.proxemics");
+            "navigator.constant_velocity_hypothesis, navigator.look_ahead, navigator.proxemics, "
+            "navigator.gvo.FIELD");
+  // navigator.gvo.FIELD: any field of GvoParams' table, read as set_param() reads it.
+  EXPECT_FALSE(apply_preset(planner_presets()[2], {}).navigator.gvo.limit_retreat);  // gvo
+  EXPECT_TRUE(apply_preset(planner_presets()[3], {}).navigator.gvo.limit_retreat);   // proxemic
+  EXPECT_EQ(apply_preset({"x", "navigator", {{"navigator.gvo.max_retreat", "0.2"}}, ""}, {})
+                .navigator.gvo.max_retreat,
+            0.2);
+  EXPECT_EQ(
+      error_of([] { apply_preset({"x", "navigator", {{"navigator.gvo.nope", "1"}}, ""}, {}); })
+          .rfind("preset change navigator.gvo: unknown field 'nope'; known fields are horizon, dt",
+                 0),
+      0u);
   EXPECT_EQ(error_of([] { register_preset({"x", "teleport", {}, ""}); }),
             "preset 'x': unknown algorithm 'teleport'");
   EXPECT_EQ(error_of([] {

@@ -304,17 +304,21 @@ def _walk_with_a_group(params: GvoParams) -> tuple[np.ndarray, float]:
 
 def test_a_group_walking_at_the_robot_is_let_past_not_fled_from() -> None:
     """A group wider and faster than the robot can outrun: within the horizon fleeing ahead
-    keeps every disc for a while, so a planner blind past its horizon flees (metres backwards,
-    every cycle deferring the intrusion). With the extrapolation beyond the horizon (default) the
-    robot steps aside, lets them pass and goes on: little retreat, never in a comfort disc, and
-    past them by the end."""
-    fled, _ = _walk_with_a_group(GvoParams(extrapolation=0.0))
-    aside, closest = _walk_with_a_group(GvoParams())
+    keeps every disc for a while, so a planner blind past its horizon and free to back away
+    flees (metres backwards, every cycle deferring the intrusion). The retreat constraint
+    (default) and the extrapolation beyond the horizon (default) each stop that: the robot steps
+    aside, never backs away, is never in a comfort disc, and is past them by the end."""
+    fled, _ = _walk_with_a_group(GvoParams(extrapolation=0.0, limit_retreat=False))
     assert fled[:, 1].min() < -3.0  # ran before them for metres
-    assert closest >= 0.9203
-    assert aside[:, 1].min() > -1.5
-    assert abs(aside[:, 0]).max() > 1.6  # out to the side of the group (edge discs at ±2.1)
-    assert aside[-1, 1] > 2.0  # and on towards the goal once they passed
+    for params in (GvoParams(), GvoParams(extrapolation=0.0), GvoParams(limit_retreat=False)):
+        aside, closest = _walk_with_a_group(params)
+        assert closest >= 0.9203
+        if params.limit_retreat:
+            assert np.diff(aside[:, 1]).min() >= -1e-9  # never a step backwards
+        else:
+            assert aside[:, 1].min() > -1.5
+        assert abs(aside[:, 0]).max() > 1.6  # out to the side of the group (edge discs at ±2.1)
+        assert aside[-1, 1] > 2.0  # and on towards the goal once they passed
 
 
 def test_plan_rejects_bad_input_naming_it() -> None:

@@ -16,7 +16,9 @@
 /// 4. Hard constraints at every step: comfort (each pedestrian's required distance from the
 ///    body) and obstacle (`obstacle_margin` of clearance: a triangle-inequality bound from the
 ///    last known clearance, then a 2-D bound over the walls in reach, then FCL below
-///    `obstacle_check`).
+///    `obstacle_check`); over the hold, retreat (`limit_retreat`: backing away from the
+///    preferred direction no faster than `max_retreat`; such a sample is not a candidate at all,
+///    not even the fallback's).
 /// 5. Critics: velocity tracking + reach_weight × reachability + smooth_weight × smoothness +
 ///    extrapolation_weight × the intrusion beyond the horizon. The feasible sample of least cost
 ///    wins; a sample is abandoned as soon as it violates a constraint or costs more than the best.
@@ -50,6 +52,15 @@ struct GvoParams {
   /// replay benchmark.
   double hold = 1.5;
   bool resume = true;  ///< after `hold`, track the preferred velocity (false: brake)
+
+  // Retreat constraint: in a dense crowd walking at the robot, backing away keeps every comfort
+  // disc for the horizon and is feasible where going on is not, so the robot fled the crowd
+  // and wandered instead of crossing it. Chosen on the five development scenes, see
+  // docs/experiments/gvo.md.
+  /// While a control is held, the robot backs away from its preferred direction no faster than
+  /// max_retreat (or than it already does); false: no such constraint (the paper's GVO).
+  bool limit_retreat = true;
+  double max_retreat = 0.0;  ///< [m/s], ≥ 0
 
   // Obstacle constraint.
   double obstacle_margin = 0.05;  ///< clearance kept from static obstacles [m], ≥ 0

@@ -104,7 +104,8 @@ struct PlannerPreset {
   std::string algorithm;  ///< the registered algorithm it runs, e.g. "navigator"
   /// Its parameter changes, NAME=VALUE, applied in order over the caller's BaselineParams:
   /// `navigator.proxemics` (emotion, neutral, off), `navigator.constant_velocity_hypothesis`
-  /// (true, false), `forecast` (predicted, recorded).
+  /// (true, false), `navigator.look_ahead` (true, false), `navigator.gvo.FIELD` (any field of
+  /// GvoParams' table, as set_param() reads it), `forecast` (predicted, recorded).
   std::vector<std::pair<std::string, std::string>> changes;
   std::string description;  ///< one line, for `emonav bench nav --help`
 };
