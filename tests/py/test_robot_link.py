@@ -14,6 +14,7 @@ import pytest
 from emonav.navigation import COMFORT_DISTANCE, Navigator, robot_state
 from emonav.robot_link import (
     PEPPER_MAX_SPEED,
+    LoopOptions,
     NavigationSummary,
     PepperLink,
     RobotLinkError,
@@ -373,6 +374,11 @@ def standing_pedestrian(t: float) -> tuple[list[int], list[list[float]]]:
     return [7], [[3.0, 0.3]]
 
 
+def simulated(clock: SimulatedClock, **changes: Any) -> LoopOptions:
+    """The loop on the simulated clock (its time and its sleep), with `changes`."""
+    return LoopOptions(clock=clock, sleep=clock.sleep, **changes)
+
+
 def test_run_navigation_reaches_the_goal_keeping_the_comfort_distance() -> None:
     clock = SimulatedClock()
     nav = Navigator("holonomic")
@@ -389,10 +395,7 @@ def test_run_navigation_reaches_the_goal_keeping_the_comfort_distance() -> None:
             nav,
             standing_pedestrian,
             (6.0, 0.0),
-            clock=clock,
-            sleep=clock.sleep,
-            max_time=60.0,
-            on_step=record,
+            LoopOptions(clock=clock, sleep=clock.sleep, max_time=60.0, on_step=record),
         )
         assert isinstance(summary, NavigationSummary)
         assert summary.reached and summary.reason == "goal" and summary.dropped == 0
@@ -422,7 +425,7 @@ def test_run_navigation_stops_and_reraises_when_the_tracker_fails() -> None:
 
     link = SimulatedLink(clock=clock)
     with pytest.raises(OSError, match="camera unplugged"):
-        run_navigation(link, Navigator(), tracker, (6.0, 0.0), clock=clock, sleep=clock.sleep)
+        run_navigation(link, Navigator(), tracker, (6.0, 0.0), simulated(clock))
     assert link.last_command == (0.0, 0.0, 0.0) and not link.watchdog_running
     clock.sleep(2.0)
     assert link.true_state.velocity == pytest.approx((0.0, 0.0), abs=1e-12)
@@ -437,7 +440,7 @@ def test_run_navigation_stops_on_keyboard_interrupt_and_on_timeout() -> None:
         return standing_pedestrian(t)
 
     link = SimulatedLink(clock=clock)
-    s = run_navigation(link, Navigator(), interrupted, (6.0, 0.0), clock=clock, sleep=clock.sleep)
+    s = run_navigation(link, Navigator(), interrupted, (6.0, 0.0), simulated(clock))
     assert s.reason == "interrupted" and not s.reached and s.steps == 10
     assert link.last_command == (0.0, 0.0, 0.0)
 
@@ -447,9 +450,7 @@ def test_run_navigation_stops_on_keyboard_interrupt_and_on_timeout() -> None:
         Navigator(),
         standing_pedestrian,
         (6.0, 0.0),
-        clock=clock,
-        sleep=clock.sleep,
-        max_time=1,
+        simulated(clock, max_time=1),
     )
     assert s2.reason == "timeout" and not s2.reached and s2.time >= 1.0
     assert s2.blocked_steps == 0
@@ -462,9 +463,7 @@ def test_run_navigation_stops_on_keyboard_interrupt_and_on_timeout() -> None:
 
     link3 = SimulatedLink(clock=clock)
     nav = Navigator()
-    s3 = run_navigation(
-        link3, nav, at_the_goal, (6.0, 0.0), clock=clock, sleep=clock.sleep, max_time=20
-    )
+    s3 = run_navigation(link3, nav, at_the_goal, (6.0, 0.0), simulated(clock, max_time=20))
     assert s3.reason == "blocked" and not s3.reached and s3.blocked_steps == s3.steps
     assert s3.final_state is not None and s3.min_pedestrian_distance >= COMFORT_DISTANCE["sad"]
     assert link3.last_command == (0.0, 0.0, 0.0)
@@ -480,10 +479,10 @@ def test_run_navigation_raises_when_the_link_drops() -> None:
         return standing_pedestrian(t)
 
     with pytest.raises(RobotLinkError, match=r"reading the state failed.*disconnected"):
-        run_navigation(link, Navigator(), tracker, (6.0, 0.0), clock=clock, sleep=clock.sleep)
+        run_navigation(link, Navigator(), tracker, (6.0, 0.0), simulated(clock))
     assert link.stopped and not link.stop_confirmed  # the stop could not be sent either
     with pytest.raises(RobotLinkError, match="call reset"):
-        run_navigation(link, Navigator(), tracker, (6.0, 0.0), clock=clock, sleep=clock.sleep)
+        run_navigation(link, Navigator(), tracker, (6.0, 0.0), simulated(clock))
 
 
 def test_run_navigation_drops_a_pedestrian_with_a_non_finite_position() -> None:
@@ -493,7 +492,7 @@ def test_run_navigation_drops_a_pedestrian_with_a_non_finite_position() -> None:
         return np.array([7, 8]), np.array([[3.0, 1.5], [np.nan, 0.0]]), {8: (0.0, 0.9, 0.1)}
 
     with SimulatedLink(clock=clock) as link:
-        s = run_navigation(link, Navigator(), tracker, (6.0, 0.0), clock=clock, sleep=clock.sleep)
+        s = run_navigation(link, Navigator(), tracker, (6.0, 0.0), simulated(clock))
     assert s.reached and s.dropped == s.steps > 0
 
 
@@ -501,11 +500,15 @@ def test_run_navigation_checks_its_arguments() -> None:
     clock = SimulatedClock()
     link = SimulatedLink(clock=clock, command_timeout=0.3)
     with pytest.raises(ValueError, match=r"period \(0.3 s\) must be shorter.*command_timeout"):
-        run_navigation(link, Navigator(), standing_pedestrian, (6.0, 0.0), period=0.3)
+        run_navigation(link, Navigator(), standing_pedestrian, (6.0, 0.0), LoopOptions(period=0.3))
+    with pytest.raises(ValueError, match=r"max_time must be finite and > 0, got -1\.0"):
+        run_navigation(link, Navigator(), standing_pedestrian, (6.0, 0.0), LoopOptions(max_time=-1))
+    with pytest.raises(ValueError, match=r"options must be a LoopOptions, got \{'period': 0\.1\}"):
+        run_navigation(link, Navigator(), standing_pedestrian, (6.0, 0.0), {"period": 0.1})  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="must be holonomic, got 'unicycle'"):
         run_navigation(link, Navigator("unicycle"), standing_pedestrian, (6.0, 0.0))
     with pytest.raises(ValueError, match="tracker must return"):
-        run_navigation(link, Navigator(), lambda t: [7], (6.0, 0.0), clock=clock, sleep=clock.sleep)
+        run_navigation(link, Navigator(), lambda t: [7], (6.0, 0.0), simulated(clock))
     assert link.last_command == (0.0, 0.0, 0.0)
     with pytest.raises(ValueError, match="goal is not finite"):
         run_navigation(link, Navigator(), standing_pedestrian, (math.nan, 0.0))

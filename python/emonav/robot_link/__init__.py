@@ -23,15 +23,16 @@ The package's modules: :mod:`~emonav.robot_link.link` (:class:`RobotLinkError`, 
 :class:`RobotLink` base class and its watchdog), :mod:`~emonav.robot_link.pepper`
 (:class:`PepperLink`, :func:`connect`), :mod:`~emonav.robot_link.simulated`
 (:class:`SimulatedClock`, :class:`SimulatedLink`) and :mod:`~emonav.robot_link.loop`
-(:func:`run_navigation`, :class:`NavigationSummary`). Import from ``emonav.robot_link``.
+(:func:`run_navigation`, :class:`LoopOptions`, :class:`NavigationSummary`). Import from
+``emonav.robot_link``.
 
 >>> from emonav.navigation import Navigator
->>> from emonav.robot_link import SimulatedClock, SimulatedLink, run_navigation
+>>> from emonav.robot_link import LoopOptions, SimulatedClock, SimulatedLink, run_navigation
 >>> clock = SimulatedClock()
 >>> nav = Navigator("holonomic")
 >>> with SimulatedLink(start=(0.0, 0.0), clock=clock) as link:
 ...     summary = run_navigation(link, nav, lambda t: ([7], [[3.0, 1.5]]), (6.0, 0.0),
-...                              clock=clock, sleep=clock.sleep)
+...                              LoopOptions(clock=clock, sleep=clock.sleep))
 >>> summary.reached, summary.reason
 (True, 'goal')
 """
@@ -40,7 +41,7 @@ from __future__ import annotations
 
 from emonav.robot_link.link import Clock as Clock
 from emonav.robot_link.link import RobotLink, RobotLinkError
-from emonav.robot_link.loop import NavigationSummary, run_navigation
+from emonav.robot_link.loop import LoopOptions, NavigationSummary, run_navigation
 from emonav.robot_link.pepper import (
     PEPPER_MAX_SPEED,
     PEPPER_MAX_YAW_RATE,
@@ -53,6 +54,7 @@ from emonav.robot_link.simulated import SimulatedClock, SimulatedLink
 __all__ = [
     "PEPPER_MAX_SPEED",
     "PEPPER_MAX_YAW_RATE",
+    "LoopOptions",
     "NavigationSummary",
     "PepperLink",
     "QiSession",

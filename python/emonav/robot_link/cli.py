@@ -33,64 +33,105 @@ def _is_video(source: str, homography: Path | None) -> bool:
     return p.is_dir() and (p / "seqinfo.ini").is_file() and homography is not None
 
 
-def cmd_run(args: argparse.Namespace) -> int:
-    from emonav.robot_link.pepper import connect
-    from emonav.robot_link.run import (
-        DryRunLink,
-        LiveTracker,
-        RunLog,
-        SceneReplay,
-        SimCrowd,
-        VideoTracker,
-        format_stages,
-        run_robot,
-    )
-
+def _check_run_args(args: argparse.Namespace) -> None:
     if not (math.isfinite(args.max_time) and args.max_time > 0):
         raise ValueError(f"--max-time must be finite and > 0 s, got {args.max_time}")
     if not (math.isfinite(args.stale_after) and 0 < args.stale_after <= 10):
         raise ValueError(f"--stale-after must be in (0, 10] s, got {args.stale_after}")
-    start = (*args.start, 0.0) if len(args.start) == 2 else tuple(args.start)
-    log = RunLog(args.log)  # checks the path before any work
-    scene = None
-    video = None
-    if args.tracks != "sim" and not _is_video(args.tracks, args.homography):
-        from emonav.datasets import load_scene
 
-        scene = load_scene(args.tracks)
-    emulator = None
-    url = args.robot
+
+def _robot_url(args: argparse.Namespace, start: Any, scene: Any) -> tuple[str, Any]:
+    """(NAOqi URL, the emulator started for --robot sim or None)."""
     if args.robot == "sim":
         from emonav.naoqi.server import Emulator
 
         emulator = Emulator(start=start, scene=scene)
         url = emulator.listen("tcp://127.0.0.1:0")
         print(f"run: emulator listening on {url}", file=sys.stderr)
-    elif "://" not in args.robot:
+        return url, emulator
+    if "://" not in args.robot:
         raise ValueError(f"--robot must be tcp://HOST:PORT or sim, got {args.robot!r}")
+    return args.robot, None
+
+
+def _tracker_poll(
+    args: argparse.Namespace, link: Any, scene: Any, emulated_scene: bool, closers: list[Any]
+) -> Any:
+    """The tracker's poll: the emulator's crowd, a recorded scene replayed, or a video tracked."""
+    from emonav.robot_link.run import SceneReplay, SimCrowd, VideoTracker
+
+    if args.tracks == "sim" or emulated_scene:
+        return SimCrowd(link.session).poll
+    if scene is not None:
+        return SceneReplay(scene).poll
+    from emonav.perception.cli import load_homography
+
+    if args.homography is None:
+        raise ValueError(f"--tracks {args.tracks} is a video: give --homography H")
+    video = VideoTracker(args.tracks, load_homography(args.homography), args.detector)
+    closers.append(video)
+    return video.poll
+
+
+def _camera_faces(args: argparse.Namespace, link: Any, closers: list[Any]) -> Any:
+    """The robot camera's faces with --camera, else None."""
+    if not args.camera:
+        return None
+    from emonav.robot_link.camera import CameraFaces, PepperCamera
+
+    camera = PepperCamera(link.session)
+    closers.append(camera)
+    return CameraFaces(camera)
+
+
+def _report(args: argparse.Namespace, reason: str, seconds: float, log: Any, emulator: Any) -> None:
+    from emonav.robot_link.run import format_stages
+
+    print(f"run: {reason} after {seconds:.1f} s")
+    if log.cycles:
+        print(format_stages(log.stage_ms, log.cycles, seconds))
+    if emulator is not None:
+        s = emulator.stats()
+        closest = (
+            f"closest {s['min_distance']:.2f} m to a person's centre beyond the base"
+            if math.isfinite(s["min_distance"])
+            else "nobody in the crowd"
+        )
+        print(f"emulator: {s['collisions']} collisions while moving, {closest}")
+    if args.log:
+        print(f"wrote {args.log}")
+
+
+def _close(closers: list[Any], emulator: Any) -> None:
+    for c in reversed(closers):
+        try:
+            c.close()
+        except Exception:  # closing what is left; the robot is stopped
+            pass
+    if emulator is not None:
+        emulator.close()
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from emonav.robot_link.pepper import connect
+    from emonav.robot_link.run import DryRunLink, LiveTracker, RunLog, run_robot
+
+    _check_run_args(args)
+    start = (*args.start, 0.0) if len(args.start) == 2 else tuple(args.start)
+    log = RunLog(args.log)  # checks the path before any work
+    scene = None
+    if args.tracks != "sim" and not _is_video(args.tracks, args.homography):
+        from emonav.datasets import load_scene
+
+        scene = load_scene(args.tracks)
+    url, emulator = _robot_url(args, start, scene)
     closers: list[Any] = []
     try:
         link = connect(url, odometry_pose=start)
         closers.append(link)
-        if args.tracks == "sim" or (emulator is not None and scene is not None):
-            poll = SimCrowd(link.session).poll
-        elif scene is not None:
-            poll = SceneReplay(scene).poll
-        else:
-            from emonav.perception.cli import load_homography
-
-            if args.homography is None:
-                raise ValueError(f"--tracks {args.tracks} is a video: give --homography H")
-            video = VideoTracker(args.tracks, load_homography(args.homography), args.detector)
-            closers.append(video)
-            poll = video.poll
-        faces = None
-        if args.camera:
-            from emonav.robot_link.camera import CameraFaces, PepperCamera
-
-            camera = PepperCamera(link.session)
-            closers.append(camera)
-            faces = CameraFaces(camera)
+        emulated_scene = emulator is not None and scene is not None
+        poll = _tracker_poll(args, link, scene, emulated_scene, closers)
+        faces = _camera_faces(args, link, closers)
         drive = DryRunLink(link) if args.dry_run else link
         began = time.monotonic()
         summary, reason, log = run_robot(
@@ -102,30 +143,10 @@ def cmd_run(args: argparse.Namespace) -> int:
             period=args.period,
             log=log,
         )
-        seconds = time.monotonic() - began
-        print(f"run: {reason} after {seconds:.1f} s")
-        if log.cycles:
-            print(format_stages(log.stage_ms, log.cycles, seconds))
-        if emulator is not None:
-            s = emulator.stats()
-            closest = (
-                f"closest {s['min_distance']:.2f} m to a person's centre beyond the base"
-                if math.isfinite(s["min_distance"])
-                else "nobody in the crowd"
-            )
-            print(f"emulator: {s['collisions']} collisions while moving, {closest}")
-        if args.log:
-            print(f"wrote {args.log}")
-        ok = summary is not None
-        return 0 if ok else 1
+        _report(args, reason, time.monotonic() - began, log, emulator)
+        return 0 if summary is not None else 1
     finally:
-        for c in reversed(closers):
-            try:
-                c.close()
-            except Exception:  # closing what is left; the robot is stopped
-                pass
-        if emulator is not None:
-            emulator.close()
+        _close(closers, emulator)
 
 
 def register(sub: Any) -> None:

@@ -1,12 +1,13 @@
 """The control loop: :func:`run_navigation` runs tracker → robot state → :meth:`Navigator.step`
-→ command every ``period`` and says how it ended in a :class:`NavigationSummary`."""
+→ command every ``period`` (its :class:`LoopOptions`) and says how it ended in a
+:class:`NavigationSummary`."""
 
 from __future__ import annotations
 
 import math
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -86,40 +87,48 @@ def _drop_non_finite(
     return i[good], p[good], kept_faces, int((~good).sum())
 
 
-def run_navigation(
-    link: RobotLink,
-    navigator: Navigator,
-    tracker: Callable[[float], Any],
-    goal: Any,
-    *,
-    period: float = 0.1,
-    tolerance: float = 0.3,
-    max_time: float = 120.0,
-    clock: Clock = time.monotonic,
-    sleep: Callable[[float], None] = time.sleep,
-    watchdog_thread: bool = True,
-    on_step: Callable[[float, RobotState, NavigatorStep], None] | None = None,
-    face_source: FaceSource | None = None,
-    on_cycle: Callable[[CycleRecord], None] | None = None,
-) -> NavigationSummary:
-    """Drives `link` to `goal` with `navigator`, one control cycle every `period` [s].
+@dataclass(frozen=True)
+class LoopOptions:
+    """How :func:`run_navigation` runs its loop.
 
-    Each cycle: ``tracker(t)`` with t = ``clock()`` → ``(ids, positions[, faces])`` (world frame;
-    rows with non-finite positions are dropped and counted); ``link.read_state()``;
-    ``navigator.step(t, ...)``; ``link.send_velocity(*step.control)``; ``on_step(t, state,
-    step)`` if given; then ``sleep`` the rest of the period. With `face_source` (e.g.
-    :class:`~emonav.robot_link.camera.CameraFaces`), ``face_source(state, ids, positions)`` gives
-    the faces of a tracker that gave none. `on_cycle` receives a :class:`CycleRecord` per cycle
-    (its stages' latencies, the command, the people). The navigator's robot must be
-    holonomic (its control is a world velocity) and `period` shorter than the link's
-    command_timeout. With `watchdog_thread` the link's background watchdog runs during the loop
-    (started and ended here unless it was already running).
-
-    The robot is stopped when the goal is reached, when `max_time` [s] passes, on
-    KeyboardInterrupt (all three return a :class:`NavigationSummary`) and on any other exception,
-    which is re-raised after stopping (a dropped link or a latched watchdog raises
-    :class:`RobotLinkError`).
+    period : one control cycle every this [s], > 0 and shorter than the link's command_timeout;
+    tolerance : the goal's tolerance [m] (:meth:`Navigator.set_goal`); max_time : the loop stops
+    after this [s], > 0; clock, sleep : the loop's time source and wait (a
+    :class:`~emonav.robot_link.SimulatedClock`'s ``clock`` and ``clock.sleep`` run it without
+    hardware); watchdog_thread : the link's background watchdog runs during the loop (started
+    and ended there unless it was already running); on_step : ``on_step(t, state, step)`` after
+    each step; face_source : ``face_source(state, ids, positions)`` gives the faces of a tracker
+    that gave none (e.g. :class:`~emonav.robot_link.camera.CameraFaces`); on_cycle : receives a
+    :class:`CycleRecord` per cycle.
     """
+
+    period: float = 0.1
+    tolerance: float = 0.3
+    max_time: float = 120.0
+    clock: Clock = time.monotonic
+    sleep: Callable[[float], None] = time.sleep
+    watchdog_thread: bool = True
+    on_step: Callable[[float, RobotState, NavigatorStep], None] | None = None
+    face_source: FaceSource | None = None
+    on_cycle: Callable[[CycleRecord], None] | None = None
+
+
+@dataclass
+class _Tally:
+    """What the loop counts as it runs (a :class:`NavigationSummary`'s fields)."""
+
+    steps: int = 0
+    blocked_steps: int = 0
+    blocked: bool = False
+    dropped: int = 0
+    nearest: float = math.inf
+    state: RobotState | None = None
+
+
+def _check_arguments(
+    link: RobotLink, navigator: Navigator, tracker: Callable[[float], Any], options: LoopOptions
+) -> tuple[float, float]:
+    """(period, max_time) checked, or ValueError / RobotLinkError naming the argument."""
     if not isinstance(link, RobotLink):
         raise ValueError(f"link must be a RobotLink, got {link!r}")
     if not isinstance(navigator, Navigator):
@@ -131,8 +140,8 @@ def run_navigation(
         )
     if not callable(tracker):
         raise ValueError(f"tracker must be callable (time -> frame), got {tracker!r}")
-    per = _positive(period, "period")
-    limit = _positive(max_time, "max_time")
+    per = _positive(options.period, "period")
+    limit = _positive(options.max_time, "max_time")
     if per >= link.command_timeout:
         raise ValueError(
             f"period ({per} s) must be shorter than the link's command_timeout "
@@ -140,74 +149,115 @@ def run_navigation(
         )
     if link.stopped:
         raise RobotLinkError(f"the link is stopped ({link.stop_reason}): call reset() first")
-    navigator.set_goal(goal, tolerance=tolerance)
+    return per, limit
 
-    own_thread = watchdog_thread and not link.watchdog_running
+
+def _cycle(
+    link: RobotLink,
+    navigator: Navigator,
+    tracker: Callable[[float], Any],
+    options: LoopOptions,
+    t: float,
+    tally: _Tally,
+) -> NavigatorStep:
+    """One control cycle at t: tracker → state → faces → step → command, counted in `tally`."""
+    c0 = time.perf_counter()
+    ids, positions, faces = _unpack_frame(tracker(t))
+    ids, positions, faces, n_bad = _drop_non_finite(ids, positions, faces)
+    tally.dropped += n_bad
+    c1 = time.perf_counter()
+    state = tally.state = link.read_state()
+    c2 = time.perf_counter()
+    if options.face_source is not None and faces is None:
+        faces = options.face_source(state, ids, positions)
+    c3 = time.perf_counter()
+    step = navigator.step(t, ids, positions, state, faces)
+    c4 = time.perf_counter()
+    tally.steps += 1
+    tally.blocked = step.goal_blocked
+    tally.blocked_steps += int(tally.blocked)
+    for p in np.asarray(positions, dtype=np.float64).reshape(-1, 2):
+        d = navigator.robot.distance_to_body(state, (float(p[0]), float(p[1])))
+        tally.nearest = min(tally.nearest, d)
+    if options.on_step is not None:
+        options.on_step(t, state, step)
+    if not step.at_goal:
+        link.send_velocity(step.control[0], step.control[1], 0.0)
+    c5 = time.perf_counter()
+    if options.on_cycle is not None:
+        stage_ms = {
+            "tracking": 1e3 * (c1 - c0),
+            "faces": 1e3 * (c3 - c2),
+            "navigator": 1e3 * (c4 - c3),
+            "link": 1e3 * (c2 - c1 + c5 - c4),
+            "cycle": 1e3 * (c5 - c0),
+        }
+        options.on_cycle(CycleRecord(t, state, step, ids, positions, faces or {}, stage_ms))
+    return step
+
+
+def _drive(
+    link: RobotLink,
+    navigator: Navigator,
+    tracker: Callable[[float], Any],
+    options: LoopOptions,
+    start: float,
+    tally: _Tally,
+) -> str:
+    """Cycles until the goal or max_time; returns the reason (``"goal"``, ``"timeout"``,
+    ``"blocked"``)."""
+    clock = options.clock
+    while True:
+        t = clock()
+        if t - start > options.max_time:
+            return "blocked" if tally.blocked else "timeout"
+        if link.check():
+            raise RobotLinkError(f"the link stopped: {link.stop_reason}")
+        step = _cycle(link, navigator, tracker, options, t, tally)
+        if step.at_goal:
+            return "goal"
+        rest = options.period - (clock() - t)
+        if rest > 0:
+            options.sleep(rest)
+
+
+def run_navigation(
+    link: RobotLink,
+    navigator: Navigator,
+    tracker: Callable[[float], Any],
+    goal: Any,
+    options: LoopOptions | None = None,
+) -> NavigationSummary:
+    """Drives `link` to `goal` with `navigator`, one control cycle every ``options.period`` [s]
+    (:class:`LoopOptions`; its defaults without).
+
+    Each cycle: ``tracker(t)`` with t = ``options.clock()`` → ``(ids, positions[, faces])``
+    (world frame; rows with non-finite positions are dropped and counted);
+    ``link.read_state()``; the faces of ``options.face_source`` if the tracker gave none;
+    ``navigator.step(t, ...)``; ``link.send_velocity(*step.control)``; ``options.on_step`` and
+    ``options.on_cycle`` if given; then ``options.sleep`` the rest of the period. The
+    navigator's robot must be holonomic (its control is a world velocity) and the period
+    shorter than the link's command_timeout.
+
+    The robot is stopped when the goal is reached, when ``options.max_time`` [s] passes, on
+    KeyboardInterrupt (all three return a :class:`NavigationSummary`) and on any other exception,
+    which is re-raised after stopping (a dropped link or a latched watchdog raises
+    :class:`RobotLinkError`).
+    """
+    opts = LoopOptions() if options is None else options
+    if not isinstance(opts, LoopOptions):
+        raise ValueError(f"options must be a LoopOptions, got {options!r}")
+    per, limit = _check_arguments(link, navigator, tracker, opts)
+    opts = replace(opts, period=per, max_time=limit)
+    navigator.set_goal(goal, tolerance=opts.tolerance)
+    own_thread = opts.watchdog_thread and not link.watchdog_running
     if own_thread:
         link.start_watchdog()
-    start = clock()
-    steps = 0
-    blocked_steps = 0
-    blocked = False
-    dropped = 0
-    nearest = math.inf
-    state: RobotState | None = None
+    tally = _Tally()
+    start = opts.clock()
     reason = "timeout"
     try:
-        while True:
-            t = clock()
-            if t - start > limit:
-                reason = "blocked" if blocked else "timeout"
-                break
-            if link.check():
-                raise RobotLinkError(f"the link stopped: {link.stop_reason}")
-            c0 = time.perf_counter()
-            ids, positions, faces = _unpack_frame(tracker(t))
-            ids, positions, faces, n_bad = _drop_non_finite(ids, positions, faces)
-            dropped += n_bad
-            c1 = time.perf_counter()
-            state = link.read_state()
-            c2 = time.perf_counter()
-            if face_source is not None and faces is None:
-                faces = face_source(state, ids, positions)
-            c3 = time.perf_counter()
-            step = navigator.step(t, ids, positions, state, faces)
-            c4 = time.perf_counter()
-            steps += 1
-            blocked = step.goal_blocked
-            blocked_steps += int(blocked)
-            for p in np.asarray(positions, dtype=np.float64).reshape(-1, 2):
-                d = navigator.robot.distance_to_body(state, (float(p[0]), float(p[1])))
-                nearest = min(nearest, d)
-            if on_step is not None:
-                on_step(t, state, step)
-            if not step.at_goal:
-                link.send_velocity(step.control[0], step.control[1], 0.0)
-            c5 = time.perf_counter()
-            if on_cycle is not None:
-                on_cycle(
-                    CycleRecord(
-                        t,
-                        state,
-                        step,
-                        ids,
-                        positions,
-                        faces or {},
-                        {
-                            "tracking": 1e3 * (c1 - c0),
-                            "faces": 1e3 * (c3 - c2),
-                            "navigator": 1e3 * (c4 - c3),
-                            "link": 1e3 * (c2 - c1 + c5 - c4),
-                            "cycle": 1e3 * (c5 - c0),
-                        },
-                    )
-                )
-            if step.at_goal:
-                reason = "goal"
-                break
-            rest = per - (clock() - t)
-            if rest > 0:
-                sleep(rest)
+        reason = _drive(link, navigator, tracker, opts, start, tally)
     except KeyboardInterrupt:
         reason = "interrupted"
     except BaseException:
@@ -221,20 +271,21 @@ def run_navigation(
             link.stop_watchdog()
     link.stop()
     return NavigationSummary(
-        time=clock() - start,
+        time=opts.clock() - start,
         reached=reason == "goal",
         reason=reason,
-        steps=steps,
-        blocked_steps=blocked_steps,
-        min_pedestrian_distance=nearest,
-        dropped=dropped,
-        final_state=state,
+        steps=tally.steps,
+        blocked_steps=tally.blocked_steps,
+        min_pedestrian_distance=tally.nearest,
+        dropped=tally.dropped,
+        final_state=tally.state,
     )
 
 
 __all__ = [
     "CycleRecord",
     "FaceSource",
+    "LoopOptions",
     "NavigationSummary",
     "run_navigation",
 ]

@@ -20,7 +20,7 @@ import numpy as np
 
 from emonav.navigation import Navigator, RobotState, make_robot
 from emonav.robot_link.link import RobotLink, RobotLinkError
-from emonav.robot_link.loop import CycleRecord, NavigationSummary, run_navigation
+from emonav.robot_link.loop import CycleRecord, LoopOptions, NavigationSummary, run_navigation
 
 #: A tracker whose newest frame is older than this stops the robot [s] (issue #17).
 STALE_AFTER = 0.5
@@ -295,16 +295,10 @@ def run_robot(
     nav = navigator or pepper_navigator()
     summary: NavigationSummary | None = None
     try:
-        summary = run_navigation(
-            link,
-            nav,
-            tracker,
-            goal,
-            period=period,
-            max_time=max_time,
-            face_source=face_source,
-            on_cycle=log.cycle,
+        options = LoopOptions(
+            period=period, max_time=max_time, face_source=face_source, on_cycle=log.cycle
         )
+        summary = run_navigation(link, nav, tracker, goal, options)
         reason = summary.reason
     except (RobotLinkError, StaleTrackerError, RuntimeError, ValueError, OSError) as exc:
         reason = f"{type(exc).__name__}: {exc}"
