@@ -145,18 +145,7 @@ def associate_faces(
     (Δbearing / bearing_tolerance)² + (Δrange / (range_tolerance · range))² — with a handful of
     faces per frame this equals the optimal assignment except in contrived ties.
     """
-    b = as_float_array(boxes, "boxes")
-    if b.size == 0:
-        b = b.reshape(0, 4)
-    if b.ndim != 2 or b.shape[1] != 4:
-        raise ValueError(f"boxes must have shape (K, 4), got {b.shape}")
-    if not np.isfinite(b).all() or (b[:, 2:] <= 0).any():
-        raise ValueError("boxes must be finite with w, h > 0")
-    t = as_float_array(tracks_W, "tracks_W")
-    t = t.reshape(0, 2) if t.size == 0 else as_points(t, "tracks_W")
-    pose = as_float_array(robot_pose_W, "robot_pose_W")
-    if pose.shape != (3,) or not np.isfinite(pose).all():
-        raise ValueError(f"robot_pose_W must be 3 finite numbers (x, y, θ), got {pose.tolist()}")
+    b, t, pose = _checked_inputs(boxes, tracks_W, robot_pose_W)
     _positive(face_width, "face_width")
     _positive(bearing_tolerance, "bearing_tolerance")
     _positive(range_tolerance, "range_tolerance")
@@ -171,36 +160,69 @@ def associate_faces(
     rng = depth * np.sqrt(1.0 + lateral**2)
     bearing_W = _wrap(theta + mount.yaw + bearing_C)
     pos = cam_W + rng[:, None] * np.stack([np.cos(bearing_W), np.sin(bearing_W)], axis=1)
+    tolerance = (bearing_tolerance, range_tolerance if use_range else None)
+    track, b_err, r_err = _match(bearing_W, rng, t - cam_W, tolerance)
+    return FaceTrackAssociation(track, bearing_W, rng, pos, b_err, r_err)
 
-    k, n = len(b), len(t)
+
+def _checked_inputs(
+    boxes: Any, tracks_W: Any, robot_pose_W: Any
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(boxes (K, 4), tracks (N, 2), pose (3,)) as arrays, or ValueError naming the argument."""
+    b = as_float_array(boxes, "boxes")
+    if b.size == 0:
+        b = b.reshape(0, 4)
+    if b.ndim != 2 or b.shape[1] != 4:
+        raise ValueError(f"boxes must have shape (K, 4), got {b.shape}")
+    if not np.isfinite(b).all() or (b[:, 2:] <= 0).any():
+        raise ValueError("boxes must be finite with w, h > 0")
+    t = as_float_array(tracks_W, "tracks_W")
+    t = t.reshape(0, 2) if t.size == 0 else as_points(t, "tracks_W")
+    pose = as_float_array(robot_pose_W, "robot_pose_W")
+    if pose.shape != (3,) or not np.isfinite(pose).all():
+        raise ValueError(f"robot_pose_W must be 3 finite numbers (x, y, θ), got {pose.tolist()}")
+    return b, t, pose
+
+
+def _match(
+    bearing_W: FloatArray,
+    rng: FloatArray,
+    rel: FloatArray,
+    tolerance: tuple[float, float | None],
+) -> tuple[NDArray[np.int64], FloatArray, FloatArray]:
+    """One-to-one greedy matching of K faces (bearing, range) to N tracks at `rel` from the
+    camera, within (bearing tolerance, range tolerance or None for bearing only): each face's
+    track (−1: none), bearing and range errors (NaN where unmatched)."""
+    bearing_tolerance, range_tolerance = tolerance
+    k, n = len(bearing_W), len(rel)
     track = np.full(k, -1, dtype=np.int64)
     b_err = np.full(k, np.nan)
     r_err = np.full(k, np.nan)
-    if k and n:
-        rel = t - cam_W
-        t_bearing = np.arctan2(rel[:, 1], rel[:, 0])
-        t_range = np.hypot(rel[:, 0], rel[:, 1])
-        db = np.abs(_wrap(t_bearing[None, :] - bearing_W[:, None]))  # (K, N)
-        dr = t_range[None, :] - rng[:, None]
-        ok = db <= bearing_tolerance
-        cost = (db / bearing_tolerance) ** 2
-        if use_range:
-            tol = range_tolerance * rng[:, None]
-            ok &= np.abs(dr) <= tol
-            cost = cost + (dr / tol) ** 2
-        else:
-            cost = cost + 1e-9 * t_range[None, :]  # nearer track first at equal bearing
-        cost = np.where(ok, cost, np.inf)
-        for flat in np.argsort(cost, axis=None, kind="stable"):
-            i, j = divmod(int(flat), n)
-            if not np.isfinite(cost[i, j]):
-                break
-            if track[i] >= 0 or (track == j).any():
-                continue
-            track[i] = j
-            b_err[i] = db[i, j]
-            r_err[i] = dr[i, j]
-    return FaceTrackAssociation(track, bearing_W, rng, pos, b_err, r_err)
+    if not (k and n):
+        return track, b_err, r_err
+    t_bearing = np.arctan2(rel[:, 1], rel[:, 0])
+    t_range = np.hypot(rel[:, 0], rel[:, 1])
+    db = np.abs(_wrap(t_bearing[None, :] - bearing_W[:, None]))  # (K, N)
+    dr = t_range[None, :] - rng[:, None]
+    ok = db <= bearing_tolerance
+    cost = (db / bearing_tolerance) ** 2
+    if range_tolerance is not None:
+        tol = range_tolerance * rng[:, None]
+        ok &= np.abs(dr) <= tol
+        cost = cost + (dr / tol) ** 2
+    else:
+        cost = cost + 1e-9 * t_range[None, :]  # nearer track first at equal bearing
+    cost = np.where(ok, cost, np.inf)
+    for flat in np.argsort(cost, axis=None, kind="stable"):
+        i, j = divmod(int(flat), n)
+        if not np.isfinite(cost[i, j]):
+            break
+        if track[i] >= 0 or (track == j).any():
+            continue
+        track[i] = j
+        b_err[i] = db[i, j]
+        r_err[i] = dr[i, j]
+    return track, b_err, r_err
 
 
 def faces_per_track(

@@ -216,20 +216,9 @@ def _nchw(a: NDArray[Any]) -> torch.Tensor:
     return torch.from_numpy(np.ascontiguousarray(a.transpose(0, 3, 1, 2)).astype(np.float64))
 
 
-def check_port(model: MiniXception, tflite_path: str | os.PathLike[str], x: F32) -> PortCheck:
-    """Compares emonav's port (`model`, loaded from fer's HDF5) with fer's TFLite model.
-
-    Parameters
-    ----------
-    model : MiniXception with the fer weights (7 classes), eval mode
-    tflite_path : fer's `emotion_model_quantized.tflite`
-    x : (N, 1, 64, 64) float32 in [−1, 1], N ≥ 1: the faces to compare on (the op-by-op
-        checks use the first)
-    """
-    if x.ndim != 4 or x.shape[1:] != (1, 64, 64) or len(x) == 0:
-        raise ValueError(f"x must have shape (N, 1, 64, 64) with N ≥ 1, got {x.shape}")
-    tfl = TfliteModel(tflite_path, preserve_all_tensors=True)
-    layers = _layers(model)
+def _weight_checks(tfl: TfliteModel, layers: Any) -> tuple[list[dict[str, Any]], set[int]]:
+    """Each convolution's kernel and bias against TFLite's (an int8 kernel: emonav's weights
+    quantised as TFLite does), and the indices of the int8 convolutions."""
     conv_ops = [op for op in tfl.ops if op["op_name"] in ("CONV_2D", "DEPTHWISE_CONV_2D")]
     wchecks: list[dict[str, Any]] = []
     int8_convs: set[int] = set()
@@ -256,7 +245,15 @@ def check_port(model: MiniXception, tflite_path: str | os.PathLike[str], x: F32)
         else:
             row |= {"storage": "float32", "max_abs_diff": float(np.abs(tw - w).max())}
         wchecks.append(row)
+    return wchecks, int8_convs
 
+
+def _op_checks(
+    tfl: TfliteModel, layers: Any, x: F32, int8_convs: set[int]
+) -> tuple[list[dict[str, Any]], float, float]:
+    """Every op on the first face against TFLite's output of it, chained from the input and
+    recomputed from TFLite's own inputs: (rows, the float part's largest chained difference,
+    the largest difference of an op alone)."""
     tfl.interp.set_tensor(tfl.input_index, np.ascontiguousarray(x[:1, 0, :, :, None]))
     tfl.interp.invoke()
     table = _op_table()
@@ -289,6 +286,26 @@ def check_port(model: MiniXception, tflite_path: str | os.PathLike[str], x: F32)
                     "from_tflite_inputs_max_abs_diff": d_alone,
                 }
             )
+    return ochecks, float_part, per_op
+
+
+def check_port(model: MiniXception, tflite_path: str | os.PathLike[str], x: F32) -> PortCheck:
+    """Compares emonav's port (`model`, loaded from fer's HDF5) with fer's TFLite model.
+
+    Parameters
+    ----------
+    model : MiniXception with the fer weights (7 classes), eval mode
+    tflite_path : fer's `emotion_model_quantized.tflite`
+    x : (N, 1, 64, 64) float32 in [−1, 1], N ≥ 1: the faces to compare on (the op-by-op
+        checks use the first)
+    """
+    if x.ndim != 4 or x.shape[1:] != (1, 64, 64) or len(x) == 0:
+        raise ValueError(f"x must have shape (N, 1, 64, 64) with N ≥ 1, got {x.shape}")
+    tfl = TfliteModel(tflite_path, preserve_all_tensors=True)
+    layers = _layers(model)
+    wchecks, int8_convs = _weight_checks(tfl, layers)
+    ochecks, float_part, per_op = _op_checks(tfl, layers, x, int8_convs)
+    with torch.inference_mode():
         p_ours = torch.softmax(model(torch.from_numpy(x)), dim=1).numpy()
     p_ref = TfliteModel(tflite_path).run(x)
     d = np.abs(p_ours - p_ref)

@@ -26,6 +26,7 @@ import torch
 import torch.nn.functional as F
 from numpy.typing import NDArray
 
+from emonav.face.augment import augment
 from emonav.face.classes import FOUR_CLASSES
 from emonav.face.dataset import ImageFolder, load_image_folder
 from emonav.face.model import MiniXception, fold_batch_norm
@@ -140,38 +141,6 @@ class TrainResult:
     path: Path | None = None
 
 
-def augment(x: torch.Tensor, gen: torch.Generator, size: int | None = None) -> torch.Tensor:
-    """A random variant of each face: flip, rotation ±10°, scale ×0.9–1.1, shift ±8 %,
-    contrast ×0.8–1.2, brightness ±0.15, and with `size` < the input side a random size×size
-    crop at the same pixel scale. x: (N, 1, S, S) in [−1, 1]; result (N, 1, size, size)."""
-    n, side = x.shape[0], x.shape[-1]
-    out = side if size is None else size
-    if not 1 <= out <= side:
-        raise ValueError(f"crop size must be in [1, {side}], got {size}")
-    frac = out / side  # the crop's share of the face, in grid coordinates
-
-    def u(lo: float, hi: float) -> torch.Tensor:
-        return lo + (hi - lo) * torch.rand(n, generator=gen)
-
-    angle = u(-10.0, 10.0) * (math.pi / 180.0)
-    scale = u(0.9, 1.1)
-    flip = torch.where(torch.rand(n, generator=gen) < 0.5, -1.0, 1.0)
-    cos, sin = frac * torch.cos(angle) / scale, frac * torch.sin(angle) / scale
-    reach = 1.0 - frac  # where the crop may sit
-    theta = torch.stack(
-        [
-            torch.stack([cos * flip, -sin, u(-0.08, 0.08) + u(-reach, reach)], dim=1),
-            torch.stack([sin * flip, cos, u(-0.08, 0.08) + u(-reach, reach)], dim=1),
-        ],
-        dim=1,
-    )
-    grid = F.affine_grid(theta, [n, x.shape[1], out, out], align_corners=False)
-    y = F.grid_sample(x, grid, mode="bilinear", padding_mode="border", align_corners=False)
-    contrast = u(0.8, 1.2).view(n, 1, 1, 1)
-    brightness = u(-0.15, 0.15).view(n, 1, 1, 1)
-    return torch.clamp(y * contrast + brightness, -1.0, 1.0)
-
-
 def _to_input(images: NDArray[np.uint8]) -> torch.Tensor:
     x = torch.from_numpy(images).float().unsqueeze(1)
     return (x / 127.5 - 1.0).contiguous(memory_format=CL)
@@ -242,26 +211,9 @@ def _initialise(model: MiniXception, source: str, classes: tuple[str, ...]) -> N
     model.load_state_dict(sd)
 
 
-def train_arrays(
-    train: ImageFolder,
-    val: ImageFolder,
-    *,
-    config: TrainConfig = TrainConfig(),
-    progress: bool = True,
-    log: Callable[[str], None] | None = None,
-    max_steps: int | None = None,
-) -> TrainResult:
-    """Trains on loaded 64×64 data; `max_steps` caps the optimiser steps per epoch (smoke tests)."""
-    from tqdm import tqdm
-
-    say = log or (lambda _msg: None)
-    if train.classes != config.classes or val.classes != config.classes:
-        raise ValueError(f"data classes {train.classes}/{val.classes} ≠ {config.classes}")
-    if config.threads is not None:
-        torch.set_num_threads(config.threads)
-    torch.manual_seed(config.seed)
-    gen = torch.Generator().manual_seed(config.seed)
-    rng = np.random.default_rng(config.seed)
+def _model_for(config: TrainConfig, say: Callable[[str], None]) -> tuple[MiniXception, Any]:
+    """The network to train (from `config.init` if given, batch-norm momentum set) and the
+    teacher's logits (None without `config.teacher`)."""
     model = MiniXception(len(config.classes))
     if config.init is not None:
         _initialise(model, config.init, config.classes)
@@ -276,17 +228,15 @@ def train_arrays(
     for m in model.modules():
         if isinstance(m, torch.nn.BatchNorm2d):
             m.momentum = config.bn_momentum
-    opt = torch.optim.AdamW(
-        model.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay
-    )
-    n = len(train)
-    steps_per_epoch = math.ceil(n / config.batch_size)
-    if max_steps is not None:
-        steps_per_epoch = min(steps_per_epoch, max_steps)
+    return model, teacher
+
+
+def _schedule(config: TrainConfig, steps_per_epoch: int) -> Callable[[int], float]:
+    """The learning rate at a step: one warm-up epoch, then cosine to zero."""
     total = steps_per_epoch * config.epochs
     warmup = steps_per_epoch
 
-    def lr_at(step: int) -> float:  # one warm-up epoch, then cosine to zero
+    def lr_at(step: int) -> float:
         if step < warmup:
             return config.learning_rate * (step + 1) / warmup
         return (
@@ -295,103 +245,188 @@ def train_arrays(
             * (1 + math.cos(math.pi * (step - warmup) / max(1, total - warmup)))
         )
 
+    return lr_at
+
+
+@dataclass
+class _Epoch:
+    """One epoch's training figures: summed loss, correct and seen images, the last rate."""
+
+    loss_sum: float = 0.0
+    correct: int = 0
+    seen: int = 0
+    lr: float = 0.0
+
+
+def _train_epoch(
+    model: MiniXception,
+    opt: torch.optim.Optimizer,
+    data: ImageFolder,
+    config: TrainConfig,
+    lr_at: Callable[[int], float],
+    epoch: int,
+    steps_per_epoch: int,
+    random: tuple[np.random.Generator, torch.Generator],
+    teacher: Any,
+    progress: bool,
+) -> _Epoch:
+    """One pass over a permutation of `data` (random[0] shuffles, random[1] augments), on
+    random crops in the low-resolution epochs."""
+    from tqdm import tqdm
+
+    rng, gen = random
+    is_low = epoch <= config.low_res_epochs
+    size = config.crop_size if is_low else int(data.images.shape[1])
+    c0 = (data.images.shape[1] - config.crop_size) // 2
+    model.train()
+    order = rng.permutation(len(data))
+    out = _Epoch(lr=config.learning_rate)
+    bar = tqdm(
+        range(steps_per_epoch),
+        desc=f"epoch {epoch}/{config.epochs} ({size}×{size})",
+        disable=not progress,
+        leave=False,
+        unit="batch",
+    )
+    for step in bar:
+        out.lr = lr_at((epoch - 1) * steps_per_epoch + step)
+        for group in opt.param_groups:
+            group["lr"] = out.lr
+        idx = order[step * config.batch_size : (step + 1) * config.batch_size]
+        x = _to_input(data.images[idx])
+        y = torch.from_numpy(data.labels[idx])
+        if config.augment:
+            x = augment(x, gen, size=size).contiguous(memory_format=CL)
+        elif is_low:
+            x = x[:, :, c0 : c0 + size, c0 : c0 + size].contiguous(memory_format=CL)
+        logits = model(x)
+        loss = training_loss(logits, y, config, None if teacher is None else teacher(x))
+        opt.zero_grad(set_to_none=True)
+        torch.autograd.backward(loss)
+        opt.step()
+        out.loss_sum += loss.item() * len(idx)
+        out.correct += int((logits.argmax(dim=1) == y).sum())
+        out.seen += len(idx)
+        if step % 20 == 0:
+            loss_now, acc_now = out.loss_sum / out.seen, out.correct / out.seen
+            bar.set_postfix(loss=f"{loss_now:.3f}", acc=f"{acc_now:.3f}")
+    bar.close()
+    return out
+
+
+def _epoch_row(
+    epoch: int, size: int, e: _Epoch, val_acc: float, same: float, spent: float
+) -> dict[str, float]:
+    """The history's row of an epoch (`same`: validation accuracy at the size it trained on)."""
+    return {
+        "epoch": float(epoch),
+        "size": float(size),
+        "train_loss": e.loss_sum / max(1, e.seen),
+        "train_accuracy": e.correct / max(1, e.seen),
+        "val_accuracy": val_acc,
+        "val_accuracy_same_size": same,
+        "learning_rate": e.lr,
+        "seconds": spent,
+    }
+
+
+def _epoch_line(row: dict[str, float], is_low: bool, better: bool) -> str:
+    epoch, size, same = int(row["epoch"]), int(row["size"]), row["val_accuracy_same_size"]
+    return (
+        f"epoch {epoch:2d} ({size}×{size}): loss {row['train_loss']:.4f}  "
+        f"train acc {row['train_accuracy']:.4f}  val acc {row['val_accuracy']:.4f}"
+        + (f" (at {size}×{size}: {same:.4f})" if is_low else "")
+        + f"{'  (best)' if better else ''}  [{row['seconds'] / 60:.1f} min]"
+    )
+
+
+def _next_epoch(
+    config: TrainConfig,
+    epoch: int,
+    full: int,
+    spent: float,
+    epoch_time: float,
+    say: Callable[[str], None],
+) -> tuple[int | None, str | None]:
+    """The epoch to run next under the time budget (None: stop) and the reason training stops or
+    is cut (None: no change). Cropped epochs are cut first so that the whole-face ones still run."""
+    if epoch == config.epochs:
+        return None, None
     budget = config.max_minutes * 60.0
+    is_low = epoch <= config.low_res_epochs
+    size = config.crop_size if is_low else full
+    full_res_left = config.epochs - max(epoch, config.low_res_epochs)
+    full_epoch_time = epoch_time * (full / size) ** 2
+    if is_low and spent + epoch_time + full_res_left * full_epoch_time > budget:
+        if spent + full_res_left * full_epoch_time > budget:
+            return None, "time budget"
+        # keep the budget for the full-resolution epochs: skip the rest of the low ones
+        say(f"time budget: skipping to the {full}×… epochs")
+        return config.low_res_epochs + 1, "time budget (low-resolution epochs cut)"
+    if not is_low and spent + epoch_time > budget:
+        return None, "time budget"
+    return epoch + 1, None
+
+
+def train_arrays(
+    train: ImageFolder,
+    val: ImageFolder,
+    *,
+    config: TrainConfig = TrainConfig(),
+    progress: bool = True,
+    log: Callable[[str], None] | None = None,
+    max_steps: int | None = None,
+) -> TrainResult:
+    """Trains on loaded 64×64 data; `max_steps` caps the optimiser steps per epoch (smoke tests)."""
+    say = log or (lambda _msg: None)
+    if train.classes != config.classes or val.classes != config.classes:
+        raise ValueError(f"data classes {train.classes}/{val.classes} ≠ {config.classes}")
+    if config.threads is not None:
+        torch.set_num_threads(config.threads)
+    torch.manual_seed(config.seed)
+    random = (np.random.default_rng(config.seed), torch.Generator().manual_seed(config.seed))
+    model, teacher = _model_for(config, say)
+    opt = torch.optim.AdamW(
+        model.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay
+    )
+    steps_per_epoch = math.ceil(len(train) / config.batch_size)
+    if max_steps is not None:
+        steps_per_epoch = min(steps_per_epoch, max_steps)
+    lr_at = _schedule(config, steps_per_epoch)
     t0 = time.perf_counter()
     best_acc, best_epoch, best_state = -1.0, 0, copy.deepcopy(model.state_dict())
-    c0 = (train.images.shape[1] - config.crop_size) // 2
+    full = int(train.images.shape[1])
+    c0 = (full - config.crop_size) // 2
     val_crops = val.images[:, c0 : c0 + config.crop_size, c0 : c0 + config.crop_size]
     best_same_size: dict[int, tuple[float, int]] = {}  # size → (best val accuracy, its epoch)
     history: list[dict[str, float]] = []
     stopped = "epochs"
-    epoch = 1
-    while epoch <= config.epochs:
+    epoch: int | None = 1
+    while epoch is not None and epoch <= config.epochs:
         t_epoch = time.perf_counter()
         is_low = epoch <= config.low_res_epochs
-        data = train
-        size = config.crop_size if is_low else int(train.images.shape[1])
-        model.train()
-        order = rng.permutation(n)
-        loss_sum, correct, seen = 0.0, 0, 0
-        lr = config.learning_rate
-        bar = tqdm(
-            range(steps_per_epoch),
-            desc=f"epoch {epoch}/{config.epochs} ({size}×{size})",
-            disable=not progress,
-            leave=False,
-            unit="batch",
+        size = config.crop_size if is_low else full
+        e = _train_epoch(
+            model, opt, train, config, lr_at, epoch, steps_per_epoch, random, teacher, progress
         )
-        for step in bar:
-            lr = lr_at((epoch - 1) * steps_per_epoch + step)
-            for group in opt.param_groups:
-                group["lr"] = lr
-            idx = order[step * config.batch_size : (step + 1) * config.batch_size]
-            x = _to_input(data.images[idx])
-            y = torch.from_numpy(data.labels[idx])
-            if config.augment:
-                x = augment(x, gen, size=size).contiguous(memory_format=CL)
-            elif is_low:
-                x = x[:, :, c0 : c0 + size, c0 : c0 + size].contiguous(memory_format=CL)
-            logits = model(x)
-            loss = training_loss(logits, y, config, None if teacher is None else teacher(x))
-            opt.zero_grad(set_to_none=True)
-            torch.autograd.backward(loss)
-            opt.step()
-            loss_sum += loss.item() * len(idx)
-            correct += int((logits.argmax(dim=1) == y).sum())
-            seen += len(idx)
-            if step % 20 == 0:
-                bar.set_postfix(loss=f"{loss_sum / seen:.3f}", acc=f"{correct / seen:.3f}")
-        bar.close()
         val_acc = _accuracy(model, val.images, val.labels)  # at 64×64, as deployed
         # the patience signal: val accuracy at the size this epoch trained on
         same = _accuracy(model, val_crops, val.labels) if is_low else val_acc
         spent = time.perf_counter() - t0
-        history.append(
-            {
-                "epoch": float(epoch),
-                "size": float(size),
-                "train_loss": loss_sum / max(1, seen),
-                "train_accuracy": correct / max(1, seen),
-                "val_accuracy": val_acc,
-                "val_accuracy_same_size": same,
-                "learning_rate": lr,
-                "seconds": spent,
-            }
-        )
+        history.append(_epoch_row(epoch, size, e, val_acc, same, spent))
         better = val_acc > best_acc
         if better:
             best_acc, best_epoch = val_acc, epoch
             best_state = copy.deepcopy(model.state_dict())
-        say(
-            f"epoch {epoch:2d} ({size}×{size}): loss {loss_sum / max(1, seen):.4f}  "
-            f"train acc {correct / max(1, seen):.4f}  val acc {val_acc:.4f}"
-            + (f" (at {size}×{size}: {same:.4f})" if is_low else "")
-            + f"{'  (best)' if better else ''}  [{spent / 60:.1f} min]"
-        )
+        say(_epoch_line(history[-1], is_low, better))
         prev = best_same_size.get(size)
         if prev is None or same > prev[0]:
             best_same_size[size] = (same, epoch)
         if epoch - best_same_size[size][1] >= config.patience:
             stopped = "early stopping"
             break
-        if epoch == config.epochs:
-            break
-        epoch_time = time.perf_counter() - t_epoch
-        full_res_left = config.epochs - max(epoch, config.low_res_epochs)
-        full_epoch_time = epoch_time * (train.images.shape[1] / size) ** 2
-        if is_low and spent + epoch_time + full_res_left * full_epoch_time > budget:
-            if spent + full_res_left * full_epoch_time > budget:
-                stopped = "time budget"
-                break
-            # keep the budget for the full-resolution epochs: skip the rest of the low ones
-            say(f"time budget: skipping to the {train.images.shape[1]}×… epochs")
-            epoch = config.low_res_epochs + 1
-            stopped = "time budget (low-resolution epochs cut)"
-            continue
-        if not is_low and spent + epoch_time > budget:
-            stopped = "time budget"
-            break
-        epoch += 1
+        epoch, why = _next_epoch(config, epoch, full, spent, time.perf_counter() - t_epoch, say)
+        stopped = why or stopped
     model.load_state_dict(best_state)
     model.eval()
     return TrainResult(

@@ -206,6 +206,92 @@ def _keras_weights(h5: Any, layer: str) -> dict[str, NDArray[np.float32]]:
     return out
 
 
+class _KerasGraph:
+    """An open Keras mini-Xception file: its layers, which layer consumes each, the weights."""
+
+    def __init__(self, h5: Any, path: Path) -> None:
+        self.h5, self.path = h5, path
+        self.layers = _keras_layers(h5)
+        self.consumer: dict[str, dict[str, Any]] = {}
+        for layer in self.layers:
+            for node in layer.get("inbound_nodes", []):
+                for inbound in node:
+                    self.consumer.setdefault(inbound[0], layer)
+
+    def weights(self, layer: dict[str, Any]) -> dict[str, NDArray[np.float32]]:
+        return _keras_weights(self.h5, layer["config"]["name"])
+
+    def check(
+        self, layer: dict[str, Any], filters: int, kernel: int, stride: int, pad: str
+    ) -> None:
+        c = layer["config"]
+        got = (c["filters"], list(c["kernel_size"]), list(c["strides"]), c["padding"])
+        want = (filters, [kernel, kernel], [stride, stride], pad)
+        if got != want:
+            raise ValueError(f"{self.path}: layer {c['name']} is {got}, mini-Xception wants {want}")
+
+    def batch_norm(self, layer: dict[str, Any], prefix: str, sd: StateDict) -> None:
+        """The batch norm that consumes `layer`, into sd[prefix.*]."""
+        p = self.path
+        norm = self.consumer.get(layer["config"]["name"])
+        if norm is None or norm["class_name"] != "BatchNormalization":
+            raise ValueError(f"{p}: layer {layer['config']['name']} is not followed by BN")
+        if abs(float(norm["config"]["epsilon"]) - BN_EPS) > 1e-12:
+            raise ValueError(f"{p}: {norm['config']['name']} has epsilon ≠ {BN_EPS}")
+        w = self.weights(norm)
+        sd[f"{prefix}.weight"] = torch.from_numpy(w["gamma"])
+        sd[f"{prefix}.bias"] = torch.from_numpy(w["beta"])
+        sd[f"{prefix}.running_mean"] = torch.from_numpy(w["moving_mean"])
+        sd[f"{prefix}.running_var"] = torch.from_numpy(w["moving_variance"])
+        sd[f"{prefix}.num_batches_tracked"] = torch.tensor(0)
+
+
+def _conv(kernel: NDArray[np.float32]) -> torch.Tensor:
+    """Keras Conv2D kernel (kh, kw, in, out) → PyTorch (out, in, kh, kw)."""
+    return torch.from_numpy(np.ascontiguousarray(kernel.transpose(3, 2, 0, 1)))
+
+
+def _mini_xception_convs(g: _KerasGraph) -> tuple[list[Any], list[Any], list[Any], Any]:
+    """(the two stem convs, the separable convs, the 1×1 shortcuts, the head), or ValueError
+    when the graph is not a mini-Xception's."""
+    convs = [la for la in g.layers if la["class_name"] in ("Conv2D", "SeparableConv2D")]
+    stems = [la for la in convs if la["class_name"] == "Conv2D"][:2]
+    seps = [la for la in convs if la["class_name"] == "SeparableConv2D"]
+    shortcuts = [
+        la
+        for la in convs
+        if la["class_name"] == "Conv2D" and list(la["config"]["kernel_size"]) == [1, 1]
+    ]
+    head = convs[-1]
+    nb = len(BLOCK_CHANNELS)
+    if len(seps) != 2 * nb or len(shortcuts) != nb or head["class_name"] != "Conv2D":
+        raise ValueError(
+            f"{g.path} is not a mini-Xception: {len(seps)} separable convs and {len(shortcuts)} "
+            f"1×1 shortcuts (want {2 * nb} and {nb})"
+        )
+    return stems, seps, shortcuts, head
+
+
+def _read_block(
+    g: _KerasGraph, b: int, channels: int, short: Any, seps: list[Any], sd: StateDict
+) -> None:
+    """Residual block b: its 1×1 shortcut and its two separable convs, each with its BN."""
+    g.check(short, channels, 1, 2, "same")
+    sd[f"blocks.{b}.shortcut.weight"] = _conv(g.weights(short)["kernel"])
+    g.batch_norm(short, f"blocks.{b}.shortcut_bn", sd)
+    for j, sep in enumerate(seps, start=1):
+        g.check(sep, channels, 3, 1, "same")
+        if int(sep["config"].get("depth_multiplier", 1)) != 1:
+            raise ValueError(f"{g.path}: {sep['config']['name']} has depth_multiplier ≠ 1")
+        w = g.weights(sep)
+        dw = w["depthwise_kernel"]  # (3, 3, in, 1)
+        sd[f"blocks.{b}.sep{j}.0.weight"] = torch.from_numpy(
+            np.ascontiguousarray(dw.transpose(2, 3, 0, 1))
+        )
+        sd[f"blocks.{b}.sep{j}.1.weight"] = _conv(w["pointwise_kernel"])
+        g.batch_norm(sep, f"blocks.{b}.bn{j}", sd)
+
+
 def read_keras_mini_xception(path: str | os.PathLike[str]) -> tuple[StateDict, int]:
     """The state dict of `MiniXception` from a Keras (2.x) mini-Xception HDF5 file, read with h5py.
 
@@ -226,79 +312,19 @@ def read_keras_mini_xception(path: str | os.PathLike[str]) -> tuple[StateDict, i
     except OSError as exc:
         raise ValueError(f"{p} is not an HDF5 file: {exc}") from None
     with h5:
-        layers = _keras_layers(h5)
-        consumer: dict[str, dict[str, Any]] = {}
-        for layer in layers:
-            for node in layer.get("inbound_nodes", []):
-                for inbound in node:
-                    consumer.setdefault(inbound[0], layer)
-        convs = [la for la in layers if la["class_name"] in ("Conv2D", "SeparableConv2D")]
-        stems = [la for la in convs if la["class_name"] == "Conv2D"][:2]
-        seps = [la for la in convs if la["class_name"] == "SeparableConv2D"]
-        shortcuts = [
-            la
-            for la in convs
-            if la["class_name"] == "Conv2D" and list(la["config"]["kernel_size"]) == [1, 1]
-        ]
-        head = convs[-1]
-        nb = len(BLOCK_CHANNELS)
-        if len(seps) != 2 * nb or len(shortcuts) != nb or head["class_name"] != "Conv2D":
-            raise ValueError(
-                f"{p} is not a mini-Xception: {len(seps)} separable convs and {len(shortcuts)} "
-                f"1×1 shortcuts (want {2 * nb} and {nb})"
-            )
-
-        def check(layer: dict[str, Any], filters: int, kernel: int, stride: int, pad: str) -> None:
-            c = layer["config"]
-            got = (c["filters"], list(c["kernel_size"]), list(c["strides"]), c["padding"])
-            want = (filters, [kernel, kernel], [stride, stride], pad)
-            if got != want:
-                raise ValueError(f"{p}: layer {c['name']} is {got}, mini-Xception wants {want}")
-
-        def bn(layer: dict[str, Any], prefix: str, sd: StateDict) -> None:
-            norm = consumer.get(layer["config"]["name"])
-            if norm is None or norm["class_name"] != "BatchNormalization":
-                raise ValueError(f"{p}: layer {layer['config']['name']} is not followed by BN")
-            if abs(float(norm["config"]["epsilon"]) - BN_EPS) > 1e-12:
-                raise ValueError(f"{p}: {norm['config']['name']} has epsilon ≠ {BN_EPS}")
-            w = _keras_weights(h5, norm["config"]["name"])
-            sd[f"{prefix}.weight"] = torch.from_numpy(w["gamma"])
-            sd[f"{prefix}.bias"] = torch.from_numpy(w["beta"])
-            sd[f"{prefix}.running_mean"] = torch.from_numpy(w["moving_mean"])
-            sd[f"{prefix}.running_var"] = torch.from_numpy(w["moving_variance"])
-            sd[f"{prefix}.num_batches_tracked"] = torch.tensor(0)
-
-        def conv(kernel: NDArray[np.float32]) -> torch.Tensor:
-            return torch.from_numpy(np.ascontiguousarray(kernel.transpose(3, 2, 0, 1)))
-
+        g = _KerasGraph(h5, p)
+        stems, seps, shortcuts, head = _mini_xception_convs(g)
         sd: StateDict = {}
         for i, stem in enumerate(stems, start=1):
-            check(stem, STEM_CHANNELS, 3, 1, "valid")
-            sd[f"stem{i}.weight"] = conv(_keras_weights(h5, stem["config"]["name"])["kernel"])
-            bn(stem, f"stem{i}_bn", sd)
+            g.check(stem, STEM_CHANNELS, 3, 1, "valid")
+            sd[f"stem{i}.weight"] = _conv(g.weights(stem)["kernel"])
+            g.batch_norm(stem, f"stem{i}_bn", sd)
         for b, channels in enumerate(BLOCK_CHANNELS):
-            short = shortcuts[b]
-            check(short, channels, 1, 2, "same")
-            sd[f"blocks.{b}.shortcut.weight"] = conv(
-                _keras_weights(h5, short["config"]["name"])["kernel"]
-            )
-            bn(short, f"blocks.{b}.shortcut_bn", sd)
-            for j in (1, 2):
-                sep = seps[2 * b + j - 1]
-                check(sep, channels, 3, 1, "same")
-                if int(sep["config"].get("depth_multiplier", 1)) != 1:
-                    raise ValueError(f"{p}: {sep['config']['name']} has depth_multiplier ≠ 1")
-                w = _keras_weights(h5, sep["config"]["name"])
-                dw = w["depthwise_kernel"]  # (3, 3, in, 1)
-                sd[f"blocks.{b}.sep{j}.0.weight"] = torch.from_numpy(
-                    np.ascontiguousarray(dw.transpose(2, 3, 0, 1))
-                )
-                sd[f"blocks.{b}.sep{j}.1.weight"] = conv(w["pointwise_kernel"])
-                bn(sep, f"blocks.{b}.bn{j}", sd)
+            _read_block(g, b, channels, shortcuts[b], seps[2 * b : 2 * b + 2], sd)
         num_classes = int(head["config"]["filters"])
-        check(head, num_classes, 3, 1, "same")
-        w = _keras_weights(h5, head["config"]["name"])
-        sd["classifier.weight"] = conv(w["kernel"])
+        g.check(head, num_classes, 3, 1, "same")
+        w = g.weights(head)
+        sd["classifier.weight"] = _conv(w["kernel"])
         sd["classifier.bias"] = torch.from_numpy(w["bias"])
     return sd, num_classes
 
