@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -107,6 +108,92 @@ def _headings(traj: FloatArray) -> FloatArray:
     return out
 
 
+def _robot_artists(ax: Any, names: list[str]) -> tuple[dict[str, Any], dict[str, Polygon]]:
+    """Per robot, its path so far (a line) and its glyph (a polygon), in its colour."""
+    trails = {
+        n: ax.plot([], [], "-", color=robot_colour(i), lw=1.5)[0] for i, n in enumerate(names)
+    }
+    bodies = {
+        n: Polygon(np.zeros((3, 2)), fc=robot_colour(i), ec="black", lw=1.2, zorder=4)
+        for i, n in enumerate(names)
+    }
+    for body in bodies.values():
+        ax.add_patch(body)
+    return trails, bodies
+
+
+def _legend(ax: Any, names: list[str]) -> None:
+    """The robots by name, then the labels with their comfort distances."""
+    handles = [
+        Line2D(
+            [],
+            [],
+            marker=(3, 0, -90),
+            ms=10,
+            ls="",
+            mfc=robot_colour(i),
+            mec="black",
+            label=f"robot: {n}",
+        )
+        for i, n in enumerate(names)
+    ]
+    handles += [
+        Line2D([], [], marker="o", ls="", color=c, label=f"{e} (cd {COMFORT_DISTANCE[e]:.2f} m)")
+        for e, c in EMOTION_COLOURS.items()
+    ]
+    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+
+
+def _set_discs(
+    discs: PolyCollection,
+    ids: Any,
+    xy: Any,
+    labels: dict[int, str],
+    robots: dict[str, FloatArray],
+    robot_radius: float,
+    view: Callable[[Any], FloatArray],
+) -> None:
+    """Each pedestrian's comfort disc in its label's colour, edged black while a robot's body is
+    inside."""
+    verts, faces, edges, widths = [], [], [], []
+    for pid, p in zip(ids, xy, strict=True):
+        label = labels.get(int(pid), "neutral")
+        cd = COMFORT_DISTANCE[label]
+        inside = any(np.hypot(*(r - p)) - robot_radius < cd for r in robots.values())
+        verts.append(view(p + cd * _CIRCLE))
+        colour = EMOTION_COLOURS[label]
+        faces.append(to_rgba(colour, 0.3))
+        edges.append("black" if inside else to_rgba(colour, 0.9))
+        widths.append(2.0 if inside else 1.0)
+    discs.set_verts(verts)
+    discs.set_facecolor(faces)
+    discs.set_edgecolor(edges)
+    discs.set_linewidth(widths)
+
+
+def _blit_frames(
+    fig: Any, ax: Any, moving: list[Any], update: Callable[[int], None], count: int
+) -> list[Image.Image]:
+    """`count` frames on one shared palette. Blitting: the scene, axes and legend are drawn
+    once; each frame redraws only the `moving` artists."""
+    for artist in moving:
+        artist.set_animated(True)
+    canvas = fig.canvas
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+    frames = []
+    palette: Image.Image | None = None
+    for frame in range(count):
+        update(frame)
+        canvas.restore_region(background)
+        for artist in moving:
+            ax.draw_artist(artist)
+        rgb = Image.fromarray(np.asarray(canvas.buffer_rgba())).convert("RGB")
+        palette = palette or gif_palette(rgb)
+        frames.append(rgb.quantize(palette=palette, dither=Image.Dither.NONE))
+    return frames
+
+
 def animate_episode(
     scene: Scene,
     episode: Episode,
@@ -131,33 +218,8 @@ def animate_episode(
     peds = ax.scatter([], [], s=18, ec="black", lw=0.5, zorder=3)
     names = list(trajectories)
     headings = {n: _headings(trajectories[n]) for n in names}
-    trails = {
-        n: ax.plot([], [], "-", color=robot_colour(i), lw=1.5)[0] for i, n in enumerate(names)
-    }
-    bodies = {
-        n: Polygon(np.zeros((3, 2)), fc=robot_colour(i), ec="black", lw=1.2, zorder=4)
-        for i, n in enumerate(names)
-    }
-    for body in bodies.values():
-        ax.add_patch(body)
-    handles = [
-        Line2D(
-            [],
-            [],
-            marker=(3, 0, -90),
-            ms=10,
-            ls="",
-            mfc=robot_colour(i),
-            mec="black",
-            label=f"robot: {n}",
-        )
-        for i, n in enumerate(names)
-    ]
-    handles += [
-        Line2D([], [], marker="o", ls="", color=c, label=f"{e} (cd {COMFORT_DISTANCE[e]:.2f} m)")
-        for e, c in EMOTION_COLOURS.items()
-    ]
-    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    trails, bodies = _robot_artists(ax, names)
+    _legend(ax, names)
     stamp = ax.text(0.01, 0.99, "", transform=ax.transAxes, va="top", ha="left", fontsize=9,
                     color="white", bbox={"fc": "black", "alpha": 0.6, "lw": 0})  # fmt: skip
     tracks = tracks_of(scene)
@@ -168,20 +230,7 @@ def animate_episode(
         k = min(frame * every, n_steps - 1)
         ids, xy = tracks.at(episode.start_time + k * dt)
         robots = {n: trajectories[n][min(k, len(trajectories[n]) - 1), 1:3] for n in names}
-        verts, faces, edges, widths = [], [], [], []
-        for pid, p in zip(ids, xy, strict=True):
-            label = labels.get(int(pid), "neutral")
-            cd = COMFORT_DISTANCE[label]
-            inside = any(np.hypot(*(r - p)) - robot_radius < cd for r in robots.values())
-            verts.append(view(p + cd * _CIRCLE))
-            colour = EMOTION_COLOURS[label]
-            faces.append(to_rgba(colour, 0.3))
-            edges.append("black" if inside else to_rgba(colour, 0.9))
-            widths.append(2.0 if inside else 1.0)
-        discs.set_verts(verts)
-        discs.set_facecolor(faces)
-        discs.set_edgecolor(edges)
-        discs.set_linewidth(widths)
+        _set_discs(discs, ids, xy, labels, robots, robot_radius, view)
         peds.set_offsets(view(xy) if len(xy) else np.zeros((0, 2)))
         peds.set_facecolor([to_rgba(EMOTION_COLOURS[labels.get(int(i), "neutral")]) for i in ids])
         for n in names:
@@ -191,23 +240,8 @@ def animate_episode(
             bodies[n].set_xy(view(robot_outline(robots[n], headings[n][j], robot_radius)))
         stamp.set_text(f"{scene.name}  t = {k * dt:4.1f} s")
 
-    # Blitting: the scene, axes and legend are drawn once; each frame redraws only what moves.
     moving = [discs, peds, stamp, *trails.values(), *bodies.values()]
-    for artist in moving:
-        artist.set_animated(True)
-    canvas = fig.canvas
-    canvas.draw()
-    background = canvas.copy_from_bbox(fig.bbox)  # type: ignore[attr-defined]
-    frames = []
-    palette: Image.Image | None = None
-    for frame in range(math.ceil(n_steps / every)):
-        update(frame)
-        canvas.restore_region(background)  # type: ignore[attr-defined]
-        for artist in moving:
-            ax.draw_artist(artist)
-        rgb = Image.fromarray(np.asarray(canvas.buffer_rgba())).convert("RGB")  # type: ignore[attr-defined]
-        palette = palette or gif_palette(rgb)
-        frames.append(rgb.quantize(palette=palette, dither=Image.Dither.NONE))
+    frames = _blit_frames(fig, ax, moving, update, math.ceil(n_steps / every))
     try:
         return io.write_with(
             path,

@@ -129,7 +129,7 @@ def _cmd_bench_predict_suite(args: argparse.Namespace) -> int:
 
 def _cmd_bench_predict(args: argparse.Namespace) -> int:
     from emonav import io
-    from emonav.bench import predict
+    from emonav.bench import predict, predict_ablations
     from emonav.datasets import load_scene
 
     if (args.scene is None) == (args.suite is None):
@@ -141,7 +141,7 @@ def _cmd_bench_predict(args: argparse.Namespace) -> int:
     rep = predict.report(result)
     print(predict.format_table(rep))
     if args.ablations:
-        rep["ablations"] = predict.run_ablations(scene, result, limit=args.limit)
+        rep["ablations"] = predict_ablations.run_ablations(scene, result, limit=args.limit)
         for name, row in rep["ablations"].items():
             print(
                 f"  emonav, {name:<22} ADE {row['ade']:.3f} FDE {row['fde']:.3f} "

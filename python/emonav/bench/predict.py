@@ -31,7 +31,7 @@ from __future__ import annotations
 import itertools
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -244,29 +244,56 @@ def _emonav_agents(
     }
 
 
-#: The ablations of `emonav bench predict --ablations`: emonav with one choice changed.
-ABLATIONS: dict[str, dict[str, Any]] = {
-    "no_patterns": {"prediction": {"use_patterns": False}},
-    "with_exits": {"prediction": {"use_exits": True}},
-    "exits_instead_of_field": {"prediction": {"use_patterns": False, "use_exits": True}},
-    "no_interactions": {"prediction": {"max_neighbors": 0}},
-    "clamp_from_clipped_E": {"bounds_from_raw": False},
-    "filtered_velocity": {"velocity_mix": 0.0},
-    "observed_velocity": {"velocity_mix": 1.0},
-    "pref_blend_0.3": {"prediction": {"pref_blend": 0.3}},
-    "no_adapt": {"prediction": {"adapt": False}},
-    "no_adapt_no_interactions": {"prediction": {"adapt": False, "max_neighbors": 0}},
-    "no_adapt_no_patterns": {"prediction": {"adapt": False, "use_patterns": False}},
-    "no_adapt_observed_velocity": {"velocity_mix": 1.0, "prediction": {"adapt": False}},
-}
+class _Frames:
+    """The scene's frames: their times, and each one's rows [start, end) of the scene."""
+
+    def __init__(self, scene: Scene) -> None:
+        self.scene, self.positions = scene, scene.positions
+        self.times, self.starts, self.ends = _frame_ranges(scene)
+
+    def at(self, f: int) -> tuple[np.ndarray, FloatArray]:
+        """(ids, positions) of frame f."""
+        a, b = self.starts[f], self.ends[f]
+        return self.scene.ped_id[a:b], self.positions[a:b]
+
+    def before(self, f: int, dt: float) -> dict[int, FloatArray]:
+        """{id: position} of the frame before f when it is one step dt earlier, else {}."""
+        if f > 0 and abs(self.times[f] - self.times[f - 1] - dt) < 0.25 * dt:
+            return {int(i): p for i, p in zip(*self.at(f - 1), strict=True)}
+        return {}
 
 
-def ablation_config(name: str, base: EmonavConfig | None = None) -> EmonavConfig:
-    """`base` (default: EmonavConfig()) with the changes of ABLATIONS[name]."""
-    cfg = base if base is not None else EmonavConfig()
-    change = dict(ABLATIONS[name])
-    pred = change.pop("prediction", {})
-    return replace(cfg, **change, prediction=cfg.prediction.replace(**pred))
+def _emonav_forecast(
+    predictor: Predictor, cfg: EmonavConfig, frames: _Frames, span: tuple[int, int], dt: float
+) -> Any:
+    """emonav's prediction of everyone present at frame span[1]: a fresh EnKF over the frames
+    span[0] … span[1], then the predictor."""
+    i_start, i_end = span
+    est = EnkfEstimator(cfg.enkf)
+    for f in range(i_start, i_end + 1):
+        est.update(float(frames.times[f]), *frames.at(f))
+    ids_now, now = frames.at(i_end)
+    last = {int(i): p for i, p in zip(ids_now, now, strict=True)}
+    ids, agents = _emonav_agents(est, cfg, last, frames.before(i_end, dt), dt)
+    return predictor.predict(
+        ids,
+        agents["positions"],
+        agents["velocities"],
+        pref_velocities=agents["pref_velocities"],
+        tau=agents["tau"],
+        radius=agents["radius"],
+        position_sigma=agents["position_sigma"],
+    )
+
+
+def _limited(windows: Windows, limit: int | None) -> tuple[Windows, FloatArray]:
+    """The windows of the first `limit` observation instants (all without), and those instants."""
+    groups = np.unique(windows.t_obs)
+    if limit is None:
+        return windows, groups
+    groups = groups[:limit]
+    keep = np.isin(windows.t_obs, groups)
+    return Windows(windows.ped_id[keep], windows.t[keep], windows.xy[keep]), groups
 
 
 def run(
@@ -282,34 +309,25 @@ def run(
     methods read nothing of a window but its observed steps and the scene's frames up to its
     last observed step)."""
     cfg = config if config is not None else EmonavConfig()
-    windows = scene_windows(scene) if windows is None else windows
+    windows, groups = _limited(scene_windows(scene) if windows is None else windows, limit)
     dt = scene.time_step
-    times, starts, ends = _frame_ranges(scene)
+    frames = _Frames(scene)
     t_obs_all = windows.t_obs
-    groups = np.unique(t_obs_all)
-    if limit is not None:
-        groups = groups[:limit]
-        keep = np.isin(t_obs_all, groups)
-        windows = Windows(windows.ped_id[keep], windows.t[keep], windows.xy[keep])
-        t_obs_all = windows.t_obs
-    pred_params = cfg.prediction.replace(horizon=PREDICTED * dt, dt=dt)
-    predictor = Predictor(pred_params)
+    predictor = Predictor(cfg.prediction.replace(horizon=PREDICTED * dt, dt=dt))
     observed_upto = -1
     W = len(windows)
     predictions = {m: np.full((W, PREDICTED, 2), np.nan) for m in METHODS}
     sigma = np.full((W, PREDICTED), np.nan)
     seconds = dict.fromkeys(METHODS, 0.0)
-    positions = scene.positions
     for g, t_obs in enumerate(groups):
         rows = np.flatnonzero(t_obs_all == t_obs)
-        i_end = int(np.searchsorted(times, t_obs - 1e-6))
-        i_start = int(np.searchsorted(times, t_obs - (OBSERVED - 1) * dt - 0.25 * dt))
+        i_end = int(np.searchsorted(frames.times, t_obs - 1e-6))
+        i_start = int(np.searchsorted(frames.times, t_obs - (OBSERVED - 1) * dt - 0.25 * dt))
         # Global patterns: every frame up to the last observed one, once, in time order.
         t0 = time.perf_counter()
         while observed_upto < i_end:
             observed_upto += 1
-            a, b = starts[observed_upto], ends[observed_upto]
-            predictor.observe(float(times[observed_upto]), scene.ped_id[a:b], positions[a:b])
+            predictor.observe(float(frames.times[observed_upto]), *frames.at(observed_upto))
         seconds["emonav"] += time.perf_counter() - t0
         # cv
         t0 = time.perf_counter()
@@ -319,35 +337,15 @@ def run(
         predictions["cv"][rows] = obs[:, -1, None] + v[:, None] * steps[None, :, None]
         seconds["cv"] += time.perf_counter() - t0
         # everyone at the last observed frame, and the frame before
-        a, b = starts[i_end], ends[i_end]
-        ids_now, now = scene.ped_id[a:b], positions[a:b]
-        before: dict[int, FloatArray] = {}
-        if i_end > 0 and abs(times[i_end] - times[i_end - 1] - dt) < 0.25 * dt:
-            pa, pb = starts[i_end - 1], ends[i_end - 1]
-            before = {int(i): p for i, p in zip(scene.ped_id[pa:pb], positions[pa:pb], strict=True)}
+        ids_now, now = frames.at(i_end)
         index_now = {int(i): k for k, i in enumerate(ids_now)}
         t0 = time.perf_counter()
-        orca = _orca_default(ids_now, now, before, dt)
+        orca = _orca_default(ids_now, now, frames.before(i_end, dt), dt)
         predictions["orca_default"][rows] = orca[[index_now[int(i)] for i in windows.ped_id[rows]]]
         seconds["orca_default"] += time.perf_counter() - t0
-        # emonav: a fresh EnKF over the observed frames of everyone present
         t0 = time.perf_counter()
-        est = EnkfEstimator(cfg.enkf)
-        for f in range(i_start, i_end + 1):
-            fa, fb = starts[f], ends[f]
-            est.update(float(times[f]), scene.ped_id[fa:fb], positions[fa:fb])
-        last = {int(i): p for i, p in zip(ids_now, now, strict=True)}
-        ids, agents = _emonav_agents(est, cfg, last, before, dt)
-        out = predictor.predict(
-            ids,
-            agents["positions"],
-            agents["velocities"],
-            pref_velocities=agents["pref_velocities"],
-            tau=agents["tau"],
-            radius=agents["radius"],
-            position_sigma=agents["position_sigma"],
-        )
-        index = {int(i): k for k, i in enumerate(ids)}
+        out = _emonav_forecast(predictor, cfg, frames, (i_start, i_end), dt)
+        index = {int(i): k for k, i in enumerate(out.ids)}
         pick = [index[int(i)] for i in windows.ped_id[rows]]
         predictions["emonav"][rows] = out.positions[pick]
         sigma[rows] = out.sigma[pick]
@@ -355,24 +353,6 @@ def run(
         if progress:
             progress(g + 1, len(groups))
     return BenchResult(scene, windows, predictions, sigma, seconds)
-
-
-def run_ablations(
-    scene: Scene, cv: BenchResult, *, limit: int | None = None
-) -> dict[str, dict[str, float]]:
-    """emonav's ADE and FDE (and their ratios to cv) with each of ABLATIONS changed."""
-    out = {}
-    cv_e = cv.errors("cv")
-    for name in ABLATIONS:
-        r = run(scene, config=ablation_config(name), limit=limit)
-        e = r.errors("emonav")
-        out[name] = {
-            "ade": float(e.mean()),
-            "fde": float(e[:, -1].mean()),
-            "ade_over_cv": float(e.mean() / cv_e.mean()),
-            "fde_over_cv": float(e[:, -1].mean() / cv_e[:, -1].mean()),
-        }
-    return out
 
 
 def report(r: BenchResult) -> dict[str, Any]:

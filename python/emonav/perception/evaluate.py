@@ -266,48 +266,62 @@ def evaluate_tracks(
     in_range = gt_boxes.in_frames(first, last)
     if sequence is None:
         sequence = _sequence_name(gt_boxes.path)
-
-    def error(q: float) -> float | None:
-        return float(np.quantile(ground, q)) if ground.size else None
-
     return TrackMetrics(
         sequence=sequence,
         frames=last - first + 1,
         first_frame=first,
         last_frame=last,
-        mota=mm["mota"],
-        motp_iou=1.0 - mm["motp"],
-        precision=mm["precision"],
-        recall=mm["recall"],
-        idf1=mm["idf1"],
-        idp=mm["idp"],
-        idr=mm["idr"],
+        **_mot_fields(mm),
         hota=hota["HOTA"],
         deta=hota["DetA"],
         assa=hota["AssA"],
         loca=hota["LocA"],
-        id_switches=int(mm["num_switches"]),
-        false_positives=int(mm["num_false_positives"]),
-        misses=int(mm["num_misses"]),
-        matches=int(mm["num_matches"]),
-        fragmentations=int(mm["num_fragmentations"]),
-        mostly_tracked=int(mm["mostly_tracked"]),
-        partially_tracked=int(mm["partially_tracked"]),
-        mostly_lost=int(mm["mostly_lost"]),
-        gt_boxes=int(mm["num_objects"]),
-        gt_ids=int(mm["num_unique_objects"]),
-        track_boxes=int(mm["num_predictions"]),
         track_ids=len(np.unique(np.concatenate([track_boxes.ids[fr.track_rows] for fr in pre]))),
         ignored_gt_boxes=int(in_range.ignore.sum()),
         removed_track_boxes=sum(fr.removed for fr in pre),
         iou_threshold=float(iou_threshold),
-        ground_error_median_m=error(0.5),
-        ground_error_mean_m=float(ground.mean()) if ground.size else None,
-        ground_error_p95_m=error(0.95),
-        ground_pairs=int(ground.size),
-        ground_source=source,
+        **_ground_fields(ground, source),
         ms_per_frame=None if ms_per_frame is None else float(ms_per_frame),
     )
+
+
+def _mot_fields(mm: dict[str, Any]) -> dict[str, Any]:
+    """TrackMetrics' CLEAR MOT and identity fields from py-motmetrics' summary row."""
+    return {
+        "mota": mm["mota"],
+        "motp_iou": 1.0 - mm["motp"],
+        "precision": mm["precision"],
+        "recall": mm["recall"],
+        "idf1": mm["idf1"],
+        "idp": mm["idp"],
+        "idr": mm["idr"],
+        "id_switches": int(mm["num_switches"]),
+        "false_positives": int(mm["num_false_positives"]),
+        "misses": int(mm["num_misses"]),
+        "matches": int(mm["num_matches"]),
+        "fragmentations": int(mm["num_fragmentations"]),
+        "mostly_tracked": int(mm["mostly_tracked"]),
+        "partially_tracked": int(mm["partially_tracked"]),
+        "mostly_lost": int(mm["mostly_lost"]),
+        "gt_boxes": int(mm["num_objects"]),
+        "gt_ids": int(mm["num_unique_objects"]),
+        "track_boxes": int(mm["num_predictions"]),
+    }
+
+
+def _ground_fields(ground: Any, source: str) -> dict[str, Any]:
+    """TrackMetrics' ground-error fields (None where no pair was matched)."""
+
+    def error(q: float) -> float | None:
+        return float(np.quantile(ground, q)) if ground.size else None
+
+    return {
+        "ground_error_median_m": error(0.5),
+        "ground_error_mean_m": float(ground.mean()) if ground.size else None,
+        "ground_error_p95_m": error(0.95),
+        "ground_pairs": int(ground.size),
+        "ground_source": source,
+    }
 
 
 def _sequence_name(path: Path | None) -> str:

@@ -78,6 +78,51 @@ def _perception(detector: str, homography: Any, params: Any) -> Any:
 FrameHook = Callable[[int, float, np.ndarray, Any], None]
 
 
+_COLUMNS = ("frame", "t", "id", "box", "score", "p", "v")
+
+
+def _append_frame(cols: dict[str, list[Any]], index: int, t: float, out: Any) -> None:
+    """One frame's tracks (a TrackFrame) appended column by column."""
+    k = len(out.ids)
+    cols["frame"].append(np.full(k, index + 1, dtype=np.int64))
+    cols["t"].append(np.full(k, t))
+    cols["id"].append(np.asarray(out.ids, dtype=np.int64))
+    cols["box"].append(np.asarray(out.boxes, dtype=float).reshape(k, 4))
+    cols["score"].append(np.asarray(out.scores, dtype=float))
+    cols["p"].append(np.asarray(out.positions, dtype=float).reshape(k, 2))
+    cols["v"].append(np.asarray(out.velocities, dtype=float).reshape(k, 2))
+
+
+def _tracks_of(
+    cols: dict[str, list[Any]], spec: SourceSpec, info: Any, n: int, spent: float, ground: bool
+) -> Tracks:
+    """The collected columns as Tracks (positions and velocities NaN without ground)."""
+
+    def cat(key: str, shape: tuple[int, ...], dtype: Any = float) -> Any:
+        parts = cols[key]
+        return np.concatenate(parts) if parts else np.zeros(shape, dtype=dtype)
+
+    position, velocity = cat("p", (0, 2)), cat("v", (0, 2))
+    if not ground:
+        position = np.full_like(position, np.nan)
+        velocity = np.full_like(velocity, np.nan)
+    return Tracks(
+        name=spec.name,
+        fps=float(info.fps),
+        frames=n,
+        frame=cat("frame", (0,), np.int64),
+        t=cat("t", (0,)),
+        ped_id=cat("id", (0,), np.int64),
+        boxes=cat("box", (0, 4)),
+        score=cat("score", (0,)),
+        position=position,
+        velocity=velocity,
+        has_ground=ground,
+        ms_per_frame=1000.0 * spent / n,
+        image_size=(int(info.width), int(info.height)),
+    )
+
+
 def track(
     source: str | Path | SourceSpec,
     *,
@@ -104,7 +149,7 @@ def track(
     total = info.frames if info.frames > 0 else None
     if max_frames is not None:
         total = min(total, max_frames) if total is not None else max_frames
-    cols: dict[str, list[Any]] = {k: [] for k in ("frame", "t", "id", "box", "score", "p", "v")}
+    cols: dict[str, list[Any]] = {k: [] for k in _COLUMNS}
     spent = 0.0
     n = 0
     bar = tqdm(total=total, desc=f"track {spec.name}", unit="frame", disable=not progress,
@@ -122,14 +167,7 @@ def track(
             out = perception.process(image, t)
             spent += time.perf_counter() - t0
             n += 1
-            k = len(out.ids)
-            cols["frame"].append(np.full(k, index + 1, dtype=np.int64))
-            cols["t"].append(np.full(k, t))
-            cols["id"].append(np.asarray(out.ids, dtype=np.int64))
-            cols["box"].append(np.asarray(out.boxes, dtype=float).reshape(k, 4))
-            cols["score"].append(np.asarray(out.scores, dtype=float))
-            cols["p"].append(np.asarray(out.positions, dtype=float).reshape(k, 2))
-            cols["v"].append(np.asarray(out.velocities, dtype=float).reshape(k, 2))
+            _append_frame(cols, index, t, out)
             if on_frame is not None:
                 on_frame(index, t, image, out)
             bar.update(1)
@@ -137,31 +175,7 @@ def track(
         bar.close()
     if n == 0:
         raise ValueError(f"{spec.path}: no frames")
-
-    def cat(key: str, shape: tuple[int, ...], dtype: Any = float) -> Any:
-        parts = cols[key]
-        return np.concatenate(parts) if parts else np.zeros(shape, dtype=dtype)
-
-    has_ground = homography is not None
-    position, velocity = cat("p", (0, 2)), cat("v", (0, 2))
-    if not has_ground:
-        position = np.full_like(position, np.nan)
-        velocity = np.full_like(velocity, np.nan)
-    return Tracks(
-        name=spec.name,
-        fps=float(info.fps),
-        frames=n,
-        frame=cat("frame", (0,), np.int64),
-        t=cat("t", (0,)),
-        ped_id=cat("id", (0,), np.int64),
-        boxes=cat("box", (0, 4)),
-        score=cat("score", (0,)),
-        position=position,
-        velocity=velocity,
-        has_ground=has_ground,
-        ms_per_frame=1000.0 * spent / n,
-        image_size=(int(info.width), int(info.height)),
-    )
+    return _tracks_of(cols, spec, info, n, spent, homography is not None)
 
 
 def write_tracks(path: str | Path, tracks: Tracks) -> Path:
