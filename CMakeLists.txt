@@ -66,6 +66,7 @@ add_library(emonav STATIC
   cpp/src/forecast_adapter.cpp
   cpp/src/proxemics.cpp
   cpp/src/replay.cpp
+  cpp/src/replay_bound.cpp
   cpp/src/robot.cpp
   cpp/src/spacetime.cpp
   cpp/src/tracking.cpp

@@ -59,6 +59,13 @@ void NavigationGrid::set_goal(const Vec2& goal, const Vec2& robot) {
   next_.clear();
   blocked_.clear();
   if (obstacles_.empty()) return;
+  fit_grid(goal, robot);
+  has_goal_ = true;
+  block_walls();
+  plan_from(goal);
+}
+
+void NavigationGrid::fit_grid(const Vec2& goal, const Vec2& robot) {
   Vec2 lo{std::min(goal.x, robot.x), std::min(goal.y, robot.y)};
   Vec2 hi{std::max(goal.x, robot.x), std::max(goal.y, robot.y)};
   for (const auto& s : obstacles_.segments())
@@ -78,27 +85,31 @@ void NavigationGrid::set_goal(const Vec2& goal, const Vec2& robot) {
   EMONAV_CHECK(nx_ * ny_ <= params_.max_cells,
                "navigation grid of " << nx_ << " x " << ny_ << " cells exceeds max_cells "
                                      << params_.max_cells << "; raise the resolution");
-  has_goal_ = true;
+}
+
+void NavigationGrid::block_segment(const Vec2& a, const Vec2& b) {
+  // Only the cells of the segment's bounding box, inflated by the clearance.
+  const double res = params_.resolution, c = params_.clearance;
+  const long x0 = std::max(0L, static_cast<long>((std::min(a.x, b.x) - c - origin_.x) / res));
+  const long x1 = std::min(static_cast<long>(nx_) - 1,
+                           static_cast<long>((std::max(a.x, b.x) + c - origin_.x) / res) + 1);
+  const long y0 = std::max(0L, static_cast<long>((std::min(a.y, b.y) - c - origin_.y) / res));
+  const long y1 = std::min(static_cast<long>(ny_) - 1,
+                           static_cast<long>((std::max(a.y, b.y) + c - origin_.y) / res) + 1);
+  for (long y = y0; y <= y1; ++y)
+    for (long x = x0; x <= x1; ++x) {
+      const std::size_t cell = static_cast<std::size_t>(y) * nx_ + static_cast<std::size_t>(x);
+      if (point_segment_distance(centre(cell), a, b) < c) blocked_[cell] = 1;
+    }
+}
+
+void NavigationGrid::block_walls() {
   const std::size_t n = nx_ * ny_;
   blocked_.assign(n, 0);
-  // Rasterise each wall's inflated neighbourhood (only the cells of its bounding box).
-  const double c = params_.clearance;
-  auto mark = [&](const Vec2& a, const Vec2& b) {
-    const long x0 = std::max(0L, static_cast<long>((std::min(a.x, b.x) - c - origin_.x) / res));
-    const long x1 = std::min(static_cast<long>(nx_) - 1,
-                             static_cast<long>((std::max(a.x, b.x) + c - origin_.x) / res) + 1);
-    const long y0 = std::max(0L, static_cast<long>((std::min(a.y, b.y) - c - origin_.y) / res));
-    const long y1 = std::min(static_cast<long>(ny_) - 1,
-                             static_cast<long>((std::max(a.y, b.y) + c - origin_.y) / res) + 1);
-    for (long y = y0; y <= y1; ++y)
-      for (long x = x0; x <= x1; ++x) {
-        const std::size_t cell = static_cast<std::size_t>(y) * nx_ + static_cast<std::size_t>(x);
-        if (point_segment_distance(centre(cell), a, b) < c) blocked_[cell] = 1;
-      }
-  };
-  for (const auto& s : obstacles_.segments()) mark(s[0], s[1]);
+  for (const auto& s : obstacles_.segments()) block_segment(s[0], s[1]);
   for (const auto& poly : obstacles_.polygons()) {
-    for (std::size_t i = 0; i < poly.size(); ++i) mark(poly[i], poly[(i + 1) % poly.size()]);
+    for (std::size_t i = 0; i < poly.size(); ++i)
+      block_segment(poly[i], poly[(i + 1) % poly.size()]);
     Vec2 plo = poly[0], phi = poly[0];
     for (const Vec2& p : poly) {
       plo = {std::min(plo.x, p.x), std::min(plo.y, p.y)};
@@ -110,7 +121,11 @@ void NavigationGrid::set_goal(const Vec2& goal, const Vec2& robot) {
         blocked_[cell] = 1;
     }
   }
-  // Dijkstra from the goal's cell.
+}
+
+void NavigationGrid::plan_from(const Vec2& goal) {
+  const std::size_t n = nx_ * ny_;
+  const double res = params_.resolution;
   cost_.assign(n, kInf);
   next_.assign(n, -1);
   const long g = cell_of(goal);

@@ -95,25 +95,30 @@ namespace {
 constexpr double kSplitEpsilon = 1e-5;  // RVO2's RVO_EPSILON: the "on the line" tolerance
 }  // namespace
 
-long ObstacleMap::build(const std::vector<std::size_t>& edges) {
-  if (edges.empty()) return -1;
-  // The splitting edge minimises (larger side, smaller side), as in RVO2; the scan over j stops
-  // as soon as edge i cannot beat the best so far.
+namespace {
+
+// The splitting edge: the index into `edges` whose line minimises (larger side, smaller side), as
+// in RVO2, and the sizes of its sides. The scan over j stops as soon as edge i cannot beat the
+// best so far.
+struct Split {
+  std::size_t best = 0, left = 0, right = 0;
+};
+
+Split best_split(const std::vector<ObstacleVertex>& vertices,
+                 const std::vector<std::size_t>& edges) {
   auto key = [](std::size_t l, std::size_t r) {
     return std::make_pair(std::max(l, r), std::min(l, r));
   };
-  std::size_t best = 0;
-  std::size_t min_left = edges.size();
-  std::size_t min_right = edges.size();
+  Split out{0, edges.size(), edges.size()};
   for (std::size_t i = 0; i < edges.size(); ++i) {
-    const Vec2& i1 = vertices_[edges[i]].point;
-    const Vec2& i2 = vertices_[vertices_[edges[i]].next].point;
+    const Vec2& i1 = vertices[edges[i]].point;
+    const Vec2& i2 = vertices[vertices[edges[i]].next].point;
     std::size_t left = 0;
     std::size_t right = 0;
     for (std::size_t j = 0; j < edges.size(); ++j) {
       if (j == i) continue;
-      const double j1 = left_of(i1, i2, vertices_[edges[j]].point);
-      const double j2 = left_of(i1, i2, vertices_[vertices_[edges[j]].next].point);
+      const double j1 = left_of(i1, i2, vertices[edges[j]].point);
+      const double j2 = left_of(i1, i2, vertices[vertices[edges[j]].next].point);
       if (j1 >= -kSplitEpsilon && j2 >= -kSplitEpsilon) {
         ++left;
       } else if (j1 <= kSplitEpsilon && j2 <= kSplitEpsilon) {
@@ -122,24 +127,52 @@ long ObstacleMap::build(const std::vector<std::size_t>& edges) {
         ++left;
         ++right;
       }
-      if (key(left, right) >= key(min_left, min_right)) break;
+      if (key(left, right) >= key(out.left, out.right)) break;
     }
-    if (key(left, right) < key(min_left, min_right)) {
-      min_left = left;
-      min_right = right;
-      best = i;
-    }
+    if (key(left, right) < key(out.left, out.right)) out = {i, left, right};
   }
+  return out;
+}
 
+// The vertex where the splitting line (of the edge from `split_edge`) cuts the edge e1 → e2, in
+// double and in float (RVO2's arithmetic), linked between them.
+ObstacleVertex cut_vertex(const std::vector<ObstacleVertex>& vertices, std::size_t split_edge,
+                          std::size_t e1, std::size_t e2) {
+  const Vec2 i1 = vertices[split_edge].point;
+  const Vec2 i2 = vertices[vertices[split_edge].next].point;
+  const Vec2 p1 = vertices[e1].point;
+  const Vec2 p2 = vertices[e2].point;
+  const double t = det(i2 - i1, p1 - i1) / det(i2 - i1, p1 - p2);
+  ObstacleVertex split;
+  split.point = p1 + t * (p2 - p1);
+  split.direction = vertices[e1].direction;
+  const Vec2f i1f = vertices[split_edge].point_f;
+  const Vec2f i2f = vertices[vertices[split_edge].next].point_f;
+  const Vec2f p1f = vertices[e1].point_f;
+  const Vec2f p2f = vertices[e2].point_f;
+  const float tf = det(i2f - i1f, p1f - i1f) / det(i2f - i1f, p1f - p2f);
+  split.point_f = p1f + tf * (p2f - p1f);
+  split.direction_f = vertices[e1].direction_f;
+  split.next = e2;
+  split.previous = e1;
+  split.convex = true;
+  return split;
+}
+
+}  // namespace
+
+long ObstacleMap::build(const std::vector<std::size_t>& edges) {
+  if (edges.empty()) return -1;
+  const Split best = best_split(vertices_, edges);
   std::vector<std::size_t> left_edges;
   std::vector<std::size_t> right_edges;
-  left_edges.reserve(min_left);
-  right_edges.reserve(min_right);
-  const std::size_t split_edge = edges[best];
+  left_edges.reserve(best.left);
+  right_edges.reserve(best.right);
+  const std::size_t split_edge = edges[best.best];
   const Vec2 i1 = vertices_[split_edge].point;
   const Vec2 i2 = vertices_[vertices_[split_edge].next].point;
   for (std::size_t j = 0; j < edges.size(); ++j) {
-    if (j == best) continue;
+    if (j == best.best) continue;
     const std::size_t e1 = edges[j];
     const std::size_t e2 = vertices_[e1].next;
     const double j1 = left_of(i1, i2, vertices_[e1].point);
@@ -150,33 +183,12 @@ long ObstacleMap::build(const std::vector<std::size_t>& edges) {
       right_edges.push_back(e1);
     } else {
       // Edge j crosses the splitting line: cut it there into e1 → s and s → e2.
-      const Vec2 p1 = vertices_[e1].point;
-      const Vec2 p2 = vertices_[e2].point;
-      const double t = det(i2 - i1, p1 - i1) / det(i2 - i1, p1 - p2);
-      ObstacleVertex split;
-      split.point = p1 + t * (p2 - p1);
-      split.direction = vertices_[e1].direction;
-      const Vec2f i1f = vertices_[split_edge].point_f;
-      const Vec2f i2f = vertices_[vertices_[split_edge].next].point_f;
-      const Vec2f p1f = vertices_[e1].point_f;
-      const Vec2f p2f = vertices_[e2].point_f;
-      const float tf = det(i2f - i1f, p1f - i1f) / det(i2f - i1f, p1f - p2f);
-      split.point_f = p1f + tf * (p2f - p1f);
-      split.direction_f = vertices_[e1].direction_f;
-      split.next = e2;
-      split.previous = e1;
-      split.convex = true;
       const std::size_t s = vertices_.size();
-      vertices_.push_back(split);
+      vertices_.push_back(cut_vertex(vertices_, split_edge, e1, e2));
       vertices_[e1].next = s;
       vertices_[e2].previous = s;
-      if (j1 > 0.0) {
-        left_edges.push_back(e1);
-        right_edges.push_back(s);
-      } else {
-        right_edges.push_back(e1);
-        left_edges.push_back(s);
-      }
+      (j1 > 0.0 ? left_edges : right_edges).push_back(e1);
+      (j1 > 0.0 ? right_edges : left_edges).push_back(s);
     }
   }
   const long node = static_cast<long>(nodes_.size());

@@ -256,10 +256,13 @@ TrackState Tracker::state_of(const Track& track, double t) const {
   return s;
 }
 
-std::vector<TrackState> Tracker::update(double t, const std::vector<Detection>& detections) {
+namespace {
+
+void check_frame(double t, const std::optional<double>& last_t,
+                 const std::vector<Detection>& detections) {
   EMONAV_CHECK(std::isfinite(t), "tracker: time must be finite, got " << t);
-  EMONAV_CHECK(!last_t_ || t > *last_t_,
-               "tracker: time must increase strictly: got t = " << t << " after t = " << *last_t_);
+  EMONAV_CHECK(!last_t || t > *last_t,
+               "tracker: time must increase strictly: got t = " << t << " after t = " << *last_t);
   for (std::size_t i = 0; i < detections.size(); ++i) {
     const Detection& d = detections[i];
     EMONAV_CHECK(std::isfinite(d.x) && std::isfinite(d.y) && std::isfinite(d.w) &&
@@ -271,115 +274,105 @@ std::vector<TrackState> Tracker::update(double t, const std::vector<Detection>& 
     EMONAV_CHECK(d.score >= 0 && d.score <= 1,
                  "tracker: detection " << i << " has a score outside [0, 1]: " << d.score);
   }
-  const double dt = last_t_ ? t - *last_t_ : 0.0;
-  last_t_ = t;
+}
 
-  // (1) Predict.
+}  // namespace
+
+// One update's detections, split by score (high enter stages 2, 3b and 4, low stage 3a only, the
+// rest none), which of them are used, and the tracks' predicted boxes.
+struct Tracker::Frame {
+  Frame(double time, const std::vector<Detection>& dets, const TrackerParams& p,
+        const std::vector<Track>& tracks)
+      : t(time), detections(dets), used(dets.size(), 0), predicted(tracks.size()) {
+    for (std::size_t i = 0; i < dets.size(); ++i) {
+      const double s = dets[i].score;
+      if (s >= p.high_score)
+        high.push_back(static_cast<int>(i));
+      else if (s >= p.low_score)
+        low.push_back(static_cast<int>(i));
+    }
+    for (std::size_t k = 0; k < tracks.size(); ++k) predicted[k] = tracks[k].box.box();
+  }
+  // Those of `dets` not used yet.
+  std::vector<int> unused(const std::vector<int>& dets) const {
+    std::vector<int> out;
+    for (int i : dets)
+      if (!used[i]) out.push_back(i);
+    return out;
+  }
+
+  double t;
+  const std::vector<Detection>& detections;
+  std::vector<int> high, low;
+  std::vector<char> used;
+  std::vector<Detection> predicted;
+  std::vector<double> cost;  // the assignment's cost matrix, reused
+};
+
+void Tracker::predict(double dt) {
   for (Track& tr : tracks_) {
     tr.box.predict(dt, !tr.tracked);
     if (tr.ground) tr.ground->predict(dt);
   }
+}
 
-  // Detections by score: high enter stage 1 (and 4, 5), low stage 2 only, the rest none.
-  std::vector<int> high, low;
-  for (std::size_t i = 0; i < detections.size(); ++i) {
-    const double s = detections[i].score;
-    if (s >= params_.high_score)
-      high.push_back(static_cast<int>(i));
-    else if (s >= params_.low_score)
-      low.push_back(static_cast<int>(i));
-  }
-  std::vector<char> det_used(detections.size(), 0);
-  std::vector<char> track_matched(tracks_.size(), 0);
-  std::vector<Detection> predicted(tracks_.size());
-  for (std::size_t k = 0; k < tracks_.size(); ++k) predicted[k] = tracks_[k].box.box();
-
-  // Matches tracks `rows` to detections `cols` by 1 − IoU (·score when fused), gated at
-  // min_similarity, each pair's cost against leaving both unmatched (ByteTrack's lapjv cost_limit).
-  std::vector<double> cost;
-  const auto associate = [&](const std::vector<int>& rows, const std::vector<int>& cols,
-                             double min_similarity, bool fuse) {
-    std::vector<int> left;
-    if (rows.empty()) return left;
-    cost.assign(rows.size() * cols.size(), 1.0);
-    for (std::size_t r = 0; r < rows.size(); ++r)
-      for (std::size_t c = 0; c < cols.size(); ++c) {
-        const Detection& d = detections[cols[c]];
-        const double sim = iou(predicted[rows[r]], d) * (fuse ? d.score : 1.0);
-        cost[r * cols.size() + c] = 1.0 - sim;
-      }
-    const Assignment a = solve_assignment_limited(
-        cost, static_cast<int>(rows.size()), static_cast<int>(cols.size()), 1.0 - min_similarity);
-    for (std::size_t r = 0; r < rows.size(); ++r) {
-      const int c = a.row_to_col[r];
-      if (c < 0) {
-        left.push_back(rows[r]);
-        continue;
-      }
-      match_detection(tracks_[rows[r]], detections[cols[c]], t);
-      track_matched[rows[r]] = 1;
-      det_used[cols[c]] = 1;
+std::vector<int> Tracker::associate(Frame& f, const std::vector<int>& rows,
+                                    const std::vector<int>& cols, double min_similarity,
+                                    bool fuse) {
+  std::vector<int> left;
+  if (rows.empty()) return left;
+  f.cost.assign(rows.size() * cols.size(), 1.0);
+  for (std::size_t r = 0; r < rows.size(); ++r)
+    for (std::size_t c = 0; c < cols.size(); ++c) {
+      const Detection& d = f.detections[cols[c]];
+      const double sim = iou(f.predicted[rows[r]], d) * (fuse ? d.score : 1.0);
+      f.cost[r * cols.size() + c] = 1.0 - sim;
     }
-    return left;
-  };
-  const auto unused = [&](const std::vector<int>& dets) {
-    std::vector<int> out;
-    for (int i : dets)
-      if (!det_used[i]) out.push_back(i);
-    return out;
-  };
-
-  // (2) Confirmed tracks, tracked or coasting, against the high-score detections.
-  std::vector<int> confirmed, tentative;
-  for (std::size_t k = 0; k < tracks_.size(); ++k)
-    (tracks_[k].confirmed ? confirmed : tentative).push_back(static_cast<int>(k));
-  const std::vector<int> left1 =
-      associate(confirmed, high, params_.match_iou_high, params_.fuse_score);
-
-  // (3) Those still unmatched that were tracked last frame, against the low-score detections.
-  std::vector<int> was_tracked;
-  for (int k : left1)
-    if (tracks_[k].tracked) was_tracked.push_back(k);
-  for (int k : associate(was_tracked, low, params_.match_iou_low, false))
-    tracks_[k].tracked = false;  // now coasting
-  // ... then confirmed tracks still unmatched against the high-score detections left, by the
-  // squared Mahalanobis distance of the box (the filter's own uncertainty sets the reach).
-  std::vector<int> unmatched_confirmed;
-  for (int k : left1)
-    if (tracks_[k].last_update != t) unmatched_confirmed.push_back(k);
-  const std::vector<int> high_left3 = unused(high);
-  if (params_.reacquire_gate > 0 && !unmatched_confirmed.empty() && !high_left3.empty()) {
-    const std::size_t nr = unmatched_confirmed.size(), nc = high_left3.size();
-    cost.assign(nr * nc, 0.0);
-    for (std::size_t r = 0; r < nr; ++r)
-      for (std::size_t c = 0; c < nc; ++c)
-        cost[r * nc + c] =
-            tracks_[unmatched_confirmed[r]].box.mahalanobis_sq(detections[high_left3[c]]);
-    const Assignment a = solve_assignment_limited(cost, static_cast<int>(nr), static_cast<int>(nc),
-                                                  params_.reacquire_gate);
-    for (std::size_t r = 0; r < nr; ++r) {
-      const int c = a.row_to_col[r];
-      if (c < 0) continue;
-      match_detection(tracks_[unmatched_confirmed[r]], detections[high_left3[c]], t);
-      det_used[high_left3[c]] = 1;
+  const Assignment a = solve_assignment_limited(
+      f.cost, static_cast<int>(rows.size()), static_cast<int>(cols.size()), 1.0 - min_similarity);
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    const int c = a.row_to_col[r];
+    if (c < 0) {
+      left.push_back(rows[r]);
+      continue;
     }
+    match_detection(tracks_[rows[r]], f.detections[cols[c]], f.t);
+    f.used[cols[c]] = 1;
   }
+  return left;
+}
 
-  // (4) Tentative tracks against the high-score detections left; (5) births from the rest.
-  const std::vector<int> high_left = unused(high);
-  const std::vector<int> left4 =
-      associate(tentative, high_left, params_.match_iou_tentative, params_.fuse_score);
-  std::vector<char> remove(tracks_.size(), 0);
-  for (int k : left4) remove[k] = 1;  // a tentative track that misses a frame ends
-  for (int i : unused(high_left)) {
-    const Detection& d = detections[i];
+void Tracker::reacquire(Frame& f, const std::vector<int>& left) {
+  std::vector<int> rows;
+  for (int k : left)
+    if (tracks_[k].last_update != f.t) rows.push_back(k);
+  const std::vector<int> cols = f.unused(f.high);
+  if (!(params_.reacquire_gate > 0) || rows.empty() || cols.empty()) return;
+  const std::size_t nr = rows.size(), nc = cols.size();
+  f.cost.assign(nr * nc, 0.0);
+  for (std::size_t r = 0; r < nr; ++r)
+    for (std::size_t c = 0; c < nc; ++c)
+      f.cost[r * nc + c] = tracks_[rows[r]].box.mahalanobis_sq(f.detections[cols[c]]);
+  const Assignment a = solve_assignment_limited(f.cost, static_cast<int>(nr), static_cast<int>(nc),
+                                                params_.reacquire_gate);
+  for (std::size_t r = 0; r < nr; ++r) {
+    const int c = a.row_to_col[r];
+    if (c < 0) continue;
+    match_detection(tracks_[rows[r]], f.detections[cols[c]], f.t);
+    f.used[cols[c]] = 1;
+  }
+}
+
+void Tracker::birth(const Frame& f, const std::vector<int>& dets, std::vector<char>& remove) {
+  for (int i : dets) {
+    const Detection& d = f.detections[i];
     if (d.score < params_.new_track_score) continue;
-    start_track(d, t);
+    start_track(d, f.t);
     remove.push_back(0);
   }
+}
 
-  // (6) Confirmed tracks coasting too long end; of a tracked and a coasting track on one person,
-  // the younger (fewer hits) ends (ByteTrack's remove_duplicate_stracks).
+void Tracker::retire(double t, std::vector<char>& remove) {
   for (std::size_t k = 0; k < tracks_.size(); ++k)
     if (t - tracks_[k].last_update > params_.max_coast) remove[k] = 1;
   std::vector<std::size_t> fresh, coasting;
@@ -402,7 +395,9 @@ std::vector<TrackState> Tracker::update(double t, const std::vector<Detection>& 
   for (std::size_t k = 0; k < tracks_.size(); ++k)
     if (!remove[k]) tracks_[kept++] = std::move(tracks_[k]);
   tracks_.erase(tracks_.begin() + static_cast<std::ptrdiff_t>(kept), tracks_.end());
+}
 
+std::vector<TrackState> Tracker::publish(double t) {
   states_.clear();
   std::vector<TrackState> out;
   for (const Track& tr : tracks_) {
@@ -410,6 +405,43 @@ std::vector<TrackState> Tracker::update(double t, const std::vector<Detection>& 
     if (tr.confirmed && tr.last_update == t) out.push_back(states_.back());
   }
   return out;
+}
+
+std::vector<TrackState> Tracker::update(double t, const std::vector<Detection>& detections) {
+  check_frame(t, last_t_, detections);
+  const double dt = last_t_ ? t - *last_t_ : 0.0;
+  last_t_ = t;
+  predict(dt);  // (1)
+  Frame f(t, detections, params_, tracks_);
+
+  // (2) Confirmed tracks, tracked or coasting, against the high-score detections.
+  std::vector<int> confirmed, tentative;
+  for (std::size_t k = 0; k < tracks_.size(); ++k)
+    (tracks_[k].confirmed ? confirmed : tentative).push_back(static_cast<int>(k));
+  const std::vector<int> left =
+      associate(f, confirmed, f.high, params_.match_iou_high, params_.fuse_score);
+
+  // (3a) Those still unmatched that were tracked last frame, against the low-score detections;
+  // (3b) then confirmed tracks still unmatched against the high-score detections left, by the
+  // squared Mahalanobis distance of the box (the filter's own uncertainty sets the reach).
+  std::vector<int> was_tracked;
+  for (int k : left)
+    if (tracks_[k].tracked) was_tracked.push_back(k);
+  for (int k : associate(f, was_tracked, f.low, params_.match_iou_low, false))
+    tracks_[k].tracked = false;  // now coasting
+  reacquire(f, left);
+
+  // (4) Tentative tracks against the high-score detections left; (5) births from the rest.
+  const std::vector<int> high_left = f.unused(f.high);
+  std::vector<char> remove(tracks_.size(), 0);
+  for (int k : associate(f, tentative, high_left, params_.match_iou_tentative, params_.fuse_score))
+    remove[k] = 1;  // a tentative track that misses a frame ends
+  birth(f, f.unused(high_left), remove);
+
+  // (6) Confirmed tracks coasting too long end; of a tracked and a coasting track on one person,
+  // the younger (fewer hits) ends (ByteTrack's remove_duplicate_stracks).
+  retire(t, remove);
+  return publish(t);
 }
 
 }  // namespace emonav

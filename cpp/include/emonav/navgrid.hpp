@@ -48,6 +48,12 @@ class NavigationGrid {
   std::size_t rows() const { return ny_; }
 
  private:
+  // The steps of set_goal: the grid over goal, robot and walls; the cells within the clearance
+  // of a wall or inside a polygon; Dijkstra from the goal's cell.
+  void fit_grid(const Vec2& goal, const Vec2& robot);
+  void block_walls();
+  void block_segment(const Vec2& a, const Vec2& b);
+  void plan_from(const Vec2& goal);
   long cell_of(const Vec2& p) const;
   /// The cell nearest `p` within the clearance (plus a cell) that has a path and is in plain
   /// view of `p`, or −1.

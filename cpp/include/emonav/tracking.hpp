@@ -171,6 +171,17 @@ class Tracker {
   Vec2 ground_velocity(const Track& track) const;
   TrackState state_of(const Track& track, double t) const;
 
+  // The stages of update() (tracking.cpp): predict, associate by IoU, reacquire by Mahalanobis
+  // distance, birth, retire (coasting too long, duplicates), publish.
+  struct Frame;
+  void predict(double dt);
+  std::vector<int> associate(Frame& f, const std::vector<int>& rows, const std::vector<int>& cols,
+                             double min_similarity, bool fuse);
+  void reacquire(Frame& f, const std::vector<int>& left);
+  void birth(const Frame& f, const std::vector<int>& dets, std::vector<char>& remove);
+  void retire(double t, std::vector<char>& remove);
+  std::vector<TrackState> publish(double t);
+
   TrackerParams params_;
   std::optional<Homography> homography_;
   std::vector<Track> tracks_;
