@@ -60,6 +60,7 @@ add_library(emonav STATIC
   cpp/src/orca_obstacles.cpp
   cpp/src/param_tables.cpp
   cpp/src/perception.cpp
+  cpp/src/perf_probes.cpp
   cpp/src/planner.cpp
   cpp/src/prediction.cpp
   cpp/src/prediction_rollout.cpp
@@ -152,6 +153,7 @@ if(BUILD_TESTING AND NOT SKBUILD)
     tests/cpp/test_obstacles.cpp
     tests/cpp/test_orca.cpp
     tests/cpp/test_params.cpp
+    tests/cpp/test_perf_probes.cpp
     tests/cpp/test_perception.cpp
     tests/cpp/test_prediction.cpp
     tests/cpp/test_replay.cpp

@@ -4,13 +4,10 @@
 #include <pybind11/stl.h>
 #include <pybind11/typing.h>
 
-#include <chrono>
 #include "arrays.hpp"
 #include "params.hpp"
 
 #include "emonav/enkf.hpp"
-#include "emonav/kdtree.hpp"
-#include "emonav/orca.hpp"
 
 namespace emonav::bindings {
 
@@ -98,46 +95,6 @@ void bind_enkf(py::module_& m) {
         return py::make_tuple(e.timing().update_seconds, e.timing().orca_seconds,
                               e.timing().orca_queries);
       });
-
-  // Benchmark hook (private): mean seconds of one single-agent ORCA query as the EnKF makes it —
-  // each pedestrian among its 2·max_neighbors nearest others as candidates, with the estimator's
-  // fixed ORCA parameters — timed in C++ so that Python's call overhead does not count.
-  m.def(
-      "_time_orca_queries",
-      [](const DoubleArray& positions, const DoubleArray& velocities, const EnkfParams& p,
-         int repeats) {
-        const auto pos = points(positions, "positions");
-        const auto vel = points(velocities, "velocities", static_cast<py::ssize_t>(pos.size()));
-        EMONAV_CHECK(repeats >= 1, "repeats must be >= 1, got " << repeats);
-        PointKdTree tree;
-        tree.build(pos);
-        std::vector<std::vector<Neighbor>> candidates(pos.size());
-        std::vector<std::pair<double, std::size_t>> near;
-        for (std::size_t i = 0; i < pos.size(); ++i) {
-          tree.nearest(pos[i], (p.neighbor_dist + 1) * (p.neighbor_dist + 1),
-                       2 * static_cast<std::size_t>(p.max_neighbors), i, near);
-          for (const auto& e : near)
-            candidates[i].push_back({pos[e.second], vel[e.second], p.neighbor_radius});
-        }
-        AgentParams ap;
-        ap.max_speed = p.max_speed;
-        ap.neighbor_dist = p.neighbor_dist;
-        ap.max_neighbors = p.max_neighbors;
-        ap.radius = 0.5 * (p.radius_min + p.radius_max);
-        ap.time_horizon = ap.obstacle_time_horizon = 0.5 * (p.tau_min + p.tau_max);
-        OrcaSolver solver;
-        double sink = 0;
-        py::gil_scoped_release release;
-        const auto t0 = std::chrono::steady_clock::now();
-        for (int r = 0; r < repeats; ++r)
-          for (std::size_t i = 0; i < pos.size(); ++i)
-            sink += solver.velocity({pos[i], vel[i], vel[i]}, ap, candidates[i], nullptr, 0.4)
-                        .velocity.x;
-        const double s =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        return s / (static_cast<double>(repeats) * static_cast<double>(pos.size())) + 0.0 * sink;
-      },
-      py::arg("positions"), py::arg("velocities"), py::arg("params"), py::arg("repeats"));
 }
 
 }  // namespace emonav::bindings

@@ -4,8 +4,6 @@
 #include <pybind11/stl.h>
 #include <pybind11/typing.h>
 
-#include <chrono>
-
 #include "arrays.hpp"
 #include "emonav/prediction.hpp"
 #include "params.hpp"
@@ -60,17 +58,64 @@ py::typing::Dict<py::str, py::object> to_dict(const Prediction& pr) {
   return d;
 }
 
-}  // namespace
+// What the forecast adapter makes of a lead time (forecast_adapter.hpp).
+void def_adapter_queries(py::class_<Predictor>& cls) {
+  cls.def(
+         "blend_weights",
+         [](const Predictor& pr, double lead) {
+           const BlendWeights w = pr.adapter().weights(lead);
+           py::array_t<double> out(static_cast<py::ssize_t>(w.size()));
+           for (std::size_t j = 0; j < w.size(); ++j)
+             out.mutable_at(static_cast<py::ssize_t>(j)) = w[j];
+           return out;
+         },
+         py::arg("lead"))
+      .def(
+          "spread_scale",
+          [](const Predictor& pr, double lead) { return pr.adapter().spread_scale(lead); },
+          py::arg("lead"))
+      .def(
+          "scored_samples",
+          [](const Predictor& pr, double lead) { return pr.adapter().samples(lead); },
+          py::arg("lead"));
+}
 
-void bind_prediction(py::module_& m) {
-  bind_params<PredictionParams>(m, "PredictionParams", "Predictor parameters (prediction.hpp).",
-                                [](const PredictionParams& p) { validate(p); });
+// The scene's learnt motion patterns: samples, exit regions, headings.
+void def_pattern_queries(py::class_<Predictor>& cls) {
+  cls.def("pattern_samples", &Predictor::pattern_samples)
+      .def("exit_regions",
+           [](const Predictor& pr) {
+             const auto& ex = pr.exit_regions();
+             py::array_t<long> counts(static_cast<py::ssize_t>(ex.size()));
+             for (std::size_t i = 0; i < ex.size(); ++i)
+               counts.mutable_at(static_cast<py::ssize_t>(i)) = static_cast<long>(ex[i].count);
+             return py::make_tuple(to_array(ex.size(), [&](std::size_t i) { return ex[i].center; }),
+                                   counts);
+           })
+      .def(
+          "pattern_heading",
+          [](const Predictor& pr, const DoubleArray& positions, const DoubleArray& headings) {
+            const auto p = points(positions, "positions");
+            const auto h = points(headings, "headings", static_cast<py::ssize_t>(p.size()));
+            py::array_t<double> out({static_cast<py::ssize_t>(p.size()), py::ssize_t{2}});
+            auto w = out.mutable_unchecked<2>();
+            for (std::size_t i = 0; i < p.size(); ++i) {
+              Vec2 heading{std::nan(""), std::nan("")};
+              pr.pattern_heading(p[i], h[i], heading);
+              w(static_cast<py::ssize_t>(i), 0) = heading.x;
+              w(static_cast<py::ssize_t>(i), 1) = heading.y;
+            }
+            return out;
+          },
+          py::arg("positions"), py::arg("headings"));
+}
 
-  py::class_<Predictor>(m, "Predictor", "GLMP-style path prediction (see prediction.hpp).")
-      .def(py::init([](const PredictionParams& p, const py::typing::Optional<ObstacleMap>& obs) {
-             return Predictor(p, obs.is_none() ? ObstacleMap{} : obs.cast<ObstacleMap>());
-           }),
-           py::arg("params"), py::arg("obstacles"))
+void bind_predictor(py::module_& m) {
+  py::class_<Predictor> cls(m, "Predictor", "GLMP-style path prediction (see prediction.hpp).");
+  cls.def(py::init([](const PredictionParams& p, const py::typing::Optional<ObstacleMap>& obs) {
+            return Predictor(p, obs.is_none() ? ObstacleMap{} : obs.cast<ObstacleMap>());
+          }),
+          py::arg("params"), py::arg("obstacles"))
       .def(
           "observe",
           [](Predictor& pr, double time, const LongArray& ids, const DoubleArray& positions) {
@@ -97,80 +142,17 @@ void bind_prediction(py::module_& m) {
           py::arg("ids"), py::arg("positions"), py::arg("velocities"), py::arg("pref_velocities"),
           py::arg("tau"), py::arg("radius"), py::arg("position_sigma"), py::arg("horizon"),
           py::arg("dt"))
-      .def("reset", &Predictor::reset)
-      .def(
-          "blend_weights",
-          [](const Predictor& pr, double lead) {
-            const BlendWeights w = pr.adapter().weights(lead);
-            py::array_t<double> out(static_cast<py::ssize_t>(w.size()));
-            for (std::size_t j = 0; j < w.size(); ++j)
-              out.mutable_at(static_cast<py::ssize_t>(j)) = w[j];
-            return out;
-          },
-          py::arg("lead"))
-      .def(
-          "spread_scale",
-          [](const Predictor& pr, double lead) { return pr.adapter().spread_scale(lead); },
-          py::arg("lead"))
-      .def(
-          "scored_samples",
-          [](const Predictor& pr, double lead) { return pr.adapter().samples(lead); },
-          py::arg("lead"))
-      .def("pattern_samples", &Predictor::pattern_samples)
-      .def("exit_regions",
-           [](const Predictor& pr) {
-             const auto& ex = pr.exit_regions();
-             py::array_t<long> counts(static_cast<py::ssize_t>(ex.size()));
-             for (std::size_t i = 0; i < ex.size(); ++i)
-               counts.mutable_at(static_cast<py::ssize_t>(i)) = static_cast<long>(ex[i].count);
-             return py::make_tuple(to_array(ex.size(), [&](std::size_t i) { return ex[i].center; }),
-                                   counts);
-           })
-      .def(
-          "pattern_heading",
-          [](const Predictor& pr, const DoubleArray& positions, const DoubleArray& headings) {
-            const auto p = points(positions, "positions");
-            const auto h = points(headings, "headings", static_cast<py::ssize_t>(p.size()));
-            py::array_t<double> out({static_cast<py::ssize_t>(p.size()), py::ssize_t{2}});
-            auto w = out.mutable_unchecked<2>();
-            for (std::size_t i = 0; i < p.size(); ++i) {
-              Vec2 heading{std::nan(""), std::nan("")};
-              pr.pattern_heading(p[i], h[i], heading);
-              w(static_cast<py::ssize_t>(i), 0) = heading.x;
-              w(static_cast<py::ssize_t>(i), 1) = heading.y;
-            }
-            return out;
-          },
-          py::arg("positions"), py::arg("headings"));
+      .def("reset", &Predictor::reset);
+  def_adapter_queries(cls);
+  def_pattern_queries(cls);
+}
 
-  // Benchmark hook (private): median seconds of one predict() of the given agents, timed in C++
-  // so that Python's call and conversion overhead does not count.
-  m.def(
-      "_time_prediction",
-      [](Predictor& pr, const DoubleArray& positions, const DoubleArray& velocities, double horizon,
-         double dt, int repeats) {
-        const auto pos = points(positions, "positions");
-        const auto vel = points(velocities, "velocities", static_cast<py::ssize_t>(pos.size()));
-        EMONAV_CHECK(repeats >= 1, "repeats must be >= 1, got " << repeats);
-        std::vector<PredictionAgent> agents(pos.size());
-        for (std::size_t i = 0; i < pos.size(); ++i)
-          agents[i] = {static_cast<long>(i), pos[i], vel[i], vel[i], 1.2, 0.4, 0.05};
-        std::vector<double> times;
-        double sink = 0;
-        py::gil_scoped_release release;
-        pr.predict(agents, horizon, dt);  // warm-up: buffers sized
-        for (int r = 0; r < repeats; ++r) {
-          const auto t0 = std::chrono::steady_clock::now();
-          const Prediction p = pr.predict(agents, horizon, dt);
-          times.push_back(
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-          sink += p.positions.back().x;
-        }
-        std::sort(times.begin(), times.end());
-        return times[times.size() / 2] + 0.0 * sink;
-      },
-      py::arg("predictor"), py::arg("positions"), py::arg("velocities"), py::arg("horizon"),
-      py::arg("dt"), py::arg("repeats"));
+}  // namespace
+
+void bind_prediction(py::module_& m) {
+  bind_params<PredictionParams>(m, "PredictionParams", "Predictor parameters (prediction.hpp).",
+                                [](const PredictionParams& p) { validate(p); });
+  bind_predictor(m);
 }
 
 }  // namespace emonav::bindings

@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <optional>
 #include <string>
 #include <vector>
@@ -55,10 +54,7 @@ std::vector<double> cost_of(const DoubleArray& cost, int& rows, int& cols) {
   return std::vector<double>(cost.data(), cost.data() + cost.size());
 }
 
-}  // namespace
-
-void bind_tracking(py::module_& m) {
-  // ---- assignment ----
+void bind_assignment(py::module_& m) {
   m.def(
       "solve_assignment",
       [](const DoubleArray& cost) {
@@ -81,8 +77,9 @@ void bind_tracking(py::module_& m) {
       "Minimum-cost partial matching: pairs costing >= max_cost are never matched.\n\n"
       "Minimises the sum of (cost - max_cost) over the pairs; returns (rows, cols)\n"
       "int64 index arrays, by row.");
+}
 
-  // ---- camera ----
+void bind_camera(py::module_& m) {
   py::class_<Homography>(m, "Homography", "Image → ground homography (see camera.hpp).")
       .def(py::init<>())
       .def(py::init([](const DoubleArray& h) { return Homography(matrix_of(h)); }),
@@ -139,8 +136,9 @@ void bind_tracking(py::module_& m) {
       py::arg("image_px"), py::arg("ground_m"), py::arg("params"));
   m.def("save_calibration", &save_calibration, py::arg("json_path"), py::arg("result"));
   m.def("load_calibration", &load_calibration, py::arg("path"), py::arg("order") = PixelOrder::uv);
+}
 
-  // ---- tracking ----
+void bind_tracker_params(py::module_& m) {
   py::class_<TrackerParams>(m, "TrackerParams", "Tracker parameters (see tracking.hpp).")
       .def(py::init<>())
       .def_readwrite("high_score", &TrackerParams::high_score)
@@ -160,7 +158,9 @@ void bind_tracking(py::module_& m) {
       .def_readwrite("ground_accel_psd", &TrackerParams::ground_accel_psd)
       .def_readwrite("ground_init_speed_sigma", &TrackerParams::ground_init_speed_sigma)
       .def("validate", &TrackerParams::validate);
+}
 
+void bind_tracker(py::module_& m) {
   py::class_<TrackFrame>(m, "TrackFrame", "Tracks as arrays over K tracks, in id order.")
       .def_readonly("ids", &TrackFrame::ids, "(K,) int64 track ids")
       .def_readonly("boxes", &TrackFrame::boxes, "(K, 4) float64 filtered boxes x, y, w, h [px]")
@@ -200,34 +200,15 @@ void bind_tracking(py::module_& m) {
       .def("reset", &Tracker::reset)
       .def_property_readonly("params", &Tracker::params)
       .def_property_readonly("homography", &Tracker::homography);
-  // Benchmark hook (private): seconds per Tracker::update over `frames` ((N, 5) arrays at times 0,
-  // dt, 2 dt, …), the fastest of `repeats` runs, timed in C++ so that Python's call and array
-  // overheads do not count.
-  m.def(
-      "_time_tracker",
-      [](const TrackerParams& p, const std::optional<Homography>& h,
-         const std::vector<DoubleArray>& frames, double dt, int repeats) {
-        check_positive(dt, "dt");
-        EMONAV_CHECK(repeats >= 1, "repeats must be >= 1, got " << repeats);
-        std::vector<std::vector<Detection>> dets;
-        for (const DoubleArray& f : frames) dets.push_back(detections_of(f));
-        py::gil_scoped_release release;
-        double best = 0;
-        std::size_t sink = 0;
-        for (int r = 0; r < repeats; ++r) {
-          Tracker tracker(p, h);
-          const auto t0 = std::chrono::steady_clock::now();
-          for (std::size_t k = 0; k < dets.size(); ++k)
-            sink += tracker.update(static_cast<double>(k) * dt, dets[k]).size();
-          const double s =
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-          best = r == 0 ? s : std::min(best, s);
-        }
-        return best / static_cast<double>(std::max<std::size_t>(dets.size(), 1)) +
-               0.0 * static_cast<double>(sink);
-      },
-      py::arg("params"), py::arg("homography"), py::arg("frames"), py::arg("dt"),
-      py::arg("repeats"));
+}
+
+}  // namespace
+
+void bind_tracking(py::module_& m) {
+  bind_assignment(m);
+  bind_camera(m);
+  bind_tracker_params(m);
+  bind_tracker(m);
 }
 
 }  // namespace emonav::bindings

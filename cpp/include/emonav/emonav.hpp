@@ -19,6 +19,7 @@
 #include "emonav/obstacles.hpp"
 #include "emonav/orca.hpp"
 #include "emonav/perception.hpp"
+#include "emonav/perf_probes.hpp"
 #include "emonav/planner.hpp"
 #include "emonav/prediction.hpp"
 #include "emonav/proxemics.hpp"
