@@ -13,7 +13,9 @@
 
 namespace emonav::bindings {
 
-void bind_detection(py::module_& m) {
+namespace {
+
+void bind_detector_params(py::module_& m) {
   py::class_<HogParams>(m, "HogParams", "HOG people detector parameters (see detection.hpp).")
       .def(py::init<>())
       .def_readwrite("min_person_height", &HogParams::min_person_height)
@@ -86,7 +88,9 @@ void bind_detection(py::module_& m) {
         p.mog2.validate();
         p.fused.validate();
       });
+}
 
+void bind_detector(py::module_& m) {
   py::class_<Detector>(m, "Detector", "A person detector from make_detector (detection.hpp).")
       .def(
           "detect",
@@ -128,7 +132,9 @@ void bind_detection(py::module_& m) {
         return detections_array(out);
       },
       py::arg("boxes"), "HOG windows (N, 5) [x, y, w, h, score] → body boxes (N, 5).");
+}
 
+void bind_video(py::module_& m) {
   py::class_<VideoInfo>(m, "VideoInfo", "A frame source's size, rate and length (video.hpp).")
       .def_readonly("width", &VideoInfo::width)
       .def_readonly("height", &VideoInfo::height)
@@ -156,6 +162,14 @@ void bind_detection(py::module_& m) {
           },
           "The next frame as (index, time [s], (H, W, 3) uint8 BGR image), or None at the end.")
       .def_property_readonly("info", &FrameSource::info, py::return_value_policy::copy);
+}
+
+}  // namespace
+
+void bind_detection(py::module_& m) {
+  bind_detector_params(m);
+  bind_detector(m);
+  bind_video(m);
 }
 
 }  // namespace emonav::bindings

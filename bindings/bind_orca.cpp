@@ -69,9 +69,7 @@ std::vector<AgentParams> agent_params(
   return out;
 }
 
-}  // namespace
-
-void bind_orca(py::module_& m) {
+void bind_agent(py::module_& m) {
   py::class_<AgentParams>(m, "AgentParams", "Per-agent ORCA parameters (see orca.hpp).")
       .def(py::init<>())
       .def_readwrite("radius", &AgentParams::radius)
@@ -87,7 +85,9 @@ void bind_orca(py::module_& m) {
       .def_readonly("feasible", &OrcaResult::feasible)
       .def_readonly("num_agent_lines", &OrcaResult::num_agent_lines)
       .def_readonly("num_obstacle_lines", &OrcaResult::num_obstacle_lines);
+}
 
+void bind_orca_velocity(py::module_& m) {
   m.def(
       "orca_velocity",
       [](const DoubleArray& position, const DoubleArray& velocity, const DoubleArray& pref_velocity,
@@ -109,44 +109,14 @@ void bind_orca(py::module_& m) {
       py::arg("position"), py::arg("velocity"), py::arg("pref_velocity"), py::arg("params"),
       py::arg("neighbor_positions"), py::arg("neighbor_velocities"), py::arg("neighbor_radii"),
       py::arg("obstacles"), py::arg("time_step"));
+}
 
-  py::class_<Crowd>(m, "Crowd", "ORCA agents advanced in lock-step (see orca.hpp).")
-      .def(py::init([](double time_step, const OptionalObstacles& obstacles,
-                       const std::string& precision) {
-             EMONAV_CHECK(precision == "double" || precision == "float",
-                          "precision must be 'double' or 'float', got '" << precision << "'");
-             CrowdParams params;
-             params.time_step = time_step;
-             params.precision = precision == "float" ? Precision::kFloat : Precision::kDouble;
-             const ObstacleMap* map = obstacles_or_null(obstacles);
-             return Crowd(params, map != nullptr ? *map : ObstacleMap{});
-           }),
-           py::arg("time_step"), py::arg("obstacles"), py::arg("precision") = "double")
-      .def(
-          "add_agents",
-          [](Crowd& c, const DoubleArray& positions, const DoubleArray& velocities,
-             const DoubleArray& pref_velocities, const DoubleArray& radius,
-             const DoubleArray& time_horizon, const DoubleArray& obstacle_time_horizon,
-             const DoubleArray& max_speed, const DoubleArray& neighbor_dist,
-             const py::array_t<long, py::array::c_style | py::array::forcecast>& max_neighbors) {
-            const auto p = points(positions, "positions");
-            const auto n = static_cast<py::ssize_t>(p.size());
-            const auto v = points(velocities, "velocities", n);
-            const auto pv = points(pref_velocities, "preferred_velocities", n);
-            const auto params = agent_params(n, radius, time_horizon, obstacle_time_horizon,
-                                             max_speed, neighbor_dist, max_neighbors);
-            for (std::size_t i = 0; i < p.size(); ++i) c.add_agent({p[i], v[i], pv[i]}, params[i]);
-          },
-          py::arg("positions"), py::arg("velocities"), py::arg("preferred_velocities"),
-          py::arg("radius"), py::arg("time_horizon"), py::arg("obstacle_time_horizon"),
-          py::arg("max_speed"), py::arg("neighbor_dist"), py::arg("max_neighbors"))
-      .def_property_readonly("size", &Crowd::size)
-      .def_property_readonly("time", &Crowd::time)
-      .def_property_readonly("time_step", [](const Crowd& c) { return c.params().time_step; })
-      .def("positions",
-           [](const Crowd& c) {
-             return to_array(c.size(), [&](std::size_t i) { return c.state(i).position; });
-           })
+// The agents' states as (N, 2) arrays, read and written.
+void def_crowd_states(py::class_<Crowd>& cls) {
+  cls.def("positions",
+          [](const Crowd& c) {
+            return to_array(c.size(), [&](std::size_t i) { return c.state(i).position; });
+          })
       .def("velocities",
            [](const Crowd& c) {
              return to_array(c.size(), [&](std::size_t i) { return c.state(i).velocity; });
@@ -175,8 +145,12 @@ void bind_orca(py::module_& m) {
             const auto v = points(a, "preferred_velocities", static_cast<py::ssize_t>(c.size()));
             for (std::size_t i = 0; i < v.size(); ++i) c.set_pref_velocity(i, v[i]);
           },
-          py::arg("preferred_velocities"))
-      .def("agent_params", &Crowd::agent_params, py::arg("index"))
+          py::arg("preferred_velocities"));
+}
+
+// Per-agent parameters, feasibility, one agent's query, and stepping.
+void def_crowd_queries(py::class_<Crowd>& cls) {
+  cls.def("agent_params", &Crowd::agent_params, py::arg("index"))
       .def("set_agent_params", &Crowd::set_agent_params, py::arg("index"), py::arg("params"))
       .def("feasible",
            [](const Crowd& c) {
@@ -212,6 +186,52 @@ void bind_orca(py::module_& m) {
             for (int k = 0; k < steps; ++k) c.step();
           },
           py::arg("steps") = 1);
+}
+
+void bind_crowd(py::module_& m) {
+  py::class_<Crowd> cls(m, "Crowd", "ORCA agents advanced in lock-step (see orca.hpp).");
+  cls.def(py::init([](double time_step, const OptionalObstacles& obstacles,
+                      const std::string& precision) {
+            EMONAV_CHECK(precision == "double" || precision == "float",
+                         "precision must be 'double' or 'float', got '" << precision << "'");
+            CrowdParams params;
+            params.time_step = time_step;
+            params.precision = precision == "float" ? Precision::kFloat : Precision::kDouble;
+            const ObstacleMap* map = obstacles_or_null(obstacles);
+            return Crowd(params, map != nullptr ? *map : ObstacleMap{});
+          }),
+          py::arg("time_step"), py::arg("obstacles"), py::arg("precision") = "double")
+      .def(
+          "add_agents",
+          [](Crowd& c, const DoubleArray& positions, const DoubleArray& velocities,
+             const DoubleArray& pref_velocities, const DoubleArray& radius,
+             const DoubleArray& time_horizon, const DoubleArray& obstacle_time_horizon,
+             const DoubleArray& max_speed, const DoubleArray& neighbor_dist,
+             const py::array_t<long, py::array::c_style | py::array::forcecast>& max_neighbors) {
+            const auto p = points(positions, "positions");
+            const auto n = static_cast<py::ssize_t>(p.size());
+            const auto v = points(velocities, "velocities", n);
+            const auto pv = points(pref_velocities, "preferred_velocities", n);
+            const auto params = agent_params(n, radius, time_horizon, obstacle_time_horizon,
+                                             max_speed, neighbor_dist, max_neighbors);
+            for (std::size_t i = 0; i < p.size(); ++i) c.add_agent({p[i], v[i], pv[i]}, params[i]);
+          },
+          py::arg("positions"), py::arg("velocities"), py::arg("preferred_velocities"),
+          py::arg("radius"), py::arg("time_horizon"), py::arg("obstacle_time_horizon"),
+          py::arg("max_speed"), py::arg("neighbor_dist"), py::arg("max_neighbors"))
+      .def_property_readonly("size", &Crowd::size)
+      .def_property_readonly("time", &Crowd::time)
+      .def_property_readonly("time_step", [](const Crowd& c) { return c.params().time_step; });
+  def_crowd_states(cls);
+  def_crowd_queries(cls);
+}
+
+}  // namespace
+
+void bind_orca(py::module_& m) {
+  bind_agent(m);
+  bind_orca_velocity(m);
+  bind_crowd(m);
 }
 
 }  // namespace emonav::bindings

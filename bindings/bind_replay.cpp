@@ -57,9 +57,91 @@ std::map<long, Emotion> emotions_of(const std::map<long, std::string>& labels) {
   return out;
 }
 
-}  // namespace
+// (T, 3) [t, x, y] of an episode's robot trajectory.
+py::array_t<double> trajectory_array(const EpisodeResult& r) {
+  py::array_t<double> traj({static_cast<py::ssize_t>(r.times.size()), py::ssize_t{3}});
+  auto w = traj.mutable_unchecked<2>();
+  for (std::size_t i = 0; i < r.times.size(); ++i) {
+    const auto row = static_cast<py::ssize_t>(i);
+    w(row, 0) = r.times[i];
+    w(row, 1) = r.positions[i].x;
+    w(row, 2) = r.positions[i].y;
+  }
+  return traj;
+}
 
-void bind_replay(py::module_& m) {
+using EpisodeList =
+    py::typing::List<py::typing::Tuple<py::typing::Dict<py::str, py::object>, py::array>>;
+
+EpisodeList run_episodes(const PedestrianTracks& tracks,
+                         const py::typing::Optional<ObstacleMap>& obstacles,
+                         const std::map<long, std::string>& labels, const DoubleArray& episodes,
+                         const std::string& planner_name, double dt, double goal_tolerance,
+                         double pedestrian_radius, double robot_radius, double max_speed,
+                         double max_accel, const std::string& robot_model, bool reactive,
+                         const py::typing::Optional<NavigatorParams>& navigator,
+                         const py::typing::Optional<PedestrianTracks>& perceived) {
+  const std::vector<Episode> tasks = episodes_of(episodes);
+  const std::map<long, Emotion> emotions = emotions_of(labels);
+  ReplayParams params;
+  params.dt = dt;
+  params.goal_tolerance = goal_tolerance;
+  params.pedestrian_radius = pedestrian_radius;
+  params.robot.radius = robot_radius;
+  params.robot.max_speed = max_speed;
+  params.robot.max_accel = max_accel;
+  params.robot_model = robot_model;
+  params.reactive = reactive;
+  validate(params);
+  replay_robot(params);  // an unknown model fails here, before any episode
+  BaselineParams baseline;
+  baseline.pedestrian_radius = pedestrian_radius;
+  if (!navigator.is_none()) baseline.navigator = navigator.cast<NavigatorParams>();
+  auto planner = make_planner(planner_name, baseline);
+  const ObstacleMap map = obstacles.is_none() ? ObstacleMap{} : obstacles.cast<ObstacleMap>();
+  const PedestrianTracks* seen =
+      perceived.is_none() ? nullptr : &perceived.cast<const PedestrianTracks&>();
+  std::vector<EpisodeResult> results;
+  {
+    py::gil_scoped_release release;
+    for (const Episode& ep : tasks)
+      results.push_back(run_episode(tracks, map, emotions, ep, *planner, params, seen));
+  }
+  EpisodeList out;
+  for (const EpisodeResult& r : results)
+    out.append(py::make_tuple(metrics_dict(r.metrics), trajectory_array(r)));
+  return out;
+}
+
+py::array_t<double> intrusion_free_arrivals(const PedestrianTracks& tracks,
+                                            const py::typing::Optional<ObstacleMap>& obstacles,
+                                            const std::map<long, std::string>& labels,
+                                            const DoubleArray& episodes, double dt,
+                                            double goal_tolerance, double robot_radius,
+                                            double max_speed, double cell, double border) {
+  const std::vector<Episode> tasks = episodes_of(episodes);
+  const std::map<long, Emotion> emotions = emotions_of(labels);
+  ReplayParams params;
+  params.dt = dt;
+  params.goal_tolerance = goal_tolerance;
+  params.robot.radius = robot_radius;
+  params.robot.max_speed = max_speed;
+  BoundParams bound;
+  bound.cell = cell;
+  bound.border = border;
+  const ObstacleMap map = obstacles.is_none() ? ObstacleMap{} : obstacles.cast<ObstacleMap>();
+  std::vector<double> times;
+  {
+    py::gil_scoped_release release;
+    for (const Episode& ep : tasks) {
+      const BoundResult r = intrusion_free_arrival(tracks, map, emotions, ep, params, bound);
+      times.push_back(r.reachable ? r.time_s : std::numeric_limits<double>::quiet_NaN());
+    }
+  }
+  return py::array_t<double>(static_cast<py::ssize_t>(times.size()), times.data());
+}
+
+void bind_tracks(py::module_& m) {
   py::class_<PedestrianTracks>(m, "PedestrianTracks", "Recorded tracks (see replay.hpp).")
       .def(py::init([](const DoubleArray& t,
                        const py::array_t<long, py::array::c_style | py::array::forcecast>& ids,
@@ -87,7 +169,9 @@ void bind_replay(py::module_& m) {
                 to_array(pos.size(), [&](std::size_t i) { return pos[i]; }));
           },
           py::arg("time"), "(ids (n,), positions (n, 2)) of the pedestrians present at `time`.");
+}
 
+void bind_planner_registry(py::module_& m) {
   py::class_<PlannerPreset>(m, "PlannerPreset",
                             "A named parameter set of a registered algorithm (planner.hpp).")
       .def_readonly("name", &PlannerPreset::name)
@@ -104,100 +188,37 @@ void bind_replay(py::module_& m) {
   m.def("preset_names", &preset_names, "The presets' names, in the table's order.");
   m.def("algorithm_names", &algorithm_names, "The registered algorithms, sorted.");
   m.def("planner_presets", &planner_presets, "The presets, in the table's order.");
+}
+
+void bind_episodes(py::module_& m) {
+  m.def("run_episodes", &run_episodes, py::arg("tracks"), py::arg("obstacles"), py::arg("labels"),
+        py::arg("episodes"), py::arg("planner"), py::arg("dt"), py::arg("goal_tolerance"),
+        py::arg("pedestrian_radius"), py::arg("robot_radius"), py::arg("max_speed"),
+        py::arg("max_accel"), py::arg("robot_model") = "holonomic", py::arg("reactive") = false,
+        py::arg("navigator") = py::none(), py::arg("perceived") = py::none(),
+        "Runs the episodes with one planner in C++; returns [(metrics dict, (T, 3) [t, x, y])].\n"
+        "reactive: the pedestrians give way to the robot (replay.hpp, ReactiveCrowd).\n"
+        "navigator: the Navigator presets' NavigatorParams (planner.hpp, "
+        "BaselineParams::navigator).\n"
+        "perceived: a tracker's tracks of the crowd, all the planner sees (replay.hpp, "
+        "run_episode).");
 
   m.def(
-      "run_episodes",
-      [](const PedestrianTracks& tracks, const py::typing::Optional<ObstacleMap>& obstacles,
-         const std::map<long, std::string>& labels, const DoubleArray& episodes,
-         const std::string& planner_name, double dt, double goal_tolerance,
-         double pedestrian_radius, double robot_radius, double max_speed, double max_accel,
-         const std::string& robot_model, bool reactive,
-         const py::typing::Optional<NavigatorParams>& navigator,
-         const py::typing::Optional<PedestrianTracks>& perceived) {
-        const std::vector<Episode> tasks = episodes_of(episodes);
-        const std::map<long, Emotion> emotions = emotions_of(labels);
-        ReplayParams params;
-        params.dt = dt;
-        params.goal_tolerance = goal_tolerance;
-        params.pedestrian_radius = pedestrian_radius;
-        params.robot.radius = robot_radius;
-        params.robot.max_speed = max_speed;
-        params.robot.max_accel = max_accel;
-        params.robot_model = robot_model;
-        params.reactive = reactive;
-        validate(params);
-        replay_robot(params);  // an unknown model fails here, before any episode
-        BaselineParams baseline;
-        baseline.pedestrian_radius = pedestrian_radius;
-        if (!navigator.is_none()) baseline.navigator = navigator.cast<NavigatorParams>();
-        auto planner = make_planner(planner_name, baseline);
-        const ObstacleMap map = obstacles.is_none() ? ObstacleMap{} : obstacles.cast<ObstacleMap>();
-        const PedestrianTracks* seen =
-            perceived.is_none() ? nullptr : &perceived.cast<const PedestrianTracks&>();
-        std::vector<EpisodeResult> results;
-        {
-          py::gil_scoped_release release;
-          for (const Episode& ep : tasks)
-            results.push_back(run_episode(tracks, map, emotions, ep, *planner, params, seen));
-        }
-        py::typing::List<py::typing::Tuple<py::typing::Dict<py::str, py::object>, py::array>> out;
-        for (const EpisodeResult& r : results) {
-          py::array_t<double> traj({static_cast<py::ssize_t>(r.times.size()), py::ssize_t{3}});
-          auto w = traj.mutable_unchecked<2>();
-          for (std::size_t i = 0; i < r.times.size(); ++i) {
-            const auto row = static_cast<py::ssize_t>(i);
-            w(row, 0) = r.times[i];
-            w(row, 1) = r.positions[i].x;
-            w(row, 2) = r.positions[i].y;
-          }
-          out.append(py::make_tuple(metrics_dict(r.metrics), traj));
-        }
-        return out;
-      },
-      py::arg("tracks"), py::arg("obstacles"), py::arg("labels"), py::arg("episodes"),
-      py::arg("planner"), py::arg("dt"), py::arg("goal_tolerance"), py::arg("pedestrian_radius"),
-      py::arg("robot_radius"), py::arg("max_speed"), py::arg("max_accel"),
-      py::arg("robot_model") = "holonomic", py::arg("reactive") = false,
-      py::arg("navigator") = py::none(), py::arg("perceived") = py::none(),
-      "Runs the episodes with one planner in C++; returns [(metrics dict, (T, 3) [t, x, y])].\n"
-      "reactive: the pedestrians give way to the robot (replay.hpp, ReactiveCrowd).\n"
-      "navigator: the Navigator presets' NavigatorParams (planner.hpp, "
-      "BaselineParams::navigator).\n"
-      "perceived: a tracker's tracks of the crowd, all the planner sees (replay.hpp, "
-      "run_episode).");
-
-  m.def(
-      "intrusion_free_arrival",
-      [](const PedestrianTracks& tracks, const py::typing::Optional<ObstacleMap>& obstacles,
-         const std::map<long, std::string>& labels, const DoubleArray& episodes, double dt,
-         double goal_tolerance, double robot_radius, double max_speed, double cell, double border) {
-        const std::vector<Episode> tasks = episodes_of(episodes);
-        const std::map<long, Emotion> emotions = emotions_of(labels);
-        ReplayParams params;
-        params.dt = dt;
-        params.goal_tolerance = goal_tolerance;
-        params.robot.radius = robot_radius;
-        params.robot.max_speed = max_speed;
-        BoundParams bound;
-        bound.cell = cell;
-        bound.border = border;
-        const ObstacleMap map = obstacles.is_none() ? ObstacleMap{} : obstacles.cast<ObstacleMap>();
-        std::vector<double> times;
-        {
-          py::gil_scoped_release release;
-          for (const Episode& ep : tasks) {
-            const BoundResult r = intrusion_free_arrival(tracks, map, emotions, ep, params, bound);
-            times.push_back(r.reachable ? r.time_s : std::numeric_limits<double>::quiet_NaN());
-          }
-        }
-        return py::array_t<double>(static_cast<py::ssize_t>(times.size()), times.data());
-      },
-      py::arg("tracks"), py::arg("obstacles"), py::arg("labels"), py::arg("episodes"),
-      py::arg("dt"), py::arg("goal_tolerance"), py::arg("robot_radius"), py::arg("max_speed"),
-      py::arg("cell") = BoundParams{}.cell, py::arg("border") = BoundParams{}.border,
+      "intrusion_free_arrival", &intrusion_free_arrivals, py::arg("tracks"), py::arg("obstacles"),
+      py::arg("labels"), py::arg("episodes"), py::arg("dt"), py::arg("goal_tolerance"),
+      py::arg("robot_radius"), py::arg("max_speed"), py::arg("cell") = BoundParams{}.cell,
+      py::arg("border") = BoundParams{}.border,
       "The omniscient reference per episode (replay.hpp, intrusion_free_arrival): the earliest\n"
       "arrival [s] with no comfort intrusion for a robot that knows the future, at top speed and\n"
       "without acceleration limit; NaN where no such path exists within the timeout.");
+}
+
+}  // namespace
+
+void bind_replay(py::module_& m) {
+  bind_tracks(m);
+  bind_planner_registry(m);
+  bind_episodes(m);
 }
 
 }  // namespace emonav::bindings

@@ -166,31 +166,33 @@ std::string docstring(const std::string& summary, const std::vector<ParamExtra<P
 
 }  // namespace detail
 
-/// Binds P as `name`: see the file's comment. `check` validates a whole struct (throws
-/// invalid_argument, which Python sees as ValueError).
+namespace detail {
+
+// A P from keyword changes over `base`, checked field by field and then as a whole.
 template <class P>
-py::class_<P> bind_params(py::module_& m, const char* name, const std::string& summary,
-                          void (*check)(const P&), std::vector<ParamExtra<P>> extras = {}) {
-  const std::string cls = name;
-  py::class_<P> c(m, name);
-  c.doc() = detail::docstring<P>(summary, extras);
+P changed(const P& base, const py::dict& changes, const std::string& cls, void (*check)(const P&),
+          const std::vector<ParamExtra<P>>& extras) {
+  P p = base;
+  apply(p, changes, cls, extras);
+  check(p);
+  return p;
+}
+
+// The constructor, replace(), to_dict() and fields().
+template <class P>
+void def_value_methods(py::class_<P>& c, const std::string& cls, void (*check)(const P&),
+                       const std::vector<ParamExtra<P>>& extras) {
   c.def(py::init([cls, check, extras](const py::KWArgs<py::object>& kw) {
-     P p;
-     detail::apply(p, kw, cls, extras);
-     check(p);
-     return p;
+     return changed(P{}, kw, cls, check, extras);
    }))
       .def(
           "replace",
           [cls, check, extras](const P& self, const py::KWArgs<py::object>& kw) {
-            P p = self;
-            detail::apply(p, kw, cls, extras);
-            check(p);
-            return p;
+            return changed(self, kw, cls, check, extras);
           },
           "A copy with the given fields changed (checked like the constructor).")
       .def(
-          "to_dict", [extras](const P& p) { return detail::to_dict(p, extras); },
+          "to_dict", [extras](const P& p) { return to_dict(p, extras); },
           "{field: value} in the table's order.")
       .def_static(
           "fields",
@@ -201,8 +203,7 @@ py::class_<P> bind_params(py::module_& m, const char* name, const std::string& s
               std::visit(
                   [&](auto member) {
                     using T = std::decay_t<decltype(defaults.*member)>;
-                    out.append(
-                        py::make_tuple(f.name, detail::type_name<T>(), defaults.*member, f.doc));
+                    out.append(py::make_tuple(f.name, type_name<T>(), defaults.*member, f.doc));
                   },
                   f.member);
             for (const ParamExtra<P>& e : extras)
@@ -210,18 +211,24 @@ py::class_<P> bind_params(py::module_& m, const char* name, const std::string& s
             return out;
           },
           "[(name, type, default, doc)]: the scalar fields ('float', 'int', 'bool'),\n"
-          "then the others ('object').")
-      .def("__eq__",
-           [extras](const P& a, const py::object& b) {
-             if (!py::isinstance<P>(b)) return false;
-             return detail::to_dict(a, extras).equal(detail::to_dict(b.cast<const P&>(), extras));
-           })
+          "then the others ('object').");
+}
+
+// Equality and hashing by value, repr, copy and pickling.
+template <class P>
+void def_object_protocol(py::class_<P>& c, const std::string& cls, void (*check)(const P&),
+                         const std::vector<ParamExtra<P>>& extras) {
+  c.def("__eq__",
+        [extras](const P& a, const py::object& b) {
+          if (!py::isinstance<P>(b)) return false;
+          return to_dict(a, extras).equal(to_dict(b.cast<const P&>(), extras));
+        })
       .def("__repr__",
            [cls, extras](const P& p) {
              std::string s = cls + "(";
              bool first = true;
-             for (const auto& [k, v] : detail::to_dict(p, extras)) {
-               s += (first ? "" : ", ") + std::string(py::str(k)) + "=" + detail::repr_of(v);
+             for (const auto& [k, v] : to_dict(p, extras)) {
+               s += (first ? "" : ", ") + std::string(py::str(k)) + "=" + repr_of(v);
                first = false;
              }
              return s + ")";
@@ -232,23 +239,38 @@ py::class_<P> bind_params(py::module_& m, const char* name, const std::string& s
            })
       .def("__copy__", [](const P& p) { return P(p); })
       .def("__deepcopy__", [](const P& p, const py::object&) { return P(p); })
-      .def(py::pickle([extras](const P& p) { return detail::to_dict(p, extras); },
-                      [cls, check, extras](const detail::FieldDict& d) {
-                        P p;
-                        detail::apply(p, d, cls, extras);
-                        check(p);
-                        return p;
+      .def(py::pickle([extras](const P& p) { return to_dict(p, extras); },
+                      [cls, check, extras](const FieldDict& d) {
+                        return changed(P{}, d, cls, check, extras);
                       }));
+}
+
+// Every field as a read-only property with its doc.
+template <class P>
+void def_field_properties(py::class_<P>& c, const std::vector<ParamExtra<P>>& extras) {
   for (const ParamField<P>& f : param_table<P>())
     std::visit(
         [&](auto member) {
           c.def_property_readonly(
-              f.name, [member](const P& p) { return p.*member; },
-              detail::kept(detail::wrap(f.doc, "", 80)));
+              f.name, [member](const P& p) { return p.*member; }, kept(wrap(f.doc, "", 80)));
         },
         f.member);
   for (const ParamExtra<P>& e : extras)
-    c.def_property_readonly(e.name, e.get, detail::kept(detail::wrap(e.doc, "", 80)));
+    c.def_property_readonly(e.name, e.get, kept(wrap(e.doc, "", 80)));
+}
+
+}  // namespace detail
+
+/// Binds P as `name`: see the file's comment. `check` validates a whole struct (throws
+/// invalid_argument, which Python sees as ValueError).
+template <class P>
+py::class_<P> bind_params(py::module_& m, const char* name, const std::string& summary,
+                          void (*check)(const P&), std::vector<ParamExtra<P>> extras = {}) {
+  py::class_<P> c(m, name);
+  c.doc() = detail::docstring<P>(summary, extras);
+  detail::def_value_methods(c, name, check, extras);
+  detail::def_object_protocol(c, name, check, extras);
+  detail::def_field_properties(c, extras);
   return c;
 }
 
