@@ -26,7 +26,7 @@ def generate() -> str:
             capture_output=True,
             text=True,
         )
-        raw = Path(tmp, "emonav", "_core.pyi").read_text(encoding="utf-8")
+        raw = typed_params(Path(tmp, "emonav", "_core.pyi").read_text(encoding="utf-8"))
         # Format with ruff so the stub reads like the rest of the package.
         out = Path(tmp, "_core.pyi")
         out.write_text(HEADER + raw, encoding="utf-8")
@@ -34,6 +34,41 @@ def generate() -> str:
         subprocess.run([*ruff, "check", "-q", "--fix", "--select", "I", str(out)], check=True)
         subprocess.run([*ruff, "format", "-q", str(out)], check=True)
         return out.read_text(encoding="utf-8")
+
+
+def field_type(kind: str, default: object) -> str:
+    """The stub's type of a Params field from its table entry (kind, default): the scalar kinds
+    as they are; a field bound by hand ('object') by its default: a nested Params class (or a
+    dict of its fields to change), text, or an array."""
+    if kind in ("float", "int", "bool"):
+        return kind
+    if hasattr(default, "to_dict"):
+        return f"{type(default).__name__} | dict[str, typing.Any]"
+    if isinstance(default, str):
+        return "str"
+    if isinstance(default, tuple | list):
+        return "numpy.typing.ArrayLike"
+    return "typing.Any"
+
+
+def typed_params(stub: str) -> str:
+    """`stub` with the keyword arguments of every Params class's constructor and replace()
+    typed from its parameter table (fields()), instead of pybind11's ``**kwargs: typing.Any``."""
+    from emonav import _core
+
+    out, cls = [], ""
+    for line in stub.splitlines(keepends=True):
+        if line.startswith("class "):
+            cls = line[len("class ") :].split(":")[0].split("(")[0]
+        bound = getattr(_core, cls, None)
+        if bound is not None and hasattr(bound, "fields") and "**kwargs: typing.Any" in line:
+            fields = ", ".join(
+                f"{name}: {field_type(kind, default)} = ..."
+                for name, kind, default, _ in bound.fields()
+            )
+            line = line.replace("**kwargs: typing.Any", f"*, {fields}")
+        out.append(line)
+    return "".join(out)
 
 
 SECTIONS = (

@@ -288,10 +288,78 @@ class EnkfParams:
     def __eq__(self, arg0: typing.Any) -> bool: ...
     def __getstate__(self) -> dict[str, typing.Any]: ...
     def __hash__(self) -> int: ...
-    def __init__(self, **kwargs: typing.Any) -> None: ...
+    def __init__(
+        self,
+        *,
+        members: int = ...,
+        measurement_sigma: float = ...,
+        em_window: int = ...,
+        converged_frames: int = ...,
+        floor_position: float = ...,
+        floor_velocity: float = ...,
+        floor_pref: float = ...,
+        floor_tau: float = ...,
+        floor_radius: float = ...,
+        inflation: float = ...,
+        em_pref: bool = ...,
+        pref_speed_noise_ratio: float = ...,
+        maneuver_nis: float = ...,
+        maneuver_heading_sigma: float = ...,
+        init_pref_sigma: float = ...,
+        init_uniform_tau_radius: bool = ...,
+        tau_min: float = ...,
+        tau_max: float = ...,
+        radius_min: float = ...,
+        radius_max: float = ...,
+        speed_min: float = ...,
+        speed_max: float = ...,
+        bound_margin: float = ...,
+        max_speed: float = ...,
+        neighbor_dist: float = ...,
+        max_neighbors: int = ...,
+        neighbor_radius: float = ...,
+        neighbors_estimated_radius: bool = ...,
+        neighbor_observations: int = ...,
+        neighbor_gain: float = ...,
+        seed: int = ...,
+    ) -> None: ...
     def __repr__(self) -> str: ...
     def __setstate__(self, arg0: dict[str, typing.Any]) -> None: ...
-    def replace(self, **kwargs: typing.Any) -> EnkfParams:
+    def replace(
+        self,
+        *,
+        members: int = ...,
+        measurement_sigma: float = ...,
+        em_window: int = ...,
+        converged_frames: int = ...,
+        floor_position: float = ...,
+        floor_velocity: float = ...,
+        floor_pref: float = ...,
+        floor_tau: float = ...,
+        floor_radius: float = ...,
+        inflation: float = ...,
+        em_pref: bool = ...,
+        pref_speed_noise_ratio: float = ...,
+        maneuver_nis: float = ...,
+        maneuver_heading_sigma: float = ...,
+        init_pref_sigma: float = ...,
+        init_uniform_tau_radius: bool = ...,
+        tau_min: float = ...,
+        tau_max: float = ...,
+        radius_min: float = ...,
+        radius_max: float = ...,
+        speed_min: float = ...,
+        speed_max: float = ...,
+        bound_margin: float = ...,
+        max_speed: float = ...,
+        neighbor_dist: float = ...,
+        max_neighbors: int = ...,
+        neighbor_radius: float = ...,
+        neighbors_estimated_radius: bool = ...,
+        neighbor_observations: int = ...,
+        neighbor_gain: float = ...,
+        seed: int = ...,
+    ) -> EnkfParams:
         """
         A copy with the given fields changed (checked like the constructor).
         """
@@ -568,10 +636,78 @@ class PredictionParams:
     def __eq__(self, arg0: typing.Any) -> bool: ...
     def __getstate__(self) -> dict[str, typing.Any]: ...
     def __hash__(self) -> int: ...
-    def __init__(self, **kwargs: typing.Any) -> None: ...
+    def __init__(
+        self,
+        *,
+        horizon: float = ...,
+        dt: float = ...,
+        pref_blend: float = ...,
+        max_speed: float = ...,
+        neighbor_dist: float = ...,
+        max_neighbors: int = ...,
+        group_speed: float = ...,
+        orca_interval: float = ...,
+        neighbor_radius: float = ...,
+        use_patterns: bool = ...,
+        pattern_cell: float = ...,
+        pattern_sample_distance: float = ...,
+        pattern_min_speed: float = ...,
+        pattern_min_samples: int = ...,
+        pattern_max_turn: float = ...,
+        pattern_time: float = ...,
+        use_exits: bool = ...,
+        exit_radius: float = ...,
+        exit_min_travel: float = ...,
+        exit_min_count: int = ...,
+        exit_max_angle: float = ...,
+        spread_rate: float = ...,
+        spread_speed_rate: float = ...,
+        adapt: bool = ...,
+        adapt_memory: float = ...,
+        adapt_min_samples: int = ...,
+        adapt_lead_bin: float = ...,
+        adapt_interval: float = ...,
+        coverage_target: float = ...,
+        calibration_rate: float = ...,
+        agent_spread_max: float = ...,
+    ) -> None: ...
     def __repr__(self) -> str: ...
     def __setstate__(self, arg0: dict[str, typing.Any]) -> None: ...
-    def replace(self, **kwargs: typing.Any) -> PredictionParams:
+    def replace(
+        self,
+        *,
+        horizon: float = ...,
+        dt: float = ...,
+        pref_blend: float = ...,
+        max_speed: float = ...,
+        neighbor_dist: float = ...,
+        max_neighbors: int = ...,
+        group_speed: float = ...,
+        orca_interval: float = ...,
+        neighbor_radius: float = ...,
+        use_patterns: bool = ...,
+        pattern_cell: float = ...,
+        pattern_sample_distance: float = ...,
+        pattern_min_speed: float = ...,
+        pattern_min_samples: int = ...,
+        pattern_max_turn: float = ...,
+        pattern_time: float = ...,
+        use_exits: bool = ...,
+        exit_radius: float = ...,
+        exit_min_travel: float = ...,
+        exit_min_count: int = ...,
+        exit_max_angle: float = ...,
+        spread_rate: float = ...,
+        spread_speed_rate: float = ...,
+        adapt: bool = ...,
+        adapt_memory: float = ...,
+        adapt_min_samples: int = ...,
+        adapt_lead_bin: float = ...,
+        adapt_interval: float = ...,
+        coverage_target: float = ...,
+        calibration_rate: float = ...,
+        agent_spread_max: float = ...,
+    ) -> PredictionParams:
         """
         A copy with the given fields changed (checked like the constructor).
         """
@@ -1063,10 +1199,48 @@ class GvoParams:
     def __eq__(self, arg0: typing.Any) -> bool: ...
     def __getstate__(self) -> dict[str, typing.Any]: ...
     def __hash__(self) -> int: ...
-    def __init__(self, **kwargs: typing.Any) -> None: ...
+    def __init__(
+        self,
+        *,
+        horizon: float = ...,
+        dt: float = ...,
+        control_dt: float = ...,
+        resolution: int = ...,
+        hold: float = ...,
+        resume: bool = ...,
+        obstacle_margin: float = ...,
+        obstacle_check: float = ...,
+        velocity_time_constant: float = ...,
+        reach_weight: float = ...,
+        smooth_weight: float = ...,
+        extrapolation: float = ...,
+        extrapolation_weight: float = ...,
+        fallback_progress_weight: float = ...,
+        contact_distance: float = ...,
+        contact_horizon: float = ...,
+    ) -> None: ...
     def __repr__(self) -> str: ...
     def __setstate__(self, arg0: dict[str, typing.Any]) -> None: ...
-    def replace(self, **kwargs: typing.Any) -> GvoParams:
+    def replace(
+        self,
+        *,
+        horizon: float = ...,
+        dt: float = ...,
+        control_dt: float = ...,
+        resolution: int = ...,
+        hold: float = ...,
+        resume: bool = ...,
+        obstacle_margin: float = ...,
+        obstacle_check: float = ...,
+        velocity_time_constant: float = ...,
+        reach_weight: float = ...,
+        smooth_weight: float = ...,
+        extrapolation: float = ...,
+        extrapolation_weight: float = ...,
+        fallback_progress_weight: float = ...,
+        contact_distance: float = ...,
+        contact_horizon: float = ...,
+    ) -> GvoParams:
         """
         A copy with the given fields changed (checked like the constructor).
         """
@@ -1206,10 +1380,44 @@ class SpaceTimeParams:
     def __eq__(self, arg0: typing.Any) -> bool: ...
     def __getstate__(self) -> dict[str, typing.Any]: ...
     def __hash__(self) -> int: ...
-    def __init__(self, **kwargs: typing.Any) -> None: ...
+    def __init__(
+        self,
+        *,
+        horizon: float = ...,
+        dt: float = ...,
+        cell: float = ...,
+        directions: int = ...,
+        contact_distance: float = ...,
+        contact_weight: float = ...,
+        comfort_weight: float = ...,
+        reach_weight: float = ...,
+        sigma_scale: float = ...,
+        discount_time: float = ...,
+        clearance: float = ...,
+        extrapolation: float = ...,
+        beam: int = ...,
+        corridor: float = ...,
+    ) -> None: ...
     def __repr__(self) -> str: ...
     def __setstate__(self, arg0: dict[str, typing.Any]) -> None: ...
-    def replace(self, **kwargs: typing.Any) -> SpaceTimeParams:
+    def replace(
+        self,
+        *,
+        horizon: float = ...,
+        dt: float = ...,
+        cell: float = ...,
+        directions: int = ...,
+        contact_distance: float = ...,
+        contact_weight: float = ...,
+        comfort_weight: float = ...,
+        reach_weight: float = ...,
+        sigma_scale: float = ...,
+        discount_time: float = ...,
+        clearance: float = ...,
+        extrapolation: float = ...,
+        beam: int = ...,
+        corridor: float = ...,
+    ) -> SpaceTimeParams:
         """
         A copy with the given fields changed (checked like the constructor).
         """
@@ -1428,10 +1636,66 @@ class NavigatorParams:
     def __eq__(self, arg0: typing.Any) -> bool: ...
     def __getstate__(self) -> dict[str, typing.Any]: ...
     def __hash__(self) -> int: ...
-    def __init__(self, **kwargs: typing.Any) -> None: ...
+    def __init__(
+        self,
+        *,
+        estimation_period: float = ...,
+        max_person_speed: float = ...,
+        label_threshold: float = ...,
+        bound_gamma: float = ...,
+        pedestrian_radius: float = ...,
+        comfort_margin: float = ...,
+        slowdown_distance: float = ...,
+        running_mean: bool = ...,
+        constant_velocity_hypothesis: bool = ...,
+        look_ahead: bool = ...,
+        caution: float = ...,
+        replan_period: float = ...,
+        track_lead: float = ...,
+        detour_margin: float = ...,
+        stall_time: float = ...,
+        stall_progress: float = ...,
+        recovery_time: float = ...,
+        enkf: EnkfParams | dict[str, typing.Any] = ...,
+        prediction: PredictionParams | dict[str, typing.Any] = ...,
+        gvo: GvoParams | dict[str, typing.Any] = ...,
+        search: SpaceTimeParams | dict[str, typing.Any] = ...,
+        proxemics: str = ...,
+        unconverged: str = ...,
+        tem_matrix: numpy.typing.ArrayLike = ...,
+        tem_intercept: numpy.typing.ArrayLike = ...,
+    ) -> None: ...
     def __repr__(self) -> str: ...
     def __setstate__(self, arg0: dict[str, typing.Any]) -> None: ...
-    def replace(self, **kwargs: typing.Any) -> NavigatorParams:
+    def replace(
+        self,
+        *,
+        estimation_period: float = ...,
+        max_person_speed: float = ...,
+        label_threshold: float = ...,
+        bound_gamma: float = ...,
+        pedestrian_radius: float = ...,
+        comfort_margin: float = ...,
+        slowdown_distance: float = ...,
+        running_mean: bool = ...,
+        constant_velocity_hypothesis: bool = ...,
+        look_ahead: bool = ...,
+        caution: float = ...,
+        replan_period: float = ...,
+        track_lead: float = ...,
+        detour_margin: float = ...,
+        stall_time: float = ...,
+        stall_progress: float = ...,
+        recovery_time: float = ...,
+        enkf: EnkfParams | dict[str, typing.Any] = ...,
+        prediction: PredictionParams | dict[str, typing.Any] = ...,
+        gvo: GvoParams | dict[str, typing.Any] = ...,
+        search: SpaceTimeParams | dict[str, typing.Any] = ...,
+        proxemics: str = ...,
+        unconverged: str = ...,
+        tem_matrix: numpy.typing.ArrayLike = ...,
+        tem_intercept: numpy.typing.ArrayLike = ...,
+    ) -> NavigatorParams:
         """
         A copy with the given fields changed (checked like the constructor).
         """
