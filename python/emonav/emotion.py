@@ -53,12 +53,15 @@ def fuse(
     *,
     confidence: Any,
     has_face: Any = None,
+    face_weight: Any = None,
 ) -> NDArray[np.float64]:
     """Joint emotion of every pedestrian from gait and face (paper Eq. 3).
 
     E = (α·E_t + w_f·E_f) / (α + w_f), with w_f = ⌊max(E_f) + ½⌋ ∈ {0, 1}: a face counts only
     when its most probable emotion has probability ≥ 0.5. A pedestrian without a face, or with
-    α + w_f = 0, keeps E = E_t.
+    α + w_f = 0, keeps E = E_t. With `face_weight` c (the face's own confidence, e.g.
+    `emonav.face.FaceSmoother`'s), w_f = c·⌊max(E_f) + ½⌋: the face still counts only when its
+    top emotion is ≥ 0.5, by its confidence; c = 1 is Eq. 3 exactly.
 
     Parameters
     ----------
@@ -68,6 +71,7 @@ def fuse(
     confidence : α ∈ [0, 1], the tracking confidence of each pedestrian: scalar or (N,)
     has_face : (N,) bool, which pedestrians have an associated face; default: all of them when
         `face_emotion` is given
+    face_weight : c ∈ [0, 1], each face's confidence: scalar or (N,); default None: Eq. 3 (c = 1)
 
     Returns
     -------
@@ -94,8 +98,34 @@ def fuse(
             raise ValueError(f"has_face must be a ({n},) bool array, got {raw.dtype} {raw.shape}")
         mask = raw
     e_f = _unit_rows(face_emotion, "face_emotion", n, mask)
-    # Eq. (3), w_f = ⌊max(E_f) + 1/2⌋ (the face counts when its top emotion is ≥ 0.5): emotion.hpp
-    return np.asarray(_core.fuse_emotions(e_t, alpha, e_f, mask), np.float64)
+    if face_weight is None:
+        # Eq. (3), w_f = ⌊max(E_f) + 1/2⌋ (the face counts when its top emotion is ≥ 0.5):
+        # emotion.hpp
+        return np.asarray(_core.fuse_emotions(e_t, alpha, e_f, mask), np.float64)
+    c = per_agent(face_weight, "face_weight", n)
+    bad = (c < 0.0) | (c > 1.0)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"face_weight[{i}] must be in [0, 1], got {c[i]}")
+    return _weighted_fuse(np.asarray(e_t, np.float64), alpha, e_f, mask, c)
+
+
+def _weighted_fuse(
+    e_t: FloatArray, alpha: FloatArray, e_f: FloatArray, mask: NDArray[np.bool_], c: FloatArray
+) -> FloatArray:
+    """Eq. (3) with w_f = c·⌊max(E_f) + ½⌋, in the same operations as emotion.cpp's fuse (so
+    c = 1 gives its values to the bit)."""
+    out = e_t.copy()
+    rows = np.flatnonzero(mask)
+    if len(rows) == 0:
+        return out
+    f = e_f[rows]
+    w = c[rows] * np.floor(f.max(axis=1) + 0.5)
+    a = alpha[rows]
+    use = a + w > 0
+    r, a, w, f = rows[use], a[use, None], w[use, None], f[use]
+    out[r] = (a * e_t[r] + w * f) / (a + w)
+    return out
 
 
 @dataclass(frozen=True)

@@ -38,6 +38,10 @@ def _check_run_args(args: argparse.Namespace) -> None:
         raise ValueError(f"--max-time must be finite and > 0 s, got {args.max_time}")
     if not (math.isfinite(args.stale_after) and 0 < args.stale_after <= 10):
         raise ValueError(f"--stale-after must be in (0, 10] s, got {args.stale_after}")
+    if not (math.isfinite(args.face_half_life) and args.face_half_life >= 0):
+        raise ValueError(
+            f"--face-half-life must be finite and ≥ 0 s (0: off), got {args.face_half_life}"
+        )
 
 
 def _robot_url(args: argparse.Namespace, start: Any, scene: Any) -> tuple[str, Any]:
@@ -82,6 +86,15 @@ def _camera_faces(args: argparse.Namespace, link: Any, closers: list[Any]) -> An
     camera = PepperCamera(link.session)
     closers.append(camera)
     return CameraFaces(camera)
+
+
+def _face_smoother(args: argparse.Namespace) -> Any:
+    """The camera faces' smoother with --camera and --face-half-life > 0, else None."""
+    if not args.camera or args.face_half_life == 0:
+        return None
+    from emonav.face.smoothing import FaceSmoother
+
+    return FaceSmoother(half_life=args.face_half_life)
 
 
 def _report(args: argparse.Namespace, reason: str, seconds: float, log: Any, emulator: Any) -> None:
@@ -139,6 +152,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             LiveTracker(poll, stale_after=args.stale_after),
             (args.goal[0], args.goal[1]),
             face_source=faces,
+            face_smoother=_face_smoother(args),
             max_time=args.max_time,
             period=args.period,
             log=log,
@@ -172,6 +186,13 @@ def register(sub: Any) -> None:
         help="the robot's odometry origin in that frame: X,Y[,THETA] (default 0,0)",
     )
     p.add_argument("--camera", action="store_true", help="faces from the robot's head camera")
+    p.add_argument(
+        "--face-half-life",
+        type=float,
+        default=1.0,
+        help="with --camera: each person's face emotion smoothed with this half-life [s] "
+        "(default 1; 0: off, every frame's faces as seen)",
+    )
     p.add_argument("--max-time", type=float, default=120.0, help="give up after [s] (default 120)")
     p.add_argument("--period", type=float, default=0.1, help="control period [s] (default 0.1)")
     p.add_argument("--log", type=Path, help="write every cycle as JSON lines")

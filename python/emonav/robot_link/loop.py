@@ -7,13 +7,16 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, replace
-from typing import Any
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from emonav.navigation import Navigator, NavigatorStep, RobotState
 from emonav.robot_link.link import Clock, RobotLink, RobotLinkError, _positive
+
+if TYPE_CHECKING:  # emonav.face imports torch: only a loop given a smoother needs it
+    from emonav.face.smoothing import FaceSmoother
 
 
 @dataclass(frozen=True)
@@ -58,6 +61,7 @@ class CycleRecord:
     positions: Any
     faces: Mapping[int, Any]
     stage_ms: Mapping[str, float]
+    faces_seen: Mapping[int, Any] = field(default_factory=dict)
 
 
 def _unpack_frame(frame: Any) -> tuple[Any, Any, Mapping[int, Any] | None]:
@@ -98,8 +102,10 @@ class LoopOptions:
     hardware); watchdog_thread : the link's background watchdog runs during the loop (started
     and ended there unless it was already running); on_step : ``on_step(t, state, step)`` after
     each step; face_source : ``face_source(state, ids, positions)`` gives the faces of a tracker
-    that gave none (e.g. :class:`~emonav.robot_link.camera.CameraFaces`); on_cycle : receives a
-    :class:`CycleRecord` per cycle.
+    that gave none (e.g. :class:`~emonav.robot_link.camera.CameraFaces`); face_smoother : an
+    :class:`emonav.face.FaceSmoother` that each cycle's faces (the tracker's or face_source's)
+    pass through at the cycle's time before the navigator sees them (reset when the loop
+    starts; None: faces as seen); on_cycle : receives a :class:`CycleRecord` per cycle.
     """
 
     period: float = 0.1
@@ -110,6 +116,7 @@ class LoopOptions:
     watchdog_thread: bool = True
     on_step: Callable[[float, RobotState, NavigatorStep], None] | None = None
     face_source: FaceSource | None = None
+    face_smoother: FaceSmoother | None = None
     on_cycle: Callable[[CycleRecord], None] | None = None
 
 
@@ -170,6 +177,10 @@ def _cycle(
     c2 = time.perf_counter()
     if options.face_source is not None and faces is None:
         faces = options.face_source(state, ids, positions)
+    seen = faces
+    if options.face_smoother is not None:
+        options.face_smoother.update(t, faces)
+        faces = options.face_smoother.faces(np.asarray(ids).reshape(-1).tolist())
     c3 = time.perf_counter()
     step = navigator.step(t, ids, positions, state, faces)
     c4 = time.perf_counter()
@@ -192,7 +203,9 @@ def _cycle(
             "link": 1e3 * (c2 - c1 + c5 - c4),
             "cycle": 1e3 * (c5 - c0),
         }
-        options.on_cycle(CycleRecord(t, state, step, ids, positions, faces or {}, stage_ms))
+        options.on_cycle(
+            CycleRecord(t, state, step, ids, positions, faces or {}, stage_ms, seen or {})
+        )
     return step
 
 
@@ -233,9 +246,10 @@ def run_navigation(
 
     Each cycle: ``tracker(t)`` with t = ``options.clock()`` → ``(ids, positions[, faces])``
     (world frame; rows with non-finite positions are dropped and counted);
-    ``link.read_state()``; the faces of ``options.face_source`` if the tracker gave none;
-    ``navigator.step(t, ...)``; ``link.send_velocity(*step.control)``; ``options.on_step`` and
-    ``options.on_cycle`` if given; then ``options.sleep`` the rest of the period. The
+    ``link.read_state()``; the faces of ``options.face_source`` if the tracker gave none,
+    through ``options.face_smoother`` if given; ``navigator.step(t, ...)``;
+    ``link.send_velocity(*step.control)``; ``options.on_step`` and ``options.on_cycle`` if
+    given; then ``options.sleep`` the rest of the period. The
     navigator's robot must be holonomic (its control is a world velocity) and the period
     shorter than the link's command_timeout.
 
@@ -247,9 +261,18 @@ def run_navigation(
     opts = LoopOptions() if options is None else options
     if not isinstance(opts, LoopOptions):
         raise ValueError(f"options must be a LoopOptions, got {options!r}")
+    if opts.face_smoother is not None:
+        from emonav.face.smoothing import FaceSmoother
+
+        if not isinstance(opts.face_smoother, FaceSmoother):
+            raise ValueError(
+                f"face_smoother must be an emonav.face.FaceSmoother, got {opts.face_smoother!r}"
+            )
     per, limit = _check_arguments(link, navigator, tracker, opts)
     opts = replace(opts, period=per, max_time=limit)
     navigator.set_goal(goal, tolerance=opts.tolerance)
+    if opts.face_smoother is not None:
+        opts.face_smoother.reset()  # one smoother per loop: a run starts with no face history
     own_thread = opts.watchdog_thread and not link.watchdog_running
     if own_thread:
         link.start_watchdog()

@@ -194,7 +194,8 @@ class DryRunLink(RobotLink):
 
 @dataclass
 class RunLog:
-    """Every cycle as a JSON line (state, command, people, labels, faces, stage latencies),
+    """Every cycle as a JSON line (state, command, people, labels, faces used and faces seen,
+    stage latencies),
     then one line saying how the run ended. Written to PATH.partial as the run goes (a killed
     run keeps its record) and renamed to PATH when it ends."""
 
@@ -243,6 +244,7 @@ class RunLog:
                 for i, lab in zip(ped.id.tolist(), list(ped.label), strict=True)
             },
             "faces": {str(k): [float(x) for x in v] for k, v in rec.faces.items()},
+            "faces_seen": {str(k): [float(x) for x in v] for k, v in rec.faces_seen.items()},
             "stage_ms": {k: round(v, 3) for k, v in rec.stage_ms.items()},
         }
         self._file.write(json.dumps(line) + "\n")
@@ -285,18 +287,24 @@ def run_robot(
     *,
     navigator: Navigator | None = None,
     face_source: Any = None,
+    face_smoother: Any = None,
     max_time: float = 120.0,
     period: float = 0.1,
     log: RunLog | None = None,
 ) -> tuple[NavigationSummary | None, str, RunLog]:
     """Runs the loop; returns (summary or None on an error, the reason, the log). The robot is
-    stopped whatever happens; an error's reason is its message (the log's last line says so)."""
+    stopped whatever happens; an error's reason is its message (the log's last line says so).
+    face_smoother : an emonav.face.FaceSmoother for the faces (LoopOptions.face_smoother)."""
     log = log or RunLog(None)
     nav = navigator or pepper_navigator()
     summary: NavigationSummary | None = None
     try:
         options = LoopOptions(
-            period=period, max_time=max_time, face_source=face_source, on_cycle=log.cycle
+            period=period,
+            max_time=max_time,
+            face_source=face_source,
+            face_smoother=face_smoother,
+            on_cycle=log.cycle,
         )
         summary = run_navigation(link, nav, tracker, goal, options)
         reason = summary.reason
