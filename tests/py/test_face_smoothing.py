@@ -5,18 +5,23 @@ face_weight; the smoother on the control loop's face path."""
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 
+from emonav.cli import build_parser, main
 from emonav.emotion import fuse
 from emonav.face import FaceSmoother, SmoothedFaces
 from emonav.face.smoothing import FORGET_AFTER, HALF_LIFE, MIN_CONFIDENCE
 from emonav.navigation import Navigator
 from emonav.robot_link import LoopOptions, SimulatedClock, SimulatedLink, run_navigation
+from emonav.robot_link.cli import _face_smoother
 from emonav.robot_link.loop import CycleRecord
+from emonav.robot_link.run import RunLog, run_robot
 
 HAPPY = (0.8, 0.1, 0.1)
 SAD = (0.1, 0.1, 0.8)
@@ -151,6 +156,10 @@ def test_forgetting_is_by_time_since_the_face_was_last_seen() -> None:
     s.update(0.0, {1: HAPPY})
     assert s.update(2.0, {}).id.tolist() == [1]  # 2 s: not longer than forget_after
     assert s.update(2.0 + 1e-9, {}).id.tolist() == []
+    s.update(3.0, {1: HAPPY})
+    s.update(3.5, {1: HAPPY})
+    # last seen 2.5 s before: forgotten, so this frame starts the track afresh
+    assert s.update(6.0, {1: SAD}).e_f.tolist() == [list(SAD)] and s.last.evidence[0] == 1.0
 
 
 def test_the_faces_for_the_navigator_keep_only_the_tracks_asked_for() -> None:
@@ -379,3 +388,47 @@ def test_smoothed_faces_is_sorted_by_id() -> None:
     got = s.update(0.0, {9: HAPPY, 2: SAD, 5: HAPPY})
     assert isinstance(got, SmoothedFaces) and got.id.tolist() == [2, 5, 9] and len(got) == 3
     assert got.e_f.tolist() == [list(SAD), list(HAPPY), list(HAPPY)]
+
+
+def test_run_robot_logs_the_faces_seen_and_those_sent(tmp_path: Path) -> None:
+    calls = 0
+
+    def camera(state: Any, ids: Any, positions: Any) -> dict[int, Any]:
+        nonlocal calls
+        calls += 1
+        return {7: SAD} if calls == 6 else {7: HAPPY}
+
+    with SimulatedLink(start=(0.0, 0.0)) as link:  # in real time, like emonav run
+        summary, reason, _ = run_robot(
+            link,
+            lambda t: ([7], [[3.0, 2.0]]),
+            (6.0, 0.0),
+            navigator=Navigator("holonomic"),
+            face_source=camera,
+            face_smoother=FaceSmoother(),
+            max_time=1.0,
+            log=RunLog(tmp_path / "run.jsonl"),
+        )
+    assert summary is not None and reason == "timeout"
+    lines = [json.loads(x) for x in (tmp_path / "run.jsonl").read_text().splitlines()][:-1]
+    assert len(lines) >= 7
+    assert lines[5]["faces_seen"] == {"7": list(SAD)}
+    assert top(lines[5]["faces"]["7"]) == 0  # sent still happy
+    assert all(x["faces_seen"] == {"7": list(HAPPY)} for i, x in enumerate(lines) if i != 5)
+
+
+def test_emonav_run_face_half_life(capsys: Any) -> None:
+    run = ["run", "--robot", "sim", "--tracks", "sim", "--goal", "1,0"]
+    assert main([*run, "--face-half-life", "-1"]) == 2
+    assert "--face-half-life must be finite and ≥ 0 s (0: off), got -1.0" in capsys.readouterr().err
+    assert main([*run, "--face-half-life", "nan"]) == 2
+    assert "--face-half-life must be finite and ≥ 0 s (0: off), got nan" in capsys.readouterr().err
+
+    def smoother(*argv: str) -> Any:
+        return _face_smoother(build_parser().parse_args([*run, *argv]))
+
+    assert smoother() is None  # no --camera: no faces to smooth
+    assert smoother("--camera", "--face-half-life", "0") is None  # off: faces as seen
+    on = smoother("--camera")
+    assert isinstance(on, FaceSmoother) and on.half_life == 1.0
+    assert smoother("--camera", "--face-half-life", "0.4").half_life == 0.4

@@ -106,7 +106,7 @@ class FaceSmoother:
 
     ``update(t, faces)`` once per frame (t [s] increasing, faces {track id: E_f}) →
     :class:`SmoothedFaces`; ``faces(ids)`` → {track id: smoothed E_f} for ``Navigator.step``.
-    O(tracks) per update.
+    O(tracks) per update (and the snapshot's sort by id).
 
     >>> s = FaceSmoother(half_life=1.0)
     >>> _ = s.update(0.0, {7: (0.8, 0.1, 0.1)})
@@ -176,14 +176,17 @@ class FaceSmoother:
     def _fold(self, t: float, dt: float, seen: dict[int, list[float]]) -> None:
         decay = 2.0 ** (-dt / self.half_life)  # underflows to 0.0, never NaN
         for key in [k for k, tr in self._tracks.items() if t - tr.last_seen > self.forget_after]:
-            if key not in seen:
-                del self._tracks[key]
+            del self._tracks[key]  # seen again now, it starts afresh below
         for key, track in self._tracks.items():
             track.evidence *= decay
             e = seen.get(key)
             if e is not None:
                 w = track.evidence  # the decayed evidence; the new frame weighs 1
-                track.mean = [(w * m + x) / (w + 1.0) for m, x in zip(track.mean, e, strict=True)]
+                # a convex combination; clipped so that rounding never leaves [0, 1]
+                track.mean = [
+                    min(1.0, max(0.0, (w * m + x) / (w + 1.0)))
+                    for m, x in zip(track.mean, e, strict=True)
+                ]
                 track.evidence = w + 1.0
                 track.last_seen = t
         for key, e in seen.items():

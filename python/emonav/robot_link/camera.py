@@ -152,8 +152,9 @@ class CameraFaces:
     and classifies its faces (emonav.face.detect_emotions with `detector` and `classifier`,
     default Haar with a 1.2 pyramid step and the shipped 4-class weights) and matches them to
     the tracks by bearing and size (emonav.face.associate_faces with the frame's intrinsics and
-    the head's pose on the robot). Returns {track id: E_f = (happy, angry, sad)}; ``last``
-    keeps the last detection."""
+    the head's pose on the robot). Returns {track id: E_f = (happy, angry, sad)} of this frame
+    alone; ``last`` keeps the last detection. The loop smooths them over time per track with
+    ``LoopOptions.face_smoother`` (emonav.face.FaceSmoother; ``emonav run --face-half-life``)."""
 
     def __init__(
         self,
