@@ -109,19 +109,23 @@ void bind_emotion(py::module_& m) {
   m.def(
       "fuse_emotions",
       [](const DoubleArray& trajectory, const DoubleArray& alpha, const DoubleArray& face,
-         const py::array_t<bool>& has_face) {
+         const py::array_t<bool>& has_face, const DoubleArray& face_confidence) {
         const std::size_t n = rows_of(trajectory, "trajectory_emotion");
-        EMONAV_CHECK(rows_of(face, "face_emotion") == n && alpha.ndim() == 1 &&
-                         static_cast<std::size_t>(alpha.shape(0)) == n && has_face.ndim() == 1 &&
-                         static_cast<std::size_t>(has_face.shape(0)) == n,
+        const auto is_column = [n](const auto& a) {
+          return a.ndim() == 1 && static_cast<std::size_t>(a.shape(0)) == n;
+        };
+        EMONAV_CHECK(rows_of(face, "face_emotion") == n && is_column(alpha) &&
+                         is_column(has_face) && is_column(face_confidence),
                      "fuse_emotions needs " << n << " rows of every argument");
         return map_rows(n, [&](std::size_t i) {
           const EmotionVector f = row(face, i);
-          return fuse(row(trajectory, i), alpha.at(i), has_face.at(i) ? &f : nullptr);
+          return fuse(row(trajectory, i), alpha.at(i), has_face.at(i) ? &f : nullptr,
+                      face_confidence.at(i));
         });
       },
       py::arg("trajectory_emotion"), py::arg("alpha"), py::arg("face_emotion"), py::arg("has_face"),
-      "(N, 3) joint emotions of Eq. 3.");
+      py::arg("face_confidence"),
+      "(N, 3) joint emotions of Eq. 3, each face weighted by its confidence (1: Eq. 3).");
 }
 
 }  // namespace emonav::bindings

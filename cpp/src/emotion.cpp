@@ -66,9 +66,10 @@ double face_weight(const EmotionVector* face) {
   return face == nullptr ? 0.0 : std::floor(std::max({(*face)[0], (*face)[1], (*face)[2]}) + 0.5);
 }
 
-EmotionVector fuse(const EmotionVector& t, double alpha, const EmotionVector* face) {
+EmotionVector fuse(const EmotionVector& t, double alpha, const EmotionVector* face,
+                   double confidence) {
   if (face == nullptr) return t;
-  const double wf = face_weight(face);
+  const double wf = confidence * face_weight(face);
   if (alpha + wf <= 0) return t;
   EmotionVector e{};
   for (int i = 0; i < 3; ++i) e[i] = (alpha * t[i] + wf * (*face)[i]) / (alpha + wf);

@@ -95,6 +95,17 @@ class CrossingWalkers {
   std::vector<Observation> frame_;
 };
 
+// Mean seconds of one planner.plan over `problems`, each planned `repeats` times (the plans'
+// costs summed so that no plan is optimised away).
+template <class Planner, class Problem>
+double mean_plan_seconds(Planner& planner, const std::vector<Problem>& problems, int repeats) {
+  double sink = 0;
+  const auto t0 = Clock::now();
+  for (int r = 0; r < repeats; ++r)
+    for (const Problem& pb : problems) sink += planner.plan(pb).cost;
+  return seconds_since(t0) / (repeats * static_cast<double>(problems.size())) + 0.0 * sink;
+}
+
 }  // namespace
 
 double time_spacetime_plans(std::size_t pedestrians, const ObstacleMap& obstacles, int repeats) {
@@ -104,11 +115,7 @@ double time_spacetime_plans(std::size_t pedestrians, const ObstacleMap& obstacle
   std::vector<SpaceTimeProblem> problems;
   for (int r = 0; r < 10; ++r)
     problems.push_back(random_search(rng, pedestrians, planner.steps(), planner.params().dt));
-  double sink = 0;
-  const auto t0 = Clock::now();
-  for (int r = 0; r < repeats; ++r)
-    for (const SpaceTimeProblem& pb : problems) sink += planner.plan(pb).cost;
-  return seconds_since(t0) / (repeats * 10.0) + 0.0 * sink;
+  return mean_plan_seconds(planner, problems, repeats);
 }
 
 double time_gvo_plans(std::size_t pedestrians, const ObstacleMap& obstacles, int repeats,
@@ -120,11 +127,7 @@ double time_gvo_plans(std::size_t pedestrians, const ObstacleMap& obstacles, int
   std::vector<GvoProblem> problems;
   for (int r = 0; r < 20; ++r)
     problems.push_back(random_problem(rng, pedestrians, planner.steps(), planner.params().dt));
-  double sink = 0;
-  const auto t0 = Clock::now();
-  for (int r = 0; r < repeats; ++r)
-    for (const GvoProblem& pb : problems) sink += planner.plan(pb).cost;
-  return seconds_since(t0) / (repeats * 20.0) + 0.0 * sink;
+  return mean_plan_seconds(planner, problems, repeats);
 }
 
 double time_navigator_steps(std::size_t pedestrians, const ObstacleMap& obstacles, int steps,

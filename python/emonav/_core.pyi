@@ -2621,9 +2621,10 @@ def fuse_emotions(
     alpha: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
     face_emotion: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
     has_face: typing.Annotated[numpy.typing.ArrayLike, numpy.bool],
+    face_confidence: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
 ) -> numpy.typing.NDArray[numpy.float64]:
     """
-    (N, 3) joint emotions of Eq. 3.
+    (N, 3) joint emotions of Eq. 3, each face weighted by its confidence (1: Eq. 3).
     """
 
 def hog_window_to_body(

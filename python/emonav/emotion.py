@@ -98,34 +98,14 @@ def fuse(
             raise ValueError(f"has_face must be a ({n},) bool array, got {raw.dtype} {raw.shape}")
         mask = raw
     e_f = _unit_rows(face_emotion, "face_emotion", n, mask)
-    if face_weight is None:
-        # Eq. (3), w_f = ⌊max(E_f) + 1/2⌋ (the face counts when its top emotion is ≥ 0.5):
-        # emotion.hpp
-        return np.asarray(_core.fuse_emotions(e_t, alpha, e_f, mask), np.float64)
-    c = per_agent(face_weight, "face_weight", n)
+    c = np.ones(n) if face_weight is None else per_agent(face_weight, "face_weight", n)
     bad = (c < 0.0) | (c > 1.0)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise ValueError(f"face_weight[{i}] must be in [0, 1], got {c[i]}")
-    return _weighted_fuse(np.asarray(e_t, np.float64), alpha, e_f, mask, c)
-
-
-def _weighted_fuse(
-    e_t: FloatArray, alpha: FloatArray, e_f: FloatArray, mask: NDArray[np.bool_], c: FloatArray
-) -> FloatArray:
-    """Eq. (3) with w_f = c·⌊max(E_f) + ½⌋, in the same operations as emotion.cpp's fuse (so
-    c = 1 gives its values to the bit)."""
-    out = e_t.copy()
-    rows = np.flatnonzero(mask)
-    if len(rows) == 0:
-        return out
-    f = e_f[rows]
-    w = c[rows] * np.floor(f.max(axis=1) + 0.5)
-    a = alpha[rows]
-    use = a + w > 0
-    r, a, w, f = rows[use], a[use, None], w[use, None], f[use]
-    out[r] = (a * e_t[r] + w * f) / (a + w)
-    return out
+    # Eq. (3) with w_f = c·⌊max(E_f) + 1/2⌋ (the face counts when its top emotion is ≥ 0.5):
+    # emotion.hpp
+    return np.asarray(_core.fuse_emotions(e_t, alpha, e_f, mask, c), np.float64)
 
 
 @dataclass(frozen=True)

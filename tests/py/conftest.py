@@ -25,7 +25,8 @@ def data() -> Path:
 def torch_one_thread() -> Iterator[None]:
     """Torch on one thread for the module (the face tests: reproducible, and fair to the other
     process on a 2-core machine)."""
-    torch = pytest.importorskip("torch")
+    import torch
+
     before = torch.get_num_threads()
     torch.set_num_threads(1)
     yield

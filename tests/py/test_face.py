@@ -28,7 +28,8 @@ pytestmark = pytest.mark.usefixtures("torch_one_thread")
 
 
 def astronaut() -> np.ndarray:
-    skdata = pytest.importorskip("skimage.data")
+    import skimage.data as skdata
+
     img: np.ndarray = skdata.astronaut()
     return img
 
@@ -259,7 +260,8 @@ def test_npz_round_trip_and_bad_weight_files(tmp_path: Path) -> None:
         load_weights(tmp_path / "bad.npz")
     with pytest.raises(FileNotFoundError, match=r"nope\.npz"):
         load_weights(tmp_path / "nope.npz")
-    h5py = pytest.importorskip("h5py")
+    import h5py
+
     with h5py.File(tmp_path / "other.h5", "w") as h5:
         h5["x"] = np.zeros(3)
     with pytest.raises(ValueError, match="not a Keras model"):

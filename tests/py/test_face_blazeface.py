@@ -24,15 +24,25 @@ from emonav.face.blazeface import (
 
 MODELS = blazeface_paths()
 HAVE_MODELS = MODELS["short"].is_file() and MODELS["full"].is_file()
-needs_models = pytest.mark.skipif(
-    not HAVE_MODELS,
-    reason=f"BlazeFace models not in the cache ({MODELS['short'].parent}): "
-    "run `make setup` or `emonav face weights fetch blazeface`",
-)
+
+
+@pytest.fixture(scope="module")
+def blazeface_models() -> None:
+    """`make setup` fetches the models (a failed fetch stops it): missing is a failure, not a
+    skip."""
+    if not HAVE_MODELS:
+        pytest.fail(
+            f"BlazeFace models not in the cache ({MODELS['short'].parent}): "
+            "run `make setup` or `emonav face weights fetch blazeface`"
+        )
+
+
+needs_models = pytest.mark.usefixtures("blazeface_models")
 
 
 def astronaut() -> np.ndarray:
-    skdata = pytest.importorskip("skimage.data")
+    import skimage.data as skdata
+
     img: np.ndarray = skdata.astronaut()
     return img
 
@@ -119,7 +129,6 @@ def test_blazeface_model_missing_or_not_tflite(tmp_path: Path) -> None:
         face.BlazeFaceDetector(path=tmp_path / "none.tflite")
     bad = tmp_path / "bad.tflite"
     bad.write_text("hello")
-    pytest.importorskip("ai_edge_litert")
     with pytest.raises(ValueError, match=r"bad\.tflite is not a TFLite model"):
         face.BlazeFaceDetector(path=bad)
 

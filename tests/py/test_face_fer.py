@@ -50,7 +50,8 @@ def fer(fer_files: dict[str, Path]) -> face.FaceClassifier:
 
 
 def astronaut_crop() -> np.ndarray:
-    skdata = pytest.importorskip("skimage.data")
+    import skimage.data as skdata
+
     img = skdata.astronaut()
     boxes = face.HaarFaceDetector().detect(img)
     assert len(boxes) == 1
@@ -66,14 +67,14 @@ def test_port_on_a_known_input(fer: face.FaceClassifier) -> None:
 
 
 def test_astronaut_is_happy_with_the_fer_weights(fer: face.FaceClassifier) -> None:
-    skdata = pytest.importorskip("skimage.data")
+    import skimage.data as skdata
+
     found = face.detect_emotions(skdata.astronaut(), classifier=fer)
     assert len(found) == 1 and found.emotions.labels == ("happy",)
     assert found.emotions.probabilities4[0, 1] > 0.95  # (angry, happy, sad, neutral)
 
 
 def test_port_is_exact_op_by_op(fer: face.FaceClassifier, fer_files: dict[str, Path]) -> None:
-    pytest.importorskip("ai_edge_litert", reason="the TFLite reference needs ai-edge-litert")
     from emonav.face.portcheck import check_port
 
     val = DATA / "fer2013" / "val"

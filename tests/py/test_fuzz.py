@@ -282,9 +282,8 @@ def test_the_navigator_commands_finite_and_a_refused_call_changes_nothing(
 
 @pytest.fixture(scope="module")
 def classifier() -> Any:
-    face = pytest.importorskip(
-        "emonav.face.classifier", reason="the face channel needs PyTorch: run make setup"
-    )
+    from emonav.face import classifier as face
+
     return face.FaceClassifier.load("emonav")
 
 

@@ -13,20 +13,19 @@ from typing import Any
 
 import numpy as np
 import pytest
+import qi  # installed by `make setup` (the pepper extra)
 
-qi = pytest.importorskip("qi", reason="the NAOqi tests need qi: pip install 'emonav[pepper]'")
-
-from emonav.datasets import Scene  # noqa: E402
-from emonav.naoqi import Emulator, EmulatorProcess, Faults, decode, encode  # noqa: E402
-from emonav.naoqi.camera import (  # noqa: E402
+from emonav.datasets import Scene
+from emonav.naoqi import Emulator, EmulatorProcess, Faults, decode, encode
+from emonav.naoqi.camera import (
     BGR_SPACE,
     RGB_SPACE,
     Y_SPACE,
     YUV422_SPACE,
     YUV_SPACE,
 )
-from emonav.robot_link import PepperLink, RobotLinkError, connect  # noqa: E402
-from emonav.robot_link.camera import CameraFaces, PepperCamera, parse_alimage  # noqa: E402
+from emonav.robot_link import PepperLink, RobotLinkError, connect
+from emonav.robot_link.camera import CameraFaces, PepperCamera, parse_alimage
 
 
 def standing_scene(people: dict[int, tuple[float, float]], seconds: float = 600.0) -> Scene:
@@ -288,7 +287,8 @@ def test_alimage_layout_over_the_wire(make_emulator: Any, client: Any) -> None:
 
 
 def astronaut_face() -> np.ndarray:
-    skdata = pytest.importorskip("skimage.data")
+    import skimage.data as skdata
+
     img: np.ndarray = skdata.astronaut()
     return img[20:230, 150:330]  # her face, with some margin
 

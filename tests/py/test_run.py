@@ -37,13 +37,6 @@ def read_log(path: Path) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     return lines[:-1], lines[-1]["end"]
 
 
-qi_needed = pytest.mark.skipif(
-    __import__("importlib").util.find_spec("qi") is None,
-    reason="needs qi: pip install 'emonav[pepper]'",
-)
-
-
-@qi_needed
 def test_rehearsal_reaches_the_goal_over_libqi_without_collision(
     tmp_path: Path, capsys: Any
 ) -> None:
@@ -89,7 +82,6 @@ def test_rehearsal_reaches_the_goal_over_libqi_without_collision(
     assert set(first["labels"].values()) <= {"happy", "angry", "sad", "neutral"}
 
 
-@qi_needed
 def test_killing_the_emulator_mid_run_stops_run_with_the_reason_logged(
     tmp_path: Path, capsys: Any
 ) -> None:

@@ -47,9 +47,11 @@ Emotion label(const EmotionVector& e, double theta = kLabelThreshold);
 /// else 0; 0 without a face (`face` null).
 double face_weight(const EmotionVector* face);
 
-/// Eq. 3: (α·E_t + w_f·E_f) / (α + w_f), w_f = face_weight(face); `face` null (no face) or
-/// α + w_f = 0 gives E_t.
-EmotionVector fuse(const EmotionVector& trajectory, double alpha, const EmotionVector* face);
+/// Eq. 3: (α·E_t + w_f·E_f) / (α + w_f), w_f = confidence · face_weight(face); `face` null (no
+/// face) or α + w_f = 0 gives E_t. `confidence` ∈ [0, 1]: the face's own (e.g. smoothed over
+/// time, emonav.face.FaceSmoother); 1 is the paper's Eq. 3.
+EmotionVector fuse(const EmotionVector& trajectory, double alpha, const EmotionVector* face,
+                   double confidence = 1.0);
 
 /// §V-A: (P_lb, P_ub), the element-wise min and max of M⁻¹(E_lb) and M⁻¹(E_ub).
 std::array<MotionParams, 2> bounds(const EmotionVector& e, Emotion label, const Tem& tem = {},

@@ -274,7 +274,20 @@ def _emonav_forecast(
         est.update(float(frames.times[f]), *frames.at(f))
     ids_now, now = frames.at(i_end)
     last = {int(i): p for i, p in zip(ids_now, now, strict=True)}
-    ids, agents = _emonav_agents(est, cfg, last, frames.before(i_end, dt), dt)
+    return _emonav_predict(predictor, est, cfg, last, frames.before(i_end, dt), dt)
+
+
+def _emonav_predict(
+    predictor: Predictor,
+    est: EnkfEstimator,
+    config: EmonavConfig,
+    last: dict[int, FloatArray],
+    before: dict[int, FloatArray],
+    dt: float,
+) -> Any:
+    """The predictor's forecast of the agents `_emonav_agents` makes of `est`, in the order of its
+    `ids`."""
+    ids, agents = _emonav_agents(est, config, last, before, dt)
     return predictor.predict(
         ids,
         agents["positions"],

@@ -29,7 +29,7 @@ from emonav.bench.predict import (
     OBSERVED,
     EmonavConfig,
     Windows,
-    _emonav_agents,
+    _emonav_predict,
     _frame_ranges,
     extract_windows,
 )
@@ -136,17 +136,8 @@ def run_scene(
                 scene.positions[starts[f] : ends[f]],
             )
         for c, cfg in configs.items():
-            ids, agents = _emonav_agents(est, cfg, last, before, dt)
-            forecast = predictors[c].predict(
-                ids,
-                agents["positions"],
-                agents["velocities"],
-                pref_velocities=agents["pref_velocities"],
-                tau=agents["tau"],
-                radius=agents["radius"],
-                position_sigma=agents["position_sigma"],
-            )
-            index = {int(i): j for j, i in enumerate(ids)}
+            forecast = _emonav_predict(predictors[c], est, cfg, last, before, dt)
+            index = {int(i): j for j, i in enumerate(forecast.ids)}
             pick = [index[int(i)] for i in windows.ped_id[rows]]
             out[c][rows] = forecast.positions[pick]
             sig[c][rows] = forecast.sigma[pick]
