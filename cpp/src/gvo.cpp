@@ -31,6 +31,9 @@ void validate(const GvoParams& p) {
   check_non_negative(p.contact_distance, "gvo contact_distance");
   check_non_negative(p.contact_horizon, "gvo contact_horizon");
   check_non_negative(p.max_retreat, "gvo max_retreat");
+  check_non_negative(p.brake_margin, "gvo brake_margin");
+  check_non_negative(p.brake_spread, "gvo brake_spread");
+  check_positive(p.rest_speed, "gvo rest_speed");
   check_positive(p.hold, "gvo hold");
   EMONAV_CHECK(p.resolution >= 2, "gvo resolution must be >= 2, got " << p.resolution);
   check_positive(p.velocity_time_constant, "gvo velocity_time_constant");
@@ -77,6 +80,7 @@ class Pipeline {
         rollout_(*robot_, params_),
         comfort_(pedestrians_, params_.dt),
         retreat_(params_.limit_retreat, params_.max_retreat),
+        brake_(*robot_, pedestrians_, distance_, params_, steps_),
         contact_(params_.contact_distance,
                  static_cast<std::size_t>(std::lround(params_.contact_horizon / params_.dt))),
         obstacle_(*robot_, world_, params_),
@@ -113,6 +117,7 @@ class Pipeline {
   Rollout rollout_;
   ComfortConstraint comfort_;
   RetreatConstraint retreat_;
+  BrakeCheck brake_;
   ContactConstraint contact_;
   ObstacleConstraint obstacle_;
   VelocityCritic velocity_;
@@ -168,7 +173,10 @@ Evaluation Pipeline::evaluate(const Control& u, double best_cost) {
   for (std::size_t k = 0; k < steps_; ++k) {
     const RobotState& s = rollout_.next();
     if (mode == Mode::kReport) states_[k] = s;
-    if (k == 0) e.first_speed = norm(s.velocity);
+    if (k == 0) {
+      e.first = s;
+      e.first_speed = norm(s.velocity);
+    }
     if (mode == Mode::kSearch && k < rollout_.hold_steps() && retreat_.violated(s)) {
       e.complete = false;  // backs away faster than max_retreat: not a candidate
       return e;
@@ -206,17 +214,18 @@ PlanResult Pipeline::search() {
         best_cost = e.cost;
         best = i;
       }
-    } else if (!std::isfinite(best_cost)) {
+    } else if (!std::isfinite(best_cost) && brake_.safe(e.first)) {
       fallback.consider(i, e);
     }
   }
   out.feasible = std::isfinite(best_cost);
   out.braking = !out.feasible;
-  // Contact within contact_horizon whatever the robot does: stand still (passive safety — a
-  // stationary robot is the least harm when someone walks into it).
-  out.control = out.feasible         ? samples_[best]
-                : fallback.touches() ? rollout_.stop()
-                                     : samples_[fallback.best()];
+  // No fallback control the robot can still brake from in time, or contact within
+  // contact_horizon whatever it does: stand still (passive safety — a stationary robot is the
+  // least harm when someone walks into it).
+  out.control = out.feasible                            ? samples_[best]
+                : !fallback.any() || fallback.touches() ? rollout_.stop()
+                                                        : samples_[fallback.best()];
   return out;
 }
 

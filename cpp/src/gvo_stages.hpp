@@ -42,7 +42,8 @@ struct Evaluation {
   double contact = kInf;  ///< smallest (distance − contact_distance) within contact_horizon [m]
   double min_pedestrian = kInf;  ///< smallest pedestrian-centre-to-body distance [m]
   double min_obstacle = kInf;    ///< smallest obstacle clearance [m]
-  double first_speed = 0;        ///< the robot's speed after the first step [m/s]
+  RobotState first;              ///< the robot's state after the first step
+  double first_speed = 0;        ///< its speed [m/s]
   double velocity_cost = kInf;   ///< VelocityCritic's sum (complete samples)
   double cost = kInf;            ///< every critic, weighted (complete samples)
   bool complete = true;          ///< false: abandoned (violating, or costlier than the best)
@@ -172,6 +173,53 @@ class RetreatConstraint {
   bool active_ = false;
   Vec2 direction_;
   double floor_ = 0;
+};
+
+/// Passive safety (`brake_safe`): from the state after a sample's first step, braking as hard as
+/// the robot can brings it to rest (below rest_speed) before any pedestrian in reach comes within
+/// contact_distance + brake_margin + brake_spread × lead time of its body (their forecast at the
+/// same steps). A sample that cannot is not the fallback's candidate; when none can, the robot
+/// brakes now.
+class BrakeCheck {
+ public:
+  BrakeCheck(const RobotModel& model, const Pedestrians& pedestrians, const BodyDistance& distance,
+             const GvoParams& params, std::size_t steps)
+      : model_(model),
+        pedestrians_(pedestrians),
+        distance_(distance),
+        on_(params.brake_safe),
+        limit_(params.contact_distance + params.brake_margin),
+        rest_speed_(params.rest_speed),
+        dt_(params.dt),
+        steps_(steps),
+        spread_(params.brake_spread),
+        far_sq_(std::pow(limit_ + spread_ * params.horizon + model.footprint().radius + 0.01, 2)) {}
+  /// `first`: the state after step 1 (forecast index 0).
+  bool safe(const RobotState& first) const {
+    if (!on_) return true;
+    RobotState s = first;
+    for (std::size_t k = 0; k < steps_; ++k) {
+      if (norm(s.velocity) < rest_speed_) return true;
+      for (std::size_t j : pedestrians_.active()) {
+        double d;
+        if (distance_.within(s, pedestrians_.at(j, k), far_sq_, d) &&
+            d < limit_ + spread_ * dt_ * static_cast<double>(k + 1))
+          return false;
+      }
+      if (k + 1 < steps_) s = model_.step(s, model_.stop(s), dt_);
+    }
+    return true;  // still moving at the horizon: nobody forecast in the way until then
+  }
+
+ private:
+  const RobotModel& model_;
+  const Pedestrians& pedestrians_;
+  const BodyDistance& distance_;
+  bool on_;
+  double limit_, rest_speed_, dt_;
+  std::size_t steps_;
+  double spread_;
+  double far_sq_;  // a disc body's centre farther than √far_sq_ is beyond limit_
 };
 
 /// Hard constraint: each pedestrian's required distance (comfort cd_e, or the physical radius).
@@ -343,6 +391,8 @@ class FallbackRanker {
   }
   /// The best sample so far (0 before any).
   std::size_t best() const { return best_; }
+  /// Some sample was considered.
+  bool any() const { return std::isfinite(speed_); }
   /// The best sample touches someone within contact_horizon (so does every sample): stop.
   bool touches() const { return touch_; }
 

@@ -142,6 +142,14 @@ const std::vector<ParamField<GvoParams>>& param_table<GvoParams>() {
       {"max_retreat", &P::max_retreat,
        "the fastest backing away from the preferred direction while a control is held [m/s], "
        "≥ 0"},
+      {"brake_safe", &P::brake_safe,
+       "when nothing is feasible, a control is the fallback's only if braking after its first "
+       "step brings the robot to rest before any forecast comes within contact_distance + "
+       "brake_margin + brake_spread × lead time; none: brake (false: no such check)"},
+      {"brake_margin", &P::brake_margin, "added to contact_distance by brake_safe [m], ≥ 0"},
+      {"brake_spread", &P::brake_spread,
+       "brake_margin grows by this per second of lead time [m/s], ≥ 0"},
+      {"rest_speed", &P::rest_speed, "brake_safe: at rest below this speed [m/s], > 0"},
       {"obstacle_margin", &P::obstacle_margin, "clearance kept from static obstacles [m], ≥ 0"},
       {"obstacle_check", &P::obstacle_check,
        "exact FCL queries below this clearance bound [m], > obstacle_margin"},

@@ -206,6 +206,7 @@ std::vector<PlannerPreset>& presets() {
         {"navigator.constant_velocity_hypothesis", "false"},
         {"navigator.look_ahead", "false"},
         {"navigator.gvo.limit_retreat", "false"},
+        {"navigator.gvo.brake_safe", "false"},
         {"forecast", "predicted"}},
        "the Navigator, physical radii only, no look-ahead, retreat unlimited: the paper's "
        "baseline"},

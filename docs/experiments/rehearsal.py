@@ -47,6 +47,8 @@ def one_run(scene: str, seed: int) -> dict[str, object]:
     return {
         "seed": seed, "exit": code, "reason": end["reason"], "reached": end["reached"],
         "cycles": end["cycles"], "collisions": stats["collisions"],
+        "collisions_appeared": stats["collisions_appeared"],
+        "collisions_standing": stats["collisions_standing"],
         "min_distance": stats["min_distance"], "distance_to_goal": math.dist(pose[:2], (gx, gy)),
         "episode": {"start": [sx, sy], "goal": [gx, gy], "start_time": episode.start_time},
     }  # fmt: skip
@@ -62,15 +64,23 @@ def cli() -> int:
     for seed in range(a.runs):
         r = one_run(a.scene, seed)
         rows.append(r)
-        print(f"seed {seed:2d}: {r['reason']:<8} collisions {r['collisions']} "
+        print(f"seed {seed:2d}: {r['reason']:<8} collisions while moving {r['collisions']} "
+              f"(appeared {r['collisions_appeared']}), at rest {r['collisions_standing']}, "
               f"closest {r['min_distance']:.2f} m, {r['distance_to_goal']:.2f} m from the goal",
               flush=True)  # fmt: skip
     reached = sum(bool(r["reached"]) for r in rows)
-    collisions = sum(int(r["collisions"]) for r in rows)  # type: ignore[call-overload]
-    print(f"{a.scene}: reached {reached}/{len(rows)}, collisions while moving {collisions}")
+
+    def total(key: str) -> int:
+        return sum(int(r[key]) for r in rows)  # type: ignore[call-overload]
+
+    collisions = total("collisions")
+    appeared, standing = total("collisions_appeared"), total("collisions_standing")
+    print(f"{a.scene}: reached {reached}/{len(rows)}, collisions while moving {collisions} "
+          f"({appeared} with people seen < 1 s), with the base at rest {standing}")  # fmt: skip
     if a.json:
         write_json(a.json, {"scene": a.scene, "runs": rows, "reached": reached,
-                            "collisions": collisions})  # fmt: skip
+                            "collisions": collisions, "collisions_appeared": appeared,
+                            "collisions_standing": standing})  # fmt: skip
     return 0 if reached == len(rows) and collisions == 0 else 1
 
 

@@ -1170,6 +1170,17 @@ class GvoParams:
     max_retreat : float = 0.0
         the fastest backing away from the preferred direction while a control is
         held [m/s], ≥ 0
+    brake_safe : bool = True
+        when nothing is feasible, a control is the fallback's only if braking after
+        its first step brings the robot to rest before any forecast comes within
+        contact_distance + brake_margin + brake_spread × lead time; none: brake
+        (false: no such check)
+    brake_margin : float = 0.0
+        added to contact_distance by brake_safe [m], ≥ 0
+    brake_spread : float = 0.3
+        brake_margin grows by this per second of lead time [m/s], ≥ 0
+    rest_speed : float = 0.05
+        brake_safe: at rest below this speed [m/s], > 0
     obstacle_margin : float = 0.05
         clearance kept from static obstacles [m], ≥ 0
     obstacle_check : float = 0.1
@@ -1216,6 +1227,10 @@ class GvoParams:
         resume: bool = ...,
         limit_retreat: bool = ...,
         max_retreat: float = ...,
+        brake_safe: bool = ...,
+        brake_margin: float = ...,
+        brake_spread: float = ...,
+        rest_speed: float = ...,
         obstacle_margin: float = ...,
         obstacle_check: float = ...,
         velocity_time_constant: float = ...,
@@ -1240,6 +1255,10 @@ class GvoParams:
         resume: bool = ...,
         limit_retreat: bool = ...,
         max_retreat: float = ...,
+        brake_safe: bool = ...,
+        brake_margin: float = ...,
+        brake_spread: float = ...,
+        rest_speed: float = ...,
         obstacle_margin: float = ...,
         obstacle_check: float = ...,
         velocity_time_constant: float = ...,
@@ -1257,6 +1276,24 @@ class GvoParams:
     def to_dict(self) -> dict[str, typing.Any]:
         """
         {field: value} in the table's order.
+        """
+    @property
+    def brake_margin(self) -> float:
+        """
+        added to contact_distance by brake_safe [m], ≥ 0
+        """
+    @property
+    def brake_safe(self) -> bool:
+        """
+        when nothing is feasible, a control is the fallback's only if braking after its
+        first step brings the robot to rest before any forecast comes within
+        contact_distance + brake_margin + brake_spread × lead time; none: brake (false:
+        no such check)
+        """
+    @property
+    def brake_spread(self) -> float:
+        """
+        brake_margin grows by this per second of lead time [m/s], ≥ 0
         """
     @property
     def contact_distance(self) -> float:
@@ -1338,6 +1375,11 @@ class GvoParams:
     def resolution(self) -> int:
         """
         control sampling density, ≥ 2
+        """
+    @property
+    def rest_speed(self) -> float:
+        """
+        brake_safe: at rest below this speed [m/s], > 0
         """
     @property
     def resume(self) -> bool:

@@ -130,6 +130,65 @@ TEST_P(GvoFeasibility, FeasibleIffSomeSampleKeepsEveryDiscInAnIndependentSimulat
   EXPECT_GT(inside, 20);
 }
 
+// Passive safety (GvoParams::brake_safe, docs/model/planner.md): from the state after control u's
+// first step, braking as hard as the robot can (RobotModel::stop at every step) brings it below
+// rest_speed before any forecast comes within contact_distance + brake_margin + brake_spread ×
+// lead time of its body.
+bool brake_safe(const RobotModel& robot, const GvoParams& p, const GvoProblem& pb, std::size_t K,
+                const Control& u) {
+  RobotState s = robot.step(pb.robot, u, p.dt);
+  for (std::size_t k = 0; k < K; ++k) {
+    if (norm(s.velocity) < p.rest_speed) return true;
+    const double limit =
+        p.contact_distance + p.brake_margin + p.brake_spread * p.dt * static_cast<double>(k + 1);
+    for (std::size_t j = 0; j < pb.hard.size(); ++j)
+      if (robot.distance_to_body(s, pb.forecast[j * K + k]) < limit) return false;
+    s = robot.step(s, robot.stop(s), p.dt);
+  }
+  return true;
+}
+
+TEST_P(GvoFeasibility, WithNothingFeasibleTheRobotKeepsTheMeansToStopInTime) {
+  std::shared_ptr<const RobotModel> robot(make_robot(GetParam()));
+  GvoParams p, unchecked;
+  unchecked.brake_safe = false;
+  GvoPlanner planner(robot, p), planner_unchecked(robot, unchecked);
+  const std::size_t K = planner.steps();
+  std::mt19937 rng(7);
+  int safe_kept = 0, none_safe = 0, unchecked_unsafe = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const GvoProblem pb = random_problem(rng, K, p.dt);
+    const PlanResult r = planner.plan(pb);
+    if (!r.braking) continue;
+    const Control stop = robot->stop(pb.robot);
+    const bool stops = r.control.u1 == stop.u1 && r.control.u2 == stop.u2;
+    std::vector<Control> samples;
+    robot->sample_controls(pb.robot, p.control_dt, p.resolution, samples);
+    samples.push_back(robot->track(pb.robot, pb.preferred_velocity));
+    const bool any_safe = std::any_of(samples.begin(), samples.end(), [&](const Control& u) {
+      return brake_safe(*robot, p, pb, K, u);
+    });
+    if (!any_safe) {
+      EXPECT_TRUE(stops) << "trial " << trial << ": no control is brake-safe, yet the robot "
+                         << "does not brake";
+      ++none_safe;
+    } else if (!stops) {
+      EXPECT_TRUE(brake_safe(*robot, p, pb, K, r.control))
+          << "trial " << trial << ": the fallback's control (" << r.control.u1 << ", "
+          << r.control.u2 << ") cannot brake in time";
+      ++safe_kept;
+    }
+    const PlanResult o = planner_unchecked.plan(pb);
+    const bool o_stops = o.control.u1 == stop.u1 && o.control.u2 == stop.u2;
+    unchecked_unsafe += o.braking && !o_stops && !brake_safe(*robot, p, pb, K, o.control);
+  }
+  // Both branches occur, and without the check the fallback does pick controls it cannot brake
+  // from in time (so the check above decides something).
+  EXPECT_GT(safe_kept, 5);
+  EXPECT_GT(none_safe, 5);
+  EXPECT_GT(unchecked_unsafe, 5);
+}
+
 INSTANTIATE_TEST_SUITE_P(Models, GvoFeasibility,
                          ::testing::Values("holonomic", "unicycle", "bicycle"));
 

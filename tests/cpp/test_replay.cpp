@@ -212,9 +212,10 @@ TEST(Replay, APresetIsItsAlgorithmWithItsParametersSetByHand) {
     bool cautious;
     Forecast forecast;
     bool limit_retreat = true;
+    bool brake_safe = true;
   };
   for (const ByHand& h :
-       {ByHand{"gvo", Proxemics::kOff, false, Forecast::kPredicted, false},
+       {ByHand{"gvo", Proxemics::kOff, false, Forecast::kPredicted, false, false},
         ByHand{"proxemic", Proxemics::kEmotion, false, Forecast::kPredicted},
         ByHand{"proxemic-neutral", Proxemics::kNeutral, false, Forecast::kPredicted},
         ByHand{"proxemic-cautious", Proxemics::kEmotion, true, Forecast::kPredicted},
@@ -222,6 +223,7 @@ TEST(Replay, APresetIsItsAlgorithmWithItsParametersSetByHand) {
     BaselineParams by_hand;
     by_hand.navigator.proxemics = h.proxemics;
     by_hand.navigator.gvo.limit_retreat = h.limit_retreat;
+    by_hand.navigator.gvo.brake_safe = h.brake_safe;
     by_hand.navigator.constant_velocity_hypothesis = h.cautious;
     by_hand.forecast = h.forecast;
     auto preset = make_planner(h.preset);

@@ -24,6 +24,7 @@ from emonav.naoqi.camera import (
     YUV422_SPACE,
     YUV_SPACE,
 )
+from emonav.naoqi.server import APPEARED, MOVING_SPEED
 from emonav.robot_link import PepperLink, RobotLinkError, connect
 from emonav.robot_link.camera import CameraFaces, PepperCamera, parse_alimage
 
@@ -76,6 +77,36 @@ def client() -> Iterator[Any]:
 
 def stats(emu: Emulator) -> dict[str, Any]:
     return emu.stats()
+
+
+def test_collisions_are_split_by_the_bases_speed_and_how_long_the_person_was_seen() -> None:
+    # Person 1 stands at (1, 0) from t = 0; person 2 appears at (3, 0) at t = 5 (scene time).
+    rows = [(t, 1, 1.0, 0.0) for t in np.arange(0.0, 20.0, 0.4)]
+    rows += [(t, 2, 3.0, 0.0) for t in np.arange(5.2, 20.0, 0.4)]
+    a = np.array(rows)
+    scene = Scene(
+        name="two", source=Path("two"), t=a[:, 0], ped_id=a[:, 1].astype(np.int64),
+        x=a[:, 2], y=a[:, 3], time_step=0.4,
+    )  # fmt: skip
+    emu = Emulator(scene=scene, scene_start=0.0)
+    t0 = emu.crowd.scene_time(0.0)  # the monotonic clock's zero in scene time
+    at = lambda t: t - t0  # noqa: E731 — monotonic time of scene time t
+
+    def s() -> tuple[int, int, int]:
+        return emu.collisions, emu.collisions_appeared, emu.collisions_standing
+
+    emu._substep(at(2.0), 0.0, 0.0, 0.3)  # 1 m from person 1's centre: clear (0.55 m)
+    assert s() == (0, 0, 0) and emu.min_distance == pytest.approx(0.7)
+    emu._substep(at(2.1), 0.5, 0.0, 0.3)  # the moving base reaches person 1, seen for 2 s
+    emu._substep(at(2.2), 0.6, 0.0, 0.3)  # the same contact goes on: counted once
+    assert s() == (1, 0, 0)
+    emu._substep(at(3.0), 0.0, 0.0, 0.0)  # clear again, at rest
+    emu._substep(at(3.1), 0.5, 0.0, MOVING_SPEED)  # creeping at the threshold: at rest
+    assert s() == (1, 0, 1)
+    assert 0.2 < APPEARED
+    emu._substep(at(5.4), 2.6, 0.0, 0.2)  # person 2, there for 0.2 s: "appeared"
+    assert s() == (2, 1, 1)
+    emu.close()
 
 
 # -- ALMotion over the wire ---------------------------------------------------------------

@@ -22,9 +22,10 @@
 /// 5. Critics: velocity tracking + reach_weight × reachability + smooth_weight × smoothness +
 ///    extrapolation_weight × the intrusion beyond the horizon. The feasible sample of least cost
 ///    wins; a sample is abandoned as soon as it violates a constraint or costs more than the best.
-/// 6. Fallback, when nothing is feasible (`braking`): a control without contact within
+/// 6. Fallback, when nothing is feasible (`braking`): among the controls the robot can still
+///    brake from before anyone reaches it (`brake_safe`), one without contact within
 ///    `contact_horizon`, of least total intrusion + fallback_progress_weight × velocity cost; the
-///    robot stops when every control makes contact that soon.
+///    robot stops when no control is brake-safe or every one makes contact that soon.
 ///
 /// Never outputs NaN: non-finite inputs raise invalid_argument naming them; a pedestrian exactly
 /// on the robot gives finite (negative) margins and the fallback.
@@ -61,6 +62,18 @@ struct GvoParams {
   /// max_retreat (or than it already does); false: no such constraint (the paper's GVO).
   bool limit_retreat = true;
   double max_retreat = 0.0;  ///< [m/s], ≥ 0
+
+  // Passive safety, in the fallback: a robot slower than the people around it cannot always get
+  // out of their way, but it can be standing still when they arrive if it keeps the means to
+  // stop. Chosen on the five development scenes, see docs/experiments/gvo.md.
+  /// When nothing is feasible, a control is the fallback's candidate only if, after its first
+  /// step, braking brings the robot to rest (below rest_speed) before any pedestrian's forecast
+  /// comes within contact_distance + brake_margin + brake_spread × lead time of its body; with
+  /// no such control the robot brakes. false: no such check.
+  bool brake_safe = true;
+  double brake_margin = 0.0;  ///< [m], ≥ 0
+  double brake_spread = 0.3;  ///< brake_margin grows by this per second of lead time [m/s], ≥ 0
+  double rest_speed = 0.05;   ///< at rest below this speed [m/s] (the replay's moving_speed), > 0
 
   // Obstacle constraint.
   double obstacle_margin = 0.05;  ///< clearance kept from static obstacles [m], ≥ 0

@@ -28,6 +28,10 @@ READY = "pepper-sim: listening on "
 #: Collision radii [m]: Pepper's base as the replay benchmark's robot disc, and a pedestrian's
 #: body (emonav.replay.RobotConfig's defaults).
 ROBOT_RADIUS, PEDESTRIAN_RADIUS = 0.3, 0.25
+#: A collision is the base's when it moves faster than this [m/s], and "appeared" when the
+#: person's track is younger than APPEARED [s] (the replay benchmark's ReplayParams moving_speed
+#: and attribution_window: the robot had less than that to see them).
+MOVING_SPEED, APPEARED = 0.05, 1.0
 
 
 def import_qi(*, quiet: bool = True) -> Any:
@@ -52,14 +56,21 @@ class Crowd:
         self._tracks = None
         self._t0 = time.monotonic()
         self._start = 0.0
+        self._first: dict[int, float] = {}  # each person's first scene time
         if scene is not None:
             from emonav.replay import tracks_of
 
             self._tracks = tracks_of(scene)
+            for i in np.unique(scene.ped_id):
+                self._first[int(i)] = float(scene.t[scene.ped_id == i].min())
             self._start = float(self._tracks.start_time if start is None else start)
 
     def scene_time(self, mono: float | None = None) -> float:
         return self._start + ((time.monotonic() if mono is None else mono) - self._t0)
+
+    def age(self, person: int, t: float) -> float:
+        """How long person `person` has been in the scene at scene time `t` [s]."""
+        return t - self._first.get(person, t)
 
     def at(self, mono: float | None = None) -> tuple[float, Any, Any]:
         """(scene time [s], ids (N,), positions (N, 2) in W) now, or at monotonic `mono`."""
@@ -93,9 +104,11 @@ class Emulator:
     ) -> None:
         self.crowd = Crowd(scene, scene_start)
         self.faults = faults or Faults()
-        self.collisions = 0
+        self.collisions = 0  # while the base moves (above MOVING_SPEED)
+        self.collisions_appeared = 0  # of which with a person seen for less than APPEARED
+        self.collisions_standing = 0  # people walking into the base at rest
         self.min_distance = math.inf
-        self._touching = False
+        self._touching: set[int] = set()
         self._stats_lock = threading.Lock()
         self.base = PepperBase(
             start=start,
@@ -117,16 +130,21 @@ class Emulator:
     # -- the simulation ------------------------------------------------------------------
 
     def _substep(self, mono: float, x: float, y: float, speed: float) -> None:
-        _, _, xy = self.crowd.at(mono)
+        t, ids, xy = self.crowd.at(mono)
         if len(xy) == 0:
-            self._touching = False
+            self._touching = set()
             return
-        d = float(np.hypot(xy[:, 0] - x, xy[:, 1] - y).min()) - ROBOT_RADIUS
+        d = np.hypot(xy[:, 0] - x, xy[:, 1] - y) - ROBOT_RADIUS
+        touching = {int(i) for i in ids[d < PEDESTRIAN_RADIUS]}
         with self._stats_lock:
-            self.min_distance = min(self.min_distance, d)
-            touching = d < PEDESTRIAN_RADIUS and speed > 0.01  # a collision while moving
-            if touching and not self._touching:
+            self.min_distance = min(self.min_distance, float(d.min()))
+            for person in touching - self._touching:  # each contact counted once, as it begins
+                if speed <= MOVING_SPEED:
+                    self.collisions_standing += 1
+                    continue
                 self.collisions += 1
+                if self.crowd.age(person, t) < APPEARED:
+                    self.collisions_appeared += 1
             self._touching = touching
 
     def _tick(self) -> None:
@@ -158,7 +176,9 @@ class Emulator:
         speed = math.hypot(*self.base.velocity[:2])
         with self._stats_lock:
             return {
-                "collisions": self.collisions,
+                "collisions": self.collisions,  # while moving
+                "collisions_appeared": self.collisions_appeared,
+                "collisions_standing": self.collisions_standing,
                 "min_distance": self.min_distance,  # inf: nobody was ever there
                 "moves": self.motion.moves,
                 "stops": self.motion.stops,

@@ -110,7 +110,11 @@ def _report(args: argparse.Namespace, reason: str, seconds: float, log: Any, emu
             if math.isfinite(s["min_distance"])
             else "nobody in the crowd"
         )
-        print(f"emulator: {s['collisions']} collisions while moving, {closest}")
+        print(
+            f"emulator: {s['collisions']} collisions while moving "
+            f"({s['collisions_appeared']} with people seen < 1 s), "
+            f"{s['collisions_standing']} with the base at rest, {closest}"
+        )
     if args.log:
         print(f"wrote {args.log}")
 

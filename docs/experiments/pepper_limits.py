@@ -1,0 +1,64 @@
+"""The replay benchmark at Pepper's limits (0.35 m/s, 0.3 m/s²) on the rehearsal's episodes —
+episode s of each scene is `generate_episodes(scene, 1, seed=s)`, as docs/experiments/rehearsal.py
+draws them — without real time: the screen of passive safety (docs/experiments/gvo.md). Prints,
+per scene, successes, collisions while moving (of which with people seen < 1 s), at rest, and
+comfort intrusions of `proxemic`.
+
+    python docs/experiments/pepper_limits.py --episodes 20 --gvo brake_spread=0.3
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from multiprocessing import Pool
+from typing import Any
+
+from emonav.bench.nav import evaluation_labels
+from emonav.datasets import load_scene
+from emonav.navigation import GvoParams, NavigatorParams
+from emonav.replay import RobotConfig, generate_episodes, run_planner
+
+DATA = os.environ.get("EMONAV_DATA", "../shared/data")
+SCENES = {
+    "eth": "eth", "hotel": "hotel", "zara01": "zara01",
+    "zara03": f"{DATA}/trajectories/sgan/crowds_zara03.txt",
+    "students01": f"{DATA}/trajectories/sgan/students001.txt",
+}  # fmt: skip
+KEYS = ("success", "collisions_moving", "collisions_moving_appeared", "collisions_standing",
+        "comfort_intrusions")  # fmt: skip
+
+
+def one(job: tuple[str, int, dict[str, Any]]) -> dict[str, float]:
+    name, episodes, gvo = job
+    scene = load_scene(SCENES[name])
+    eps = [generate_episodes(scene, 1, seed=s)[0] for s in range(episodes)]
+    results = run_planner(
+        scene, eps, "proxemic", evaluation_labels(scene),
+        robot=RobotConfig(max_speed=0.35, max_accel=0.3),
+        navigator=NavigatorParams(gvo=GvoParams(**gvo)),
+    )  # fmt: skip
+    return {k: sum(float(m[k]) for m, _ in results) for k in KEYS}
+
+
+def cli() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--episodes", type=int, default=20)
+    ap.add_argument("--gvo", action="append", default=[], metavar="NAME=VALUE")
+    a = ap.parse_args()
+    gvo: dict[str, Any] = {}
+    for item in a.gvo:
+        k, v = item.split("=", 1)
+        gvo[k] = v.lower() == "true" if v.lower() in ("true", "false") else float(v)
+    with Pool(2) as pool:
+        rows = pool.map(one, [(name, a.episodes, gvo) for name in SCENES])
+    total = {k: sum(r[k] for r in rows) for k in KEYS}
+    print("scene        success  moving (appeared)  at rest  comfort")
+    for name, r in [*zip(SCENES, rows, strict=True), ("all", total)]:
+        print(f"{name:<12} {r['success']:7.0f}  {r['collisions_moving']:6.0f} "
+              f"({r['collisions_moving_appeared']:.0f})  {r['collisions_standing']:12.0f}  "
+              f"{r['comfort_intrusions']:7.0f}")  # fmt: skip
+
+
+if __name__ == "__main__":
+    cli()
