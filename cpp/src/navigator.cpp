@@ -66,6 +66,7 @@ Navigator& Navigator::operator=(Navigator&&) noexcept = default;
 
 void Navigator::reset() {
   estimator_ = std::make_unique<EnkfEstimator>(params_.enkf, obstacles_);
+  estimates_.clear();
   predictor_ = std::make_unique<Predictor>(params_.prediction, obstacles_);
   emotion_.reset();
   router_.clear();
@@ -268,6 +269,7 @@ std::vector<long> Navigator::feed(double time, const std::vector<Observation>& t
   fed_now_time_ = time;
   estimator_->update(time, frame);
   estimator_->clear_finished();  // never read here: a long run must not keep everyone ever seen
+  estimates_ = estimator_->estimates();
   predictor_->observe(time, frame);
   last_fed_ = time;
   has_fed_ = true;
@@ -293,7 +295,7 @@ void Navigator::observe(double time, const std::vector<Observation>& tracks) {
 Navigator::Assessment Navigator::assess(double time, const std::vector<Observation>& tracks,
                                         const CheckedInput& input) {
   const double dt_seen = has_time_ ? time - last_time_ : 0.0;
-  const std::vector<PedestrianEstimate> estimates = estimator_->estimates();
+  const std::vector<PedestrianEstimate>& estimates = estimates_;
   const std::array<double, 6> b = estimator_->bounds();
   const MotionParams lower{b[0], b[2], b[4]}, upper{b[1], b[3], b[5]};
   Assessment out;

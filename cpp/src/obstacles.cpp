@@ -69,6 +69,23 @@ ObstacleMap::ObstacleMap(const std::vector<Segment>& segments,
   std::vector<std::size_t> edges(vertices_.size());
   for (std::size_t e = 0; e < edges.size(); ++e) edges[e] = e;
   root_ = build(edges);
+  bound(root_);
+}
+
+void ObstacleMap::bound(long node) {
+  if (node < 0) return;
+  Node& nd = nodes_[static_cast<std::size_t>(node)];
+  const Vec2& a = vertices_[nd.edge].point;
+  const Vec2& b = vertices_[vertices_[nd.edge].next].point;
+  nd.lo = {std::min(a.x, b.x), std::min(a.y, b.y)};
+  nd.hi = {std::max(a.x, b.x), std::max(a.y, b.y)};
+  for (const long child : {nd.left, nd.right}) {
+    if (child < 0) continue;
+    bound(child);
+    const Node& c = nodes_[static_cast<std::size_t>(child)];
+    nd.lo = {std::min(nd.lo.x, c.lo.x), std::min(nd.lo.y, c.lo.y)};
+    nd.hi = {std::max(nd.hi.x, c.hi.x), std::max(nd.hi.y, c.hi.y)};
+  }
 }
 
 void ObstacleMap::add_closed_chain(const std::vector<Vec2>& points, bool is_segment) {
@@ -192,7 +209,7 @@ long ObstacleMap::build(const std::vector<std::size_t>& edges) {
     }
   }
   const long node = static_cast<long>(nodes_.size());
-  nodes_.push_back({split_edge, -1, -1});
+  nodes_.push_back({split_edge, -1, -1, {}, {}});
   const long l = build(left_edges);
   const long r = build(right_edges);
   nodes_[static_cast<std::size_t>(node)].left = l;
@@ -203,17 +220,23 @@ long ObstacleMap::build(const std::vector<std::size_t>& edges) {
 void ObstacleMap::query(const Vec2& p, double range_sq,
                         std::vector<std::pair<double, std::size_t>>& out) const {
   out.clear();
-  if (root_ >= 0 && range_sq > 0.0) query(root_, p, range_sq, out);
+  // A subtree whose box is farther than this has no edge in range (the slack outweighs the
+  // rounding of the distances compared below), so skipping it changes nothing in `out`.
+  const double reach = std::sqrt(range_sq) * (1 + 1e-9) + 1e-9;
+  if (root_ >= 0 && range_sq > 0.0) query(root_, p, range_sq, reach * reach, out);
 }
 
-void ObstacleMap::query(long node, const Vec2& p, double range_sq,
+void ObstacleMap::query(long node, const Vec2& p, double range_sq, double reach_sq,
                         std::vector<std::pair<double, std::size_t>>& out) const {
   if (node < 0) return;
   const Node& nd = nodes_[static_cast<std::size_t>(node)];
+  const double gx = std::max({0.0, nd.lo.x - p.x, p.x - nd.hi.x});
+  const double gy = std::max({0.0, nd.lo.y - p.y, p.y - nd.hi.y});
+  if (gx * gx + gy * gy > reach_sq) return;
   const Vec2& a = vertices_[nd.edge].point;
   const Vec2& b = vertices_[vertices_[nd.edge].next].point;
   const double side = left_of(a, b, p);
-  query(side >= 0.0 ? nd.left : nd.right, p, range_sq, out);
+  query(side >= 0.0 ? nd.left : nd.right, p, range_sq, reach_sq, out);
   if (side * side / abs_sq(b - a) >= range_sq) return;  // the far side is out of range
   if (side < 0.0) {  // p is on the right-hand side: the edge faces it
     const double d = dist_sq_point_segment(a, b, p);
@@ -227,7 +250,7 @@ void ObstacleMap::query(long node, const Vec2& p, double range_sq,
       out[j] = {d, nd.edge};
     }
   }
-  query(side >= 0.0 ? nd.right : nd.left, p, range_sq, out);
+  query(side >= 0.0 ? nd.right : nd.left, p, range_sq, reach_sq, out);
 }
 
 bool ObstacleMap::visible(const Vec2& p, const Vec2& q, double radius) const {

@@ -16,6 +16,25 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kSlack = 1e-9;
 constexpr double kMaxLatticeCells = 1e8;  // cells × layers (0.4 GB of costs)
+// [m] a pedestrian this much farther than every one of its distances costs nothing: the culls
+// below skip it without changing a sum (rounding errors are some 1e-15 m).
+constexpr double kCullSlack = 1e-6;
+constexpr long kSquaresPerBucket = 4;  // the last layer's squares per bucket side (list_near)
+
+// std::floor(x) as a long, for finite x within long's range, without libm's call.
+long floor_index(double x) {
+  const auto i = static_cast<long>(x);
+  return x < static_cast<double>(i) ? i - 1 : i;
+}
+
+// floor(a / h) as a long, given inv_h = 1 / h: a·inv_h is within 4e-16 (relative) of a / h, so
+// unless it lies within 1e-9 (relative) of an integer both floor alike; there, the division.
+long floor_quotient(double a, double h, double inv_h) {
+  const double t = a * inv_h;
+  const long i = floor_index(t);
+  const double frac = t - static_cast<double>(i), margin = 1e-9 * std::max(1.0, std::abs(t));
+  return frac > margin && frac < 1 - margin ? i : floor_index(a / h);
+}
 }  // namespace
 
 void validate(const SpaceTimeParams& p) {
@@ -57,6 +76,7 @@ SpaceTimePlanner::SpaceTimePlanner(const SpaceTimeParams& params, ObstacleMap ob
   steps_ =
       std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(params_.horizon / params_.dt)));
   extra_ = static_cast<std::size_t>(std::lround(params_.extrapolation / params_.dt));
+  inv_cell_ = 1 / params_.cell;
   moves_.push_back({0, 0});  // wait
   for (double speed : {1.0, 0.5})
     for (int d = 0; d < params_.directions; ++d) {
@@ -121,6 +141,7 @@ void SpaceTimePlanner::prepare_layers(const SpaceTimeProblem& pb) {
     L.comfort.assign(n, 0);
     L.reach.assign(n, 0);
     L.scale.assign(n, 1);
+    L.far_sq.assign(n, 0);
     double reach_max = 0;
     Vec2 lo{kInf, kInf}, hi{-kInf, -kInf};
     for (std::size_t i = 0; i < n; ++i) {
@@ -131,6 +152,9 @@ void SpaceTimePlanner::prepare_layers(const SpaceTimeProblem& pb) {
       L.reach[i] = pb.reach[i] > 0 ? pb.reach[i] + widen : 0.0;
       L.scale[i] = c + widen > 0 ? (c / (c + widen)) * (c / (c + widen)) : 1.0;
       reach_max = std::max({reach_max, L.comfort[i], L.reach[i], params_.contact_distance});
+      const double far =
+          std::max({L.comfort[i], L.reach[i], params_.contact_distance}) + pb.robot_radius;
+      L.far_sq[i] = (far + kCullSlack) * (far + kCullSlack);
       const Vec2& q = crowd_[i * W + k - 1];
       lo = {std::min(lo.x, q.x), std::min(lo.y, q.y)};
       hi = {std::max(hi.x, q.x), std::max(hi.y, q.y)};
@@ -154,7 +178,43 @@ void SpaceTimePlanner::prepare_layers(const SpaceTimeProblem& pb) {
     for (std::size_t b = 0; b < buckets; ++b) L.start[b + 1] += L.start[b];
     std::vector<std::uint32_t> fill(L.start.begin(), L.start.end() - 1);
     for (std::size_t i = 0; i < n; ++i) L.items[fill[of[i]]++] = static_cast<std::uint32_t>(i);
+    L.sx = L.sy = 0;
+    if (k == W) list_near(L, k);
   }
+}
+
+void SpaceTimePlanner::list_near(Layer& L, std::size_t k) const {
+  // Squares of 1/kSquaresPerBucket of a bucket over the buckets. A square's list: the pedestrians
+  // of its bucket's 3 × 3 neighbourhood, in the order rate() visits them, whose far_sq disc (grown
+  // by the slack once more) reaches into the square; the others add nothing anywhere in it.
+  const std::size_t W = steps_;
+  L.square = L.bucket / kSquaresPerBucket;
+  L.sx = L.nx * kSquaresPerBucket;
+  L.sy = L.ny * kSquaresPerBucket;
+  L.square_start.assign(1, 0);
+  L.square_items.clear();
+  for (long x = 0; x < L.sx; ++x)
+    for (long y = 0; y < L.sy; ++y) {
+      const double lx = L.origin.x + static_cast<double>(x) * L.square;
+      const double ly = L.origin.y + static_cast<double>(y) * L.square;
+      visit_bucket_items(L, x / kSquaresPerBucket, y / kSquaresPerBucket, [&](std::uint32_t i) {
+        const Vec2& c = crowd_[i * W + k - 1];
+        const double reach = std::sqrt(L.far_sq[i]) + kCullSlack;
+        const double dx = std::max({0.0, lx - c.x, c.x - (lx + L.square)});
+        const double dy = std::max({0.0, ly - c.y, c.y - (ly + L.square)});
+        if (dx * dx + dy * dy < reach * reach) L.square_items.push_back(i);
+      });
+      L.square_start.push_back(static_cast<std::uint32_t>(L.square_items.size()));
+    }
+}
+
+template <class Visit>
+void SpaceTimePlanner::visit_bucket_items(const Layer& L, long bx, long by, Visit&& visit) {
+  for (long x = std::max(0L, bx - 1); x <= std::min(L.nx - 1, bx + 1); ++x)
+    for (long y = std::max(0L, by - 1); y <= std::min(L.ny - 1, by + 1); ++y) {
+      const auto b = static_cast<std::size_t>(x * L.ny + y);
+      for (std::uint32_t e = L.start[b]; e < L.start[b + 1]; ++e) visit(L.items[e]);
+    }
 }
 
 double SpaceTimePlanner::rate(const SpaceTimeProblem& pb, std::size_t k, const Vec2& p,
@@ -163,20 +223,28 @@ double SpaceTimePlanner::rate(const SpaceTimeProblem& pb, std::size_t k, const V
   k = std::min(k, steps_);  // beyond the horizon, everyone stays where the forecast ends
   const Layer& L = layers_[k];
   if (L.nx == 0) return 1.0;
-  const long bx = static_cast<long>(std::floor((p.x - L.origin.x) / L.bucket));
-  const long by = static_cast<long>(std::floor((p.y - L.origin.y) / L.bucket));
   const std::size_t W = steps_;
-  for (long x = std::max(0L, bx - 1); x <= std::min(L.nx - 1, bx + 1); ++x)
-    for (long y = std::max(0L, by - 1); y <= std::min(L.ny - 1, by + 1); ++y) {
-      const auto b = static_cast<std::size_t>(x * L.ny + y);
-      for (std::uint32_t e = L.start[b]; e < L.start[b + 1]; ++e) {
-        const std::uint32_t i = L.items[e];
-        const double d = norm(p - crowd_[i * W + k - 1]) - pb.robot_radius;
-        if (d < params_.contact_distance) contact = 1;
-        if (d < L.comfort[i]) comfort += (L.comfort[i] - d) * L.scale[i];
-        if (d < L.reach[i]) reach += (L.reach[i] - d) * L.scale[i];
-      }
-    }
+  const auto add = [&](std::uint32_t i) {
+    const double d2 = abs_sq(p - crowd_[i * W + k - 1]);
+    if (d2 > L.far_sq[i]) return;  // beyond every distance: adds nothing
+    const double d = std::sqrt(d2) - pb.robot_radius;
+    if (d < params_.contact_distance) contact = 1;
+    if (d < L.comfort[i]) comfort += (L.comfort[i] - d) * L.scale[i];
+    if (d < L.reach[i]) reach += (L.reach[i] - d) * L.scale[i];
+  };
+  const double inv_bucket = 1 / L.bucket, inv_square = 1 / L.square;
+  const long bx = floor_quotient(p.x - L.origin.x, L.bucket, inv_bucket);
+  const long by = floor_quotient(p.y - L.origin.y, L.bucket, inv_bucket);
+  const long sx = L.sx > 0 ? floor_quotient(p.x - L.origin.x, L.square, inv_square) : -1;
+  const long sy = L.sx > 0 ? floor_quotient(p.y - L.origin.y, L.square, inv_square) : -1;
+  if (sx >= 0 && sy >= 0 && sx < L.sx && sy < L.sy && sx / kSquaresPerBucket == bx &&
+      sy / kSquaresPerBucket == by) {  // p's square lists who can add something, in order
+    const auto q = static_cast<std::size_t>(sx * L.sy + sy);
+    for (std::uint32_t e = L.square_start[q]; e < L.square_start[q + 1]; ++e)
+      add(L.square_items[e]);
+  } else {
+    visit_bucket_items(L, bx, by, add);
+  }
   return 1.0 + params_.contact_weight * contact +
          pb.comfort_scale * (params_.comfort_weight * comfort + params_.reach_weight * reach);
 }
@@ -205,17 +273,29 @@ void SpaceTimePlanner::rasterize(const SpaceTimeProblem& pb) {
     float* cost = &lattice_cost_[(k - 1) * cells];
     const double discount = std::exp(-static_cast<double>(k) * params_.dt / params_.discount_time);
     const double comfort_w = comfort_weight * discount, reach_w = reach_weight * discount;
+    // Layer k < W is read only where the robot can be by then, within k steps of the start (a
+    // warm start's steps may be 1e-6 longer); the last layer is read beyond the horizon too.
+    long sx0 = 0, sx1 = side_ - 1, sy0 = 0, sy1 = side_ - 1;
+    if (k < W) {
+      const double reach = static_cast<double>(k) * pb.max_speed * params_.dt * (1 + 1e-5) + h;
+      sx0 = std::max(0L, floor_index((pb.start.x - reach - origin_.x) / h));
+      sx1 = std::min(side_ - 1, floor_index((pb.start.x + reach - origin_.x) / h));
+      sy0 = std::max(0L, floor_index((pb.start.y - reach - origin_.y) / h));
+      sy1 = std::min(side_ - 1, floor_index((pb.start.y + reach - origin_.y) / h));
+    }
     for (std::size_t i = 0; i < n; ++i) {
       const Vec2& c = crowd_[i * W + k - 1];
       const double far =
           std::max({L.comfort[i], L.reach[i], params_.contact_distance + grow}) + pb.robot_radius;
-      const long x0 = std::max(0L, static_cast<long>(std::floor((c.x - far - origin_.x) / h)));
-      const long x1 =
-          std::min(side_ - 1, static_cast<long>(std::floor((c.x + far - origin_.x) / h)));
-      const long y0 = std::max(0L, static_cast<long>(std::floor((c.y - far - origin_.y) / h)));
-      const long y1 =
-          std::min(side_ - 1, static_cast<long>(std::floor((c.y + far - origin_.y) / h)));
-      for (long x = x0; x <= x1; ++x)
+      const long x0 = std::max(sx0, floor_index((c.x - far - origin_.x) / h));
+      const long x1 = std::min(sx1, floor_index((c.x + far - origin_.x) / h));
+      const double far_culled = far + kCullSlack;
+      for (long x = x0; x <= x1; ++x) {
+        // The column's cells within far of c (the others are skipped below anyway).
+        const double dx = origin_.x + (static_cast<double>(x) + 0.5) * h - c.x;
+        const double half = std::sqrt(std::max(0.0, far_culled * far_culled - dx * dx));
+        const long y0 = std::max(sy0, floor_index((c.y - half - origin_.y) / h));
+        const long y1 = std::min(sy1, floor_index((c.y + half - origin_.y) / h));
         for (long y = y0; y <= y1; ++y) {
           const Vec2 centre = origin_ + Vec2{(static_cast<double>(x) + 0.5) * h,
                                              (static_cast<double>(y) + 0.5) * h};
@@ -227,20 +307,20 @@ void SpaceTimePlanner::rasterize(const SpaceTimeProblem& pb) {
           if (d < L.reach[i]) r += reach_w * (L.reach[i] - d) * L.scale[i];
           cost[x * side_ + y] += static_cast<float>(r);
         }
+      }
     }
   }
 }
 
 long SpaceTimePlanner::cell_of(const Vec2& p) const {
-  const long cx = static_cast<long>(std::floor((p.x - origin_.x) / params_.cell));
-  const long cy = static_cast<long>(std::floor((p.y - origin_.y) / params_.cell));
+  const long cx = floor_quotient(p.x - origin_.x, params_.cell, inv_cell_);
+  const long cy = floor_quotient(p.y - origin_.y, params_.cell, inv_cell_);
   if (cx < 0 || cy < 0 || cx >= side_ || cy >= side_) return -1;
   return cx * side_ + cy;
 }
 
-double SpaceTimePlanner::lattice_rate(const SpaceTimeProblem& pb, std::size_t k,
-                                      const Vec2& p) const {
-  const long c = cell_of(p);
+double SpaceTimePlanner::lattice_rate(const SpaceTimeProblem& pb, std::size_t k, const Vec2& p,
+                                      long c) const {
   k = std::min(k, steps_);  // beyond the horizon, everyone stays where the forecast ends
   if (c < 0) {
     double contact, comfort, reach;
@@ -253,36 +333,43 @@ double SpaceTimePlanner::lattice_rate(const SpaceTimeProblem& pb, std::size_t k,
 double SpaceTimePlanner::look(const SpaceTimeProblem& pb, std::size_t k, const Vec2& p) const {
   double cost = to_go(pb, p);
   const Vec2 way = pb.goal - p;
-  const double left = norm(way) - pb.goal_tolerance, step = pb.max_speed * params_.dt;
+  const double length = norm(way);
+  const double left = length - pb.goal_tolerance, step = pb.max_speed * params_.dt;
   if (left <= 0) return cost;
   const std::size_t last = std::max(k, steps_) + extra_;
   for (std::size_t j = 1; k + j <= last && static_cast<double>(j - 1) * step < left; ++j) {
-    const Vec2 q = p + way * (std::min(left, static_cast<double>(j) * step) / norm(way));
-    cost += params_.dt * (lattice_rate(pb, k + j, q) - 1.0);
+    const Vec2 q = p + way * (std::min(left, static_cast<double>(j) * step) / length);
+    cost += params_.dt * (lattice_rate(pb, k + j, q, cell_of(q)) - 1.0);
   }
   return cost;
 }
 
-bool SpaceTimePlanner::clear_of_walls(const Vec2& p) const {
+bool SpaceTimePlanner::clear_of_walls(const Vec2& p, long c) const {
   if (obstacles_.empty()) return true;
-  const long c = cell_of(p);
   if (c < 0) return obstacles_.distance(p) >= params_.clearance;
   // The cell centre's distance, once per search; by the triangle inequality it decides for most
   // points of the cell, the exact query the rest.
   double& d = wall_distance_[static_cast<std::size_t>(c)];
   const double h = params_.cell;
-  const Vec2 centre = origin_ + Vec2{(static_cast<double>(c / side_) + 0.5) * h,
-                                     (static_cast<double>(c % side_) + 0.5) * h};
-  if (std::isnan(d)) d = obstacles_.distance(centre);
-  const double off = norm(p - centre);
+  const auto centre = [&] {
+    return origin_ + Vec2{(static_cast<double>(c / side_) + 0.5) * h,
+                          (static_cast<double>(c % side_) + 0.5) * h};
+  };
+  if (std::isnan(d)) d = obstacles_.distance(centre());
+  // Every point of the cell is within half its diagonal (and rounding) of the centre: the
+  // tests below then decide alike for all of them.
+  const double reach = h * 0.7071067811865476 + 1e-9;
+  if (d - reach >= params_.clearance) return true;
+  if (d + reach < params_.clearance) return false;
+  const double off = norm(p - centre());
   if (d - off >= params_.clearance) return true;
   if (d + off < params_.clearance) return false;
   return obstacles_.distance(p) >= params_.clearance;
 }
 
-bool SpaceTimePlanner::move_ok(const Vec2& a, const Vec2& b) const {
+bool SpaceTimePlanner::move_ok(const Vec2& a, const Vec2& b, long cell_b) const {
   if (obstacles_.empty()) return true;
-  if (!clear_of_walls(b)) return false;
+  if (!clear_of_walls(b, cell_b)) return false;
   // Two free ends closer than twice the clearance cannot straddle an edge.
   return norm(b - a) < 2 * params_.clearance || !obstacles_.intersects(a, b);
 }
@@ -300,8 +387,9 @@ bool SpaceTimePlanner::score(const SpaceTimeProblem& pb, const std::vector<Vec2>
   double contact, comfort, reach;
   for (std::size_t k = 1; k <= steps_; ++k) {
     const Vec2 p = old.at(age + static_cast<double>(k) * params_.dt);
-    if (norm(p - out.positions.back()) > step || !move_ok(out.positions.back(), p)) return false;
-    out.cost += params_.dt * lattice_rate(pb, k, p);
+    const long c = cell_of(p);
+    if (norm(p - out.positions.back()) > step || !move_ok(out.positions.back(), p, c)) return false;
+    out.cost += params_.dt * lattice_rate(pb, k, p, c);
     rate(pb, k, p, contact, comfort, reach);
     out.contact_s += params_.dt * contact;
     out.comfort_ms += params_.dt * comfort;
@@ -343,7 +431,7 @@ std::int32_t SpaceTimePlanner::layered(const SpaceTimeProblem& pb, std::size_t b
   const auto cells = static_cast<std::size_t>(side_ * side_);
   const double dt = params_.dt, step = pb.max_speed * dt;
   nodes_.clear();
-  nodes_.push_back({pb.start, 0.0, -1, 0, to_go(pb, pb.start)});
+  nodes_.push_back({pb.start, 0.0, -1, 0, to_go(pb, pb.start), cell_of(pb.start)});
   if (norm(pb.start - pb.goal) <= pb.goal_tolerance) {
     bound = 0;
     return 0;
@@ -360,12 +448,12 @@ std::int32_t SpaceTimePlanner::layered(const SpaceTimeProblem& pb, std::size_t b
         const Vec2 q = node.p + m * step;
         const long c = cell_of(q);
         if (c < 0 || (!corridor_.empty() && !corridor_[static_cast<std::size_t>(c)]) ||
-            !move_ok(node.p, q))
+            !move_ok(node.p, q, c))
           continue;
-        const double g = node.g + dt * lattice_rate(pb, k + 1, q), rest = to_go(pb, q);
+        const double g = node.g + dt * lattice_rate(pb, k + 1, q, c), rest = to_go(pb, q);
         const double f = g + rest;
         if (f >= bound) continue;
-        const Node child{q, g, id, static_cast<std::int32_t>(k + 1), rest};
+        const Node child{q, g, id, static_cast<std::int32_t>(k + 1), rest, c};
         if (norm(q - pb.goal) <= pb.goal_tolerance) {  // arrived: final
           end = static_cast<std::int32_t>(nodes_.size());
           nodes_.push_back(child);
@@ -388,7 +476,7 @@ std::int32_t SpaceTimePlanner::layered(const SpaceTimeProblem& pb, std::size_t b
     ranked_.clear();
     for (const std::int32_t id : next) {
       const Node& n = nodes_[static_cast<std::size_t>(id)];
-      holder_[static_cast<std::size_t>(cell_of(n.p))] = -1;
+      holder_[static_cast<std::size_t>(n.cell)] = -1;
       if (n.g + n.rest < bound) now.push_back(id);
     }
     if (now.size() > beam) {  // the beam: least cost so far + the straight look's

@@ -249,6 +249,8 @@ class Navigator {
   NavigatorParams params_;
   ObstacleMap obstacles_;
   std::unique_ptr<EnkfEstimator> estimator_;
+  // estimator_->estimates() as of its last update: it changes only when fed, not every step.
+  std::vector<PedestrianEstimate> estimates_;
   std::unique_ptr<Predictor> predictor_;
   EmotionStage emotion_;
   GoalRouter router_;

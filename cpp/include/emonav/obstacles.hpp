@@ -78,10 +78,12 @@ class ObstacleMap {
     std::size_t edge;  // the vertex whose outgoing edge splits this node
     long left = -1;    // child subtree on the left of the edge's line, -1 for none
     long right = -1;   // child subtree on the right
+    Vec2 lo, hi;       // the bounding box of the subtree's edges (query skips far ones)
   };
   void add_closed_chain(const std::vector<Vec2>& points, bool is_segment);
   long build(const std::vector<std::size_t>& edges);
-  void query(long node, const Vec2& p, double range_sq,
+  void bound(long node);  // sets the boxes of node's subtree
+  void query(long node, const Vec2& p, double range_sq, double reach_sq,
              std::vector<std::pair<double, std::size_t>>& out) const;
   bool visible(long node, const Vec2& p, const Vec2& q, double radius) const;
 

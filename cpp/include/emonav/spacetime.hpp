@@ -141,6 +141,7 @@ class SpaceTimePlanner {
     std::int32_t parent = -1;
     std::int32_t layer = 0;
     double rest = 0;  // to_go() from p, kept for the merges and the beam
+    long cell = -1;   // cell_of(p)
   };
   /// The crowd at one layer, bucketed for look-ups.
   struct Layer {
@@ -150,6 +151,13 @@ class SpaceTimePlanner {
     std::vector<std::uint32_t> start;           // bucket b's entries: items[start[b] .. start[b+1])
     std::vector<std::uint32_t> items;           // pedestrian indices
     std::vector<double> comfort, reach, scale;  // per pedestrian: widened distances, depth scale
+    std::vector<double> far_sq;  // per pedestrian: (largest distance + body + slack)², beyond: 0
+    // The last layer only (the look beyond the horizon reads it most): sx × sy squares of
+    // `square` m over the buckets, each with the pedestrians that can add to a rate in it
+    // (list_near): square q's are square_items[square_start[q] .. square_start[q+1]).
+    double square = 0;
+    long sx = 0, sy = 0;
+    std::vector<std::uint32_t> square_start, square_items;
   };
 
   struct Search {
@@ -161,6 +169,10 @@ class SpaceTimePlanner {
   /// less than `bound` (lowered to the cost found): the end node, or −1 when nothing beat it.
   std::int32_t layered(const SpaceTimeProblem& pb, std::size_t beam, double& bound, Search& stats);
   void prepare_layers(const SpaceTimeProblem& pb);
+  void list_near(Layer& L, std::size_t k) const;
+  /// Calls visit(i) for each pedestrian of the buckets round bucket (bx, by), in rate()'s order.
+  template <class Visit>
+  static void visit_bucket_items(const Layer& L, long bx, long by, Visit&& visit);
   /// Cost rate [1/s] at `p` on layer k ≥ 1, and its parts.
   double rate(const SpaceTimeProblem& pb, std::size_t k, const Vec2& p, double& contact,
               double& comfort, double& reach) const;
@@ -174,11 +186,12 @@ class SpaceTimePlanner {
   /// rate of each of its cells on each layer, from the cell's centre (what the search uses).
   void rasterize(const SpaceTimeProblem& pb);
   long cell_of(const Vec2& p) const;  // −1 outside the lattice
-  /// The search's cost rate at `p` on layer k: its cell's, or rate() outside the lattice.
-  double lattice_rate(const SpaceTimeProblem& pb, std::size_t k, const Vec2& p) const;
+  /// The search's cost rate at `p` (in cell `c` = cell_of(p)) on layer k: its cell's, or rate()
+  /// outside the lattice.
+  double lattice_rate(const SpaceTimeProblem& pb, std::size_t k, const Vec2& p, long c) const;
   double to_go(const SpaceTimeProblem& pb, const Vec2& p) const;
-  bool clear_of_walls(const Vec2& p) const;
-  bool move_ok(const Vec2& a, const Vec2& b) const;
+  bool clear_of_walls(const Vec2& p, long c) const;  // c = cell_of(p)
+  bool move_ok(const Vec2& a, const Vec2& b, long cell_b) const;
   /// Scores the warm start; false when it is not a valid path from the start.
   /// The cost of the cheapest way within `corridor` of the problem's reference (+inf without
   /// one, or when none stays in it).
@@ -193,6 +206,7 @@ class SpaceTimePlanner {
   SpaceTimeParams params_;
   ObstacleMap obstacles_;
   std::size_t steps_ = 0, extra_ = 0;  // layers within the horizon; the look's steps beyond it
+  double inv_cell_ = 1;                // 1 / cell
   std::vector<Vec2> crowd_;            // n × steps_ centres, the forecast
   std::vector<Vec2> moves_;            // unit-less offsets per layer, at full speed and half
   std::vector<Layer> layers_;
