@@ -367,11 +367,11 @@ bool SpaceTimePlanner::clear_of_walls(const Vec2& p, long c) const {
   return obstacles_.distance(p) >= params_.clearance;
 }
 
-bool SpaceTimePlanner::move_ok(const Vec2& a, const Vec2& b, long cell_b) const {
+bool SpaceTimePlanner::move_ok(const Vec2& a, const Vec2& b, long cell_b, bool short_move) const {
   if (obstacles_.empty()) return true;
   if (!clear_of_walls(b, cell_b)) return false;
   // Two free ends closer than twice the clearance cannot straddle an edge.
-  return norm(b - a) < 2 * params_.clearance || !obstacles_.intersects(a, b);
+  return short_move || norm(b - a) < 2 * params_.clearance || !obstacles_.intersects(a, b);
 }
 
 bool SpaceTimePlanner::score(const SpaceTimeProblem& pb, const std::vector<Vec2>& positions,
@@ -430,6 +430,8 @@ std::int32_t SpaceTimePlanner::layered(const SpaceTimeProblem& pb, std::size_t b
                                        Search& stats) {
   const auto cells = static_cast<std::size_t>(side_ * side_);
   const double dt = params_.dt, step = pb.max_speed * dt;
+  // Every move is shorter than twice the clearance (and than the rounding of its length).
+  const bool short_moves = step * (1 + 1e-9) + 1e-9 < 2 * params_.clearance;
   nodes_.clear();
   nodes_.push_back({pb.start, 0.0, -1, 0, to_go(pb, pb.start), cell_of(pb.start)});
   if (norm(pb.start - pb.goal) <= pb.goal_tolerance) {
@@ -448,7 +450,7 @@ std::int32_t SpaceTimePlanner::layered(const SpaceTimeProblem& pb, std::size_t b
         const Vec2 q = node.p + m * step;
         const long c = cell_of(q);
         if (c < 0 || (!corridor_.empty() && !corridor_[static_cast<std::size_t>(c)]) ||
-            !move_ok(node.p, q, c))
+            !move_ok(node.p, q, c, short_moves))
           continue;
         const double g = node.g + dt * lattice_rate(pb, k + 1, q, c), rest = to_go(pb, q);
         const double f = g + rest;

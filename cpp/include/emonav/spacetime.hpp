@@ -191,7 +191,8 @@ class SpaceTimePlanner {
   double lattice_rate(const SpaceTimeProblem& pb, std::size_t k, const Vec2& p, long c) const;
   double to_go(const SpaceTimeProblem& pb, const Vec2& p) const;
   bool clear_of_walls(const Vec2& p, long c) const;  // c = cell_of(p)
-  bool move_ok(const Vec2& a, const Vec2& b, long cell_b) const;
+  /// short_move: |b − a| is known to be below 2·clearance.
+  bool move_ok(const Vec2& a, const Vec2& b, long cell_b, bool short_move = false) const;
   /// Scores the warm start; false when it is not a valid path from the start.
   /// The cost of the cheapest way within `corridor` of the problem's reference (+inf without
   /// one, or when none stays in it).
