@@ -148,10 +148,13 @@ void bind_tracker_params(py::module_& m) {
       .def_readwrite("match_iou_low", &TrackerParams::match_iou_low)
       .def_readwrite("match_iou_tentative", &TrackerParams::match_iou_tentative)
       .def_readwrite("reacquire_gate", &TrackerParams::reacquire_gate)
+      .def_readwrite("ground_gate", &TrackerParams::ground_gate)
       .def_readwrite("fuse_score", &TrackerParams::fuse_score)
       .def_readwrite("duplicate_iou", &TrackerParams::duplicate_iou)
       .def_readwrite("min_hits", &TrackerParams::min_hits)
       .def_readwrite("max_coast", &TrackerParams::max_coast)
+      .def_readwrite("reid_memory", &TrackerParams::reid_memory)
+      .def_readwrite("reid_gate", &TrackerParams::reid_gate)
       .def_readwrite("std_weight_position", &TrackerParams::std_weight_position)
       .def_readwrite("std_weight_velocity", &TrackerParams::std_weight_velocity)
       .def_readwrite("noise_frame_interval", &TrackerParams::noise_frame_interval)
@@ -197,6 +200,11 @@ void bind_tracker(py::module_& m) {
       .def(
           "tracks", [](const Tracker& tr) { return track_frame(tr.tracks()); },
           "Every live track (tentative and coasting included).")
+      .def(
+          "lost", [](const Tracker& tr) { return track_frame(tr.lost()); },
+          "The lost tracks: ended, remembered reid_memory seconds for re-identification.")
+      .def("set_image_size", &Tracker::set_image_size, py::arg("width"), py::arg("height"),
+           "The detections' image size [px]: lost tracks predicted out of it are forgotten.")
       .def("reset", &Tracker::reset)
       .def_property_readonly("params", &Tracker::params)
       .def_property_readonly("homography", &Tracker::homography);

@@ -28,6 +28,7 @@ const std::vector<TrackState>& Perception::process(const cv::Mat& image_bgr, dou
   detections_ = detector_->detect(image_bgr);
   timing_.detect_ms = ms_since(t0);
   const auto t1 = std::chrono::steady_clock::now();
+  tracker_.set_image_size(image_bgr.cols, image_bgr.rows);
   tracks_ = tracker_.update(time, detections_);
   timing_.track_ms = ms_since(t1);
   return tracks_;

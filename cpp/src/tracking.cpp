@@ -52,8 +52,11 @@ void TrackerParams::validate() const {
   check_fraction(match_iou_tentative, "match_iou_tentative", false);
   check_fraction(duplicate_iou, "duplicate_iou", false);
   check_non_negative(reacquire_gate, "reacquire_gate");
+  check_non_negative(ground_gate, "ground_gate");
   EMONAV_CHECK(min_hits >= 1, "min_hits must be >= 1, got " << min_hits);
   check_non_negative(max_coast, "max_coast");
+  check_non_negative(reid_memory, "reid_memory");
+  check_positive(reid_gate, "reid_gate");
   check_positive(std_weight_position, "std_weight_position");
   check_positive(std_weight_velocity, "std_weight_velocity");
   check_positive(noise_frame_interval, "noise_frame_interval");
@@ -154,6 +157,13 @@ void GroundFilter::predict(double dt) {
   }
 }
 
+double GroundFilter::mahalanobis_sq(const Vec2& z, const std::array<double, 4>& R) const {
+  const Eigen::Map<const Mat4> P(cov_.data());
+  const Mat2 S = P.topLeftCorner<2, 2>() + Eigen::Map<const Mat2>(R.data());
+  const Eigen::Vector2d y(z.x - mean_[0], z.y - mean_[1]);
+  return y.dot(S.llt().solve(y));
+}
+
 void GroundFilter::update(const Vec2& z, const std::array<double, 4>& R, double dt_since_last) {
   Eigen::Map<Vec4> m(mean_.data());
   Eigen::Map<Mat4> P(cov_.data());
@@ -187,9 +197,17 @@ Tracker::Tracker(const TrackerParams& params, std::optional<Homography> homograp
 
 void Tracker::reset() {
   tracks_.clear();
+  lost_.clear();
   states_.clear();
   last_t_.reset();
   next_id_ = 1;
+}
+
+void Tracker::set_image_size(double width, double height) {
+  EMONAV_CHECK(std::isfinite(width) && std::isfinite(height),
+               "tracker: image size must be finite, got " << width << " x " << height);
+  image_w_ = width;
+  image_h_ = height;
 }
 
 bool Tracker::ground_measurement(const Detection& d, Vec2& z, std::array<double, 4>& R) const {
@@ -203,9 +221,17 @@ bool Tracker::ground_measurement(const Detection& d, Vec2& z, std::array<double,
   }
 }
 
+bool Tracker::ground_reachable(const Track& track, const Detection& d) const {
+  if (!(params_.ground_gate > 0) || !track.ground || track.ground->measurements() < 2) return true;
+  Vec2 z;
+  std::array<double, 4> R{};
+  if (!ground_measurement(d, z, R)) return true;
+  return track.ground->mahalanobis_sq(z, R) <= params_.ground_gate;
+}
+
 void Tracker::start_track(const Detection& d, double t) {
-  Track tr{next_id_++, BoxFilter(d, params_), std::nullopt, d.score, 1,
-           t,          params_.min_hits <= 1, true};
+  Track tr{next_id_++, BoxFilter(d, params_), std::nullopt, d.score, 1, t, params_.min_hits <= 1,
+           true,       params_.min_hits <= 1};
   Vec2 z;
   std::array<double, 4> R{};
   if (ground_measurement(d, z, R))
@@ -227,7 +253,7 @@ void Tracker::match_detection(Track& track, const Detection& d, double t) {
   }
   track.last_update = t;
   track.tracked = true;
-  if (track.hits >= params_.min_hits) track.confirmed = true;
+  if (track.hits >= params_.min_hits && !track.confirmed) track.confirmed = track.fresh = true;
 }
 
 Vec2 Tracker::ground_position(const Track& track) const {
@@ -314,6 +340,10 @@ void Tracker::predict(double dt) {
     tr.box.predict(dt, !tr.tracked);
     if (tr.ground) tr.ground->predict(dt);
   }
+  for (Track& tr : lost_) {
+    tr.box.predict(dt, true);
+    if (tr.ground) tr.ground->predict(dt);
+  }
 }
 
 std::vector<int> Tracker::associate(Frame& f, const std::vector<int>& rows,
@@ -326,7 +356,7 @@ std::vector<int> Tracker::associate(Frame& f, const std::vector<int>& rows,
     for (std::size_t c = 0; c < cols.size(); ++c) {
       const Detection& d = f.detections[cols[c]];
       const double sim = iou(f.predicted[rows[r]], d) * (fuse ? d.score : 1.0);
-      f.cost[r * cols.size() + c] = 1.0 - sim;
+      f.cost[r * cols.size() + c] = ground_reachable(tracks_[rows[r]], d) ? 1.0 - sim : 1.0;
     }
   const Assignment a = solve_assignment_limited(
       f.cost, static_cast<int>(rows.size()), static_cast<int>(cols.size()), 1.0 - min_similarity);
@@ -373,8 +403,21 @@ void Tracker::birth(const Frame& f, const std::vector<int>& dets, std::vector<ch
 }
 
 void Tracker::retire(double t, std::vector<char>& remove) {
+  // Lost tracks past their memory are forgotten; confirmed tracks coasting too long become lost.
+  const double forget = params_.max_coast + params_.reid_memory;
+  const auto gone = [&](const Track& tr) {
+    if (t - tr.last_update > forget) return true;
+    if (!(image_w_ > 0 && image_h_ > 0)) return false;
+    const auto& m = tr.box.mean();  // the predicted bottom centre out of the image: walked out
+    const double u = m[0], v = m[1] + m[3] / 2;
+    return u < 0 || u > image_w_ || v < 0 || v > image_h_;
+  };
+  lost_.erase(std::remove_if(lost_.begin(), lost_.end(), gone), lost_.end());
   for (std::size_t k = 0; k < tracks_.size(); ++k)
-    if (t - tracks_[k].last_update > params_.max_coast) remove[k] = 1;
+    if (t - tracks_[k].last_update > params_.max_coast) {
+      remove[k] = 1;
+      if (tracks_[k].confirmed && params_.reid_memory > 0) lost_.push_back(tracks_[k]);
+    }
   std::vector<std::size_t> fresh, coasting;
   for (std::size_t k = 0; k < tracks_.size(); ++k) {
     if (remove[k]) continue;
@@ -395,6 +438,66 @@ void Tracker::retire(double t, std::vector<char>& remove) {
   for (std::size_t k = 0; k < tracks_.size(); ++k)
     if (!remove[k]) tracks_[kept++] = std::move(tracks_[k]);
   tracks_.erase(tracks_.begin() + static_cast<std::ptrdiff_t>(kept), tracks_.end());
+}
+
+double Tracker::reid_distance_sq(const Track& lost, const Track& fresh) const {
+  // Position and velocity on the ground (or of the bottom-centre pixel without a homography),
+  // each track's own covariance: a person must be where the lost track's motion reaches, moving
+  // as it moved.
+  Vec4 d;
+  Mat4 S;
+  if (lost.ground && fresh.ground) {
+    S = Eigen::Map<const Mat4>(lost.ground->covariance().data()) +
+        Eigen::Map<const Mat4>(fresh.ground->covariance().data());
+    d = Eigen::Map<const Vec4>(fresh.ground->mean().data()) -
+        Eigen::Map<const Vec4>(lost.ground->mean().data());
+  } else {
+    // (cx, cy + h / 2) and its rate from the box filter's (cx, cy, a, h, vcx, vcy, va, vh).
+    Mat48 J = Mat48::Zero();
+    J(0, 0) = J(1, 1) = J(2, 4) = J(3, 5) = 1;
+    J(1, 3) = J(3, 7) = 0.5;
+    S = J *
+        (Eigen::Map<const Mat8>(lost.box.covariance().data()) +
+         Eigen::Map<const Mat8>(fresh.box.covariance().data())) *
+        J.transpose();
+    d = J * (Eigen::Map<const Vec8>(fresh.box.mean().data()) -
+             Eigen::Map<const Vec8>(lost.box.mean().data()));
+  }
+  return d.dot(S.llt().solve(d));
+}
+
+void Tracker::reidentify(const std::vector<int>& fresh) {
+  if (fresh.empty() || lost_.empty()) return;
+  const std::size_t nr = fresh.size(), nc = lost_.size();
+  std::vector<double> cost(nr * nc);
+  for (std::size_t r = 0; r < nr; ++r)
+    for (std::size_t c = 0; c < nc; ++c)
+      cost[r * nc + c] = reid_distance_sq(lost_[c], tracks_[fresh[r]]);
+  const Assignment a =
+      solve_assignment_limited(cost, static_cast<int>(nr), static_cast<int>(nc), params_.reid_gate);
+  std::vector<char> revived(nc, 0);
+  for (std::size_t r = 0; r < nr; ++r) {
+    const int c = a.row_to_col[r];
+    if (c < 0) continue;
+    Track& tr = tracks_[fresh[r]];
+    tr.id = lost_[c].id;
+    tr.hits += lost_[c].hits;
+    revived[c] = 1;
+  }
+  std::size_t kept = 0;
+  for (std::size_t c = 0; c < nc; ++c)
+    if (!revived[c]) lost_[kept++] = std::move(lost_[c]);
+  lost_.erase(lost_.begin() + static_cast<std::ptrdiff_t>(kept), lost_.end());
+  std::stable_sort(tracks_.begin(), tracks_.end(),
+                   [](const Track& x, const Track& y) { return x.id < y.id; });
+}
+
+std::vector<TrackState> Tracker::lost() const {
+  std::vector<TrackState> out;
+  for (const Track& tr : lost_) out.push_back(state_of(tr, last_t_.value_or(tr.last_update)));
+  std::sort(out.begin(), out.end(),
+            [](const TrackState& x, const TrackState& y) { return x.id < y.id; });
+  return out;
 }
 
 std::vector<TrackState> Tracker::publish(double t) {
@@ -441,6 +544,15 @@ std::vector<TrackState> Tracker::update(double t, const std::vector<Detection>& 
   // (6) Confirmed tracks coasting too long end; of a tracked and a coasting track on one person,
   // the younger (fewer hits) ends (ByteTrack's remove_duplicate_stracks).
   retire(t, remove);
+
+  // (7) Tracks confirmed this frame take back the id of a lost track they are within the gate of.
+  std::vector<int> fresh;
+  for (std::size_t k = 0; k < tracks_.size(); ++k)
+    if (tracks_[k].fresh) {
+      fresh.push_back(static_cast<int>(k));
+      tracks_[k].fresh = false;
+    }
+  reidentify(fresh);
   return publish(t);
 }
 

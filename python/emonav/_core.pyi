@@ -2354,6 +2354,10 @@ class TrackerParams:
     @ground_accel_psd.setter
     def ground_accel_psd(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
     @property
+    def ground_gate(self) -> float: ...
+    @ground_gate.setter
+    def ground_gate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
     def ground_init_speed_sigma(self) -> float: ...
     @ground_init_speed_sigma.setter
     def ground_init_speed_sigma(
@@ -2399,6 +2403,14 @@ class TrackerParams:
     def reacquire_gate(self) -> float: ...
     @reacquire_gate.setter
     def reacquire_gate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def reid_gate(self) -> float: ...
+    @reid_gate.setter
+    def reid_gate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def reid_memory(self) -> float: ...
+    @reid_memory.setter
+    def reid_memory(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
     @property
     def std_weight_position(self) -> float: ...
     @std_weight_position.setter
@@ -2459,7 +2471,19 @@ class Tracker:
     ByteTrack-style tracker with ground-plane filters.
     """
     def __init__(self, params: TrackerParams, homography: Homography | None = None) -> None: ...
+    def lost(self) -> TrackFrame:
+        """
+        The lost tracks: ended, remembered reid_memory seconds for re-identification.
+        """
     def reset(self) -> None: ...
+    def set_image_size(
+        self,
+        width: typing.SupportsFloat | typing.SupportsIndex,
+        height: typing.SupportsFloat | typing.SupportsIndex,
+    ) -> None:
+        """
+        The detections' image size [px]: lost tracks predicted out of it are forgotten.
+        """
     def tracks(self) -> TrackFrame:
         """
         Every live track (tentative and coasting included).

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -138,10 +139,9 @@ TEST(Tracker, ShortOcclusionKeepsTheIdLongerOneEndsTheTrack) {
   }
   for (; k < 55; ++k) tracker.update(k * dt, {});  // 1.5 s: the track ends
   EXPECT_TRUE(tracker.tracks().empty());
-  tracker.update(k * dt, {walker(k * dt, 100, 200, 60, 10)});
-  const std::vector<TrackState> out =
-      tracker.update((k + 1) * dt, {walker((k + 1) * dt, 100, 200, 60, 10)});
-  EXPECT_EQ(ids_of(out), (std::vector<long>{2}));  // a new id, 1 is never reused
+  tracker.update(k * dt, {{900, 20, 40, 100, 0.9}});  // someone far from where 1 would be
+  const std::vector<TrackState> out = tracker.update((k + 1) * dt, {{900, 20, 40, 100, 0.9}});
+  EXPECT_EQ(ids_of(out), (std::vector<long>{3}));  // a new id, 1 is never reused
   tracker.reset();
   EXPECT_TRUE(tracker.tracks().empty());
   tracker.update(0, {walker(0, 100, 200, 0, 0)});
@@ -166,6 +166,95 @@ TEST(Tracker, ReacquiresAPersonWhoStoppedWhileOccluded) {
       if (k == 29) ids = ids_of(out);
     }
     EXPECT_EQ(ids, (std::vector<long>{gate > 0 ? 1 : 2})) << "gate " << gate;
+  }
+}
+
+// A walker hidden for 2 s (past max_coast = 1 s) behind an occluder: with re-identification the
+// track confirmed when it comes out takes its old id back; without (reid_memory = 0), a new one.
+std::vector<long> ids_after_occlusion(const TrackerParams& p, const std::optional<Homography>& H,
+                                      double hidden_s, double reappear_dx = 0) {
+  Tracker tracker(p, H);
+  const double dt = 0.1;
+  std::vector<long> ids;
+  const int hidden_from = 20, hidden_to = 20 + static_cast<int>(std::lround(hidden_s / dt));
+  for (int k = 0; k < hidden_to + 10; ++k) {
+    const double t = k * dt;
+    const bool hidden = k >= hidden_from && k < hidden_to;
+    const double dx = k >= hidden_to ? reappear_dx : 0;
+    const std::vector<TrackState> out =
+        tracker.update(t, hidden ? std::vector<Detection>{}
+                                 : std::vector<Detection>{walker(t, 100 + dx, 300, 60, 8)});
+    if (k == hidden_to - 1) {
+      EXPECT_TRUE(tracker.tracks().empty());  // ended: not reported, not matched
+      EXPECT_EQ(tracker.lost().size(),
+                p.reid_memory > 0 && hidden_s <= 1 + p.reid_memory ? 1u : 0u);
+    }
+    if (k >= hidden_to + 1) {
+      const std::vector<long> now = ids_of(out);
+      EXPECT_EQ(now.size(), 1u) << "t = " << t;
+      if (ids.empty()) ids = now;
+      EXPECT_EQ(now, ids) << "t = " << t;  // and the revived id stays
+    }
+  }
+  return ids;
+}
+
+TEST(Tracker, ATrackLostBehindAnOccluderComesBackWithItsOldId) {
+  const Homography H({0.02, 0.004, -5.0, -0.001, 0.05, -8.0, 0.0001, 0.002, 1.0});
+  TrackerParams p;
+  EXPECT_EQ(ids_after_occlusion(p, H, 2.0), (std::vector<long>{1}));
+  EXPECT_EQ(ids_after_occlusion(p, std::nullopt, 2.0), (std::vector<long>{1}));  // pixels
+  EXPECT_TRUE(p.reid_memory < 5.0);
+  EXPECT_EQ(ids_after_occlusion(p, H, 5.0), (std::vector<long>{2}));  // forgotten by then
+  // Coming out 400 px (about 5 m) from where the walker should be: someone else.
+  EXPECT_EQ(ids_after_occlusion(p, H, 2.0, 400), (std::vector<long>{2}));
+  p.reid_memory = 0;
+  EXPECT_EQ(ids_after_occlusion(p, H, 2.0), (std::vector<long>{2}));
+}
+
+TEST(Tracker, TwoLostTracksAreRevivedEachByItsOwnPrediction) {
+  // Two walkers 150 px apart, both hidden 2 s, come back where each is predicted: each gets its
+  // own id back (the assignment over the gate, not the first lost track that fits).
+  Tracker tracker;
+  const double dt = 0.1;
+  std::vector<TrackState> out;
+  for (int k = 0; k < 50; ++k) {
+    const double t = k * dt;
+    std::vector<Detection> dets;
+    if (k < 15 || k >= 35)
+      dets = {walker(t, 100, 200, 50, 0), walker(t, 100, 350, 50, -5, 44, 110)};
+    out = tracker.update(t, dets);
+  }
+  ASSERT_EQ(out.size(), 2u);
+  for (const TrackState& s : out) EXPECT_EQ(s.id, s.box.h < 105 ? 1 : 2);
+  EXPECT_TRUE(tracker.lost().empty());
+}
+
+TEST(Tracker, ADetectionBeyondTheGroundGateDoesNotUpdateTheTrack) {
+  // Someone standing; then a box that overlaps theirs (IoU 0.7) but whose bottom is 30 px (about
+  // 1 m on the ground) nearer the camera: a person in front, not this one having jumped.
+  const Homography H({0.02, 0.004, -5.0, -0.001, 0.05, -8.0, 0.0001, 0.002, 1.0});
+  for (const double gate : {TrackerParams{}.ground_gate, 0.0}) {
+    TrackerParams p;
+    p.ground_gate = gate;
+    Tracker tracker(p, H);
+    for (int k = 0; k < 10; ++k) tracker.update(k * 0.1, {{80, 150, 40, 100, 0.9}});
+    const std::vector<TrackState> out = tracker.update(1.0, {{80, 150, 44, 130, 0.9}});
+    if (gate > 0) {
+      EXPECT_TRUE(out.empty());  // 1 coasts; the box starts a tentative track
+      ASSERT_EQ(tracker.tracks().size(), 2u);
+      EXPECT_EQ(tracker.tracks()[0].time_since_update, 0.1);
+    } else {
+      EXPECT_EQ(ids_of(out), (std::vector<long>{1}));  // without the gate, 1 takes it
+    }
+  }
+  // Walking at 1.4 m/s the gate keeps up (the ground filter's prediction moves with the walker).
+  Tracker tracker({}, H);
+  for (int k = 0; k < 30; ++k) {
+    const double t = k * 0.1;
+    const Vec2 foot = H.to_image({0.5 + 1.4 * t, 1.0});
+    const auto out = tracker.update(t, {{foot.x - 20, foot.y - 100, 40, 100, 0.9}});
+    if (k > 0) EXPECT_EQ(ids_of(out), (std::vector<long>{1})) << "t = " << t;
   }
 }
 
@@ -271,6 +360,33 @@ TEST(Tracker, BadInputThrowsNamingTheProblem) {
   p = TrackerParams();
   p.low_score = 0.7;
   EXPECT_NE(error_of([&] { Tracker bad(p); }).find("low_score"), std::string::npos);
+  p = TrackerParams();
+  p.reid_memory = -2;
+  EXPECT_NE(error_of([&] { Tracker bad(p); }).find("reid_memory must be >= 0, got -2"),
+            std::string::npos);
+  p = TrackerParams();
+  p.reid_gate = 0;
+  EXPECT_NE(error_of([&] { Tracker bad(p); }).find("reid_gate must be > 0, got 0"),
+            std::string::npos);
+  p = TrackerParams();
+  p.ground_gate = -1;
+  EXPECT_NE(error_of([&] { Tracker bad(p); }).find("ground_gate must be >= 0, got -1"),
+            std::string::npos);
+  msg = error_of([&] { tracker.set_image_size(std::nan(""), 480); });
+  EXPECT_NE(msg.find("image size must be finite"), std::string::npos) << msg;
+}
+
+TEST(Tracker, ALostTrackPredictedOutOfTheImageIsForgotten) {
+  // A walker leaves through the right edge of a 640-px image; someone enters there 2 s later,
+  // walking back: with the image size known the first is gone (walked out) and the newcomer
+  // gets a new id; without it the lost track would still be remembered.
+  for (const bool sized : {true, false}) {
+    Tracker tracker;
+    if (sized) tracker.set_image_size(640, 480);
+    for (int k = 0; k < 20; ++k) tracker.update(k * 0.1, {walker(k * 0.1, 500, 200, 60, 0)});
+    for (int k = 20; k < 40; ++k) tracker.update(k * 0.1, {});
+    EXPECT_EQ(tracker.lost().size(), sized ? 0u : 1u);
+  }
 }
 
 }  // namespace

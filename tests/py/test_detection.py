@@ -265,3 +265,24 @@ def test_fused_agrees_with_full_frame_hog_on_pets09(data: Path) -> None:
     assert hog_total > 12, f"full-frame HOG found only {hog_total} boxes"
     assert agreed >= 0.8 * hog_total, f"fused confirmed {agreed} of full-frame HOG's {hog_total}"
     assert confirmed <= 1.2 * hog_total
+
+
+def test_fused_gives_the_same_boxes_run_to_run_on_pets09(data: Path) -> None:
+    """The detector run twice over the same frames (one OpenCV thread, as `track` runs it) gives
+    bit-identical boxes and scores: nothing in it reads uninitialised or thread-ordered data."""
+    seq = data / "video" / "PETS09-S2L1" / "img1"
+    if not seq.is_dir():
+        pytest.skip(f"PETS09-S2L1 frames not found in {seq}")
+    before = _core.opencv_threads()
+    _core.set_opencv_threads(1)
+    try:
+        runs = []
+        for _ in range(2):
+            source = _core.FrameSource(str(seq), 7.0)
+            fused = _core.make_detector("fused")
+            runs.append([fused.detect(source.read()[2]) for _ in range(8)])
+    finally:
+        _core.set_opencv_threads(before)
+    assert sum(len(d) for d in runs[0]) >= 20  # 23 boxes in these 8 frames
+    for k, (a, b) in enumerate(zip(*runs, strict=True)):
+        np.testing.assert_array_equal(a, b, err_msg=f"frame {k + 1}")

@@ -88,6 +88,43 @@ def test_walkers_are_tracked_with_stable_ids_through_a_crossing(sequence: Path) 
     assert tracks.has_ground
 
 
+def test_a_walker_hidden_behind_a_pillar_for_two_seconds_keeps_its_id(tmp_path: Path) -> None:
+    # 1.2 m/s along y = 3 m behind a pillar over x = 6 … 9 m: fully hidden for 2 s (and partly
+    # for about 0.25 s either side), past the tracker's 1 s of coasting.
+    walker = synthetic.Walker(start=(1.0, 3.0), velocity=(1.2, 0.0), colour=(40, 40, 200))
+    seq = synthetic.render(tmp_path / "pillar", [walker], frames=90, fps=FPS,
+                           occluders=[(280, 240, 120, 90)])  # fmt: skip
+    gt = np.loadtxt(seq / "gt" / "gt.txt", delimiter=",")
+    unseen = sorted(set(range(1, 91)) - set(gt[:, 0].astype(int)))
+    assert len(unseen) >= 20  # the ground truth's own gap: ≥ 2 s
+    ids = {}
+    for reid_memory in (3.0, 0.0):
+        params = _core.PerceptionParams()
+        params.tracking.reid_memory = reid_memory
+        tracks = track(seq, homography=_homography(), detector="mog2", params=params,
+                       progress=False)  # fmt: skip
+        settled = tracks.frame > 10
+        before = np.unique(tracks.ped_id[settled & (tracks.frame < unseen[0])])
+        after = np.unique(tracks.ped_id[tracks.frame > unseen[-1] + 3])
+        assert before.size == 1 and after.size == 1
+        ids[reid_memory] = (int(before[0]), int(after[0]))
+    assert ids[3.0][0] == ids[3.0][1]  # the lost track's id revived
+    assert ids[0.0][0] != ids[0.0][1]  # without the memory, a new one
+
+
+def test_tracking_is_the_same_run_to_run_on_one_thread(sequence: Path) -> None:
+    before = _core.opencv_threads()
+    runs = [track(sequence, homography=_homography(), detector="fused", progress=False)
+            for _ in range(2)]  # fmt: skip
+    assert _core.opencv_threads() == before  # restored
+    a, b = runs
+    assert len(a.ped_id) > 0
+    for field in ("frame", "ped_id", "boxes", "score", "position", "velocity"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=field)
+    with pytest.raises(ValueError, match="threads must be an integer >= 1 or None, got 0"):
+        track(sequence, threads=0, progress=False)
+
+
 def test_a_frame_of_another_size_is_an_error_and_nothing_is_written(tmp_path: Path) -> None:
     folder = tmp_path / "frames"
     folder.mkdir()

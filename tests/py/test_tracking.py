@@ -250,6 +250,30 @@ def test_tracker_params_expose_every_field() -> None:
     assert (p.high_score, p.low_score, p.new_track_score) == (0.5, 0.1, 0.6)
     assert p.max_coast == 1.0 and p.min_hits == 2
     assert p.std_weight_position == 1 / 20 and p.std_weight_velocity == 1 / 160
+    # DeepSORT's χ² 95 % levels: 4 dof (box; ground position and velocity), 2 dof (ground).
+    assert (p.reacquire_gate, p.reid_gate, p.ground_gate) == (9.4877, 9.4877, 5.9915)
+    assert p.reid_memory == 3.0
+
+
+def test_a_lost_track_is_listed_and_its_id_revived() -> None:
+    tracker = _core.Tracker(_core.TrackerParams(), _core.Homography(H_TRUE))
+    tracker.set_image_size(768, 576)
+    for k in range(10):
+        tracker.update(k * 0.1, np.array([walker(k * 0.1, 100, 50)]))
+    for k in range(10, 25):  # 1.5 s unseen: past max_coast, within reid_memory
+        tracker.update(k * 0.1, np.zeros((0, 5)))
+    assert len(tracker.tracks()) == 0
+    lost = tracker.lost()
+    assert lost.ids.tolist() == [1] and lost.time_since_update[0] == pytest.approx(1.5)
+    # Its ground prediction walked on at the walker's speed (to 2 cm: a constant pixel speed is
+    # not quite a constant ground speed through this perspective).
+    foot = np.array([[100 + 50 * 2.4, 250.0]])
+    np.testing.assert_allclose(lost.positions, apply(H_TRUE, foot), atol=0.02)
+    tracker.update(2.5, np.array([walker(2.5, 100, 50)]))
+    back = tracker.update(2.6, np.array([walker(2.6, 100, 50)]))
+    assert back.ids.tolist() == [1] and len(tracker.lost()) == 0
+    with pytest.raises(ValueError, match="image size must be finite"):
+        tracker.set_image_size(np.inf, 576)
 
 
 def test_tracker_perf_figure_runs_on_a_deterministic_scene() -> None:

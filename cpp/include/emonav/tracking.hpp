@@ -7,14 +7,18 @@
 /// on the ground plane, fed with the box's bottom centre through the camera's homography.
 ///
 /// One update, in order: (1) predict every track to t; (2) match confirmed tracks (tracked and
-/// coasting) to the high-score detections by score-weighted IoU; (3) match the tracks still
+/// coasting) to the high-score detections by score-weighted IoU, pairs whose ground positions
+/// are beyond the ground filter's gate forbidden (here and in stage 3a); (3) match the tracks still
 /// unmatched that were tracked last frame to the low-score detections by IoU, then coasting
 /// tracks to the high-score detections left by the Mahalanobis distance of their Kalman
 /// prediction (re-acquisition after an occlusion, when the predicted box has drifted off the
 /// person so far that IoU no longer overlaps); (4) match tentative
 /// tracks to the high-score detections left; (5) start tentative tracks from the high-score
 /// detections left above new_track_score; (6) end tentative tracks that missed, confirmed ones
-/// coasting longer than max_coast, and the younger of two tracks that cover the same person.
+/// coasting longer than max_coast, and the younger of two tracks that cover the same person;
+/// (7) re-identify: a track confirmed this frame that lies within the ground-plane gate of a
+/// lost track (a confirmed track that coasted past max_coast, kept for reid_memory more seconds
+/// and predicted on, never reported) takes that track's id back instead of a new one.
 /// Times are seconds; the filters step by the elapsed time, so any (even varying) frame rate works.
 
 #include <array>
@@ -41,11 +45,23 @@ struct TrackerParams {
   double reacquire_gate = 9.4877;  ///< stage 3: coasting tracks re-take left-over high detections
                                    ///< within this squared Mahalanobis distance of their box
                                    ///< (χ²₄ at 95 %, DeepSORT's gate); 0: no stage 3, ≥ 0
-  bool fuse_score = true;          ///< weight the IoU of stages 1 and 4 by the detection's score
-  double duplicate_iou = 0.85;     ///< a tracked and a coasting track overlapping by more than this
-                                   ///< IoU are one person: the younger is dropped, (0, 1]
-  int min_hits = 2;                ///< consecutive detections that confirm a track, ≥ 1
-  double max_coast = 1.0;  ///< a confirmed track without detections ends after this [s], ≥ 0
+  double ground_gate = 5.9915;     ///< stages 1–2: a detection whose ground position lies beyond
+                                   ///< this squared Mahalanobis distance of a track's predicted
+                                   ///< ground position (its covariance plus the detection's) cannot
+                                ///< update it: a person does not jump (χ²₂ at 95 %, DeepSORT's
+                                ///< gating level); needs a homography and two measurements of the
+                                ///< track; 0: no gate, ≥ 0
+  bool fuse_score = true;       ///< weight the IoU of stages 1 and 4 by the detection's score
+  double duplicate_iou = 0.85;  ///< a tracked and a coasting track overlapping by more than this
+                                ///< IoU are one person: the younger is dropped, (0, 1]
+  int min_hits = 2;             ///< consecutive detections that confirm a track, ≥ 1
+  double max_coast = 1.0;       ///< a confirmed track without detections ends after this [s], ≥ 0
+  double reid_memory = 3.0;     ///< an ended (lost) track is remembered this long more [s], its
+                                ///< id given back to a new track confirmed within reid_gate of it;
+                                ///< 0: ids are never revived, ≥ 0
+  double reid_gate = 9.4877;    ///< squared Mahalanobis distance of a new track's ground position
+                                ///< and velocity from a lost track's prediction (both tracks'
+                                ///< covariances) that revives its id (χ²₄ at 95 %), > 0
   double std_weight_position = 1.0 / 20;   ///< box position noise per frame / box height, > 0
   double std_weight_velocity = 1.0 / 160;  ///< box velocity noise per frame / box height, > 0
   double noise_frame_interval = 1.0 / 30;  ///< the frame [s] of the two weights above (MOT17's);
@@ -110,6 +126,11 @@ class GroundFilter {
   GroundFilter(const Vec2& z, const std::array<double, 4>& R, double q, double init_speed_sigma);
   /// Moves the state dt ≥ 0 seconds ahead.
   void predict(double dt);
+  /// Squared Mahalanobis distance of a measurement z with covariance R from the predicted
+  /// position (S = P_pos + R).
+  double mahalanobis_sq(const Vec2& z, const std::array<double, 4>& R) const;
+  /// Measurements so far (1 after construction).
+  int measurements() const { return measurements_; }
   /// Update with position z [m] and its row-major 2 × 2 covariance R [m²], measured dt_since_last
   /// seconds after the previous measurement (used by the two-point start).
   void update(const Vec2& z, const std::array<double, 4>& R, double dt_since_last);
@@ -146,6 +167,16 @@ class Tracker {
   /// order.
   const std::vector<TrackState>& tracks() const { return states_; }
 
+  /// The lost tracks (ended, still remembered for re-identification) predicted to the last
+  /// update's time, in id order.
+  std::vector<TrackState> lost() const;
+
+  /// The image size [px] the detections come from (Perception sets it from each frame): a lost
+  /// track whose predicted bottom centre leaves the image has walked out of view and is
+  /// forgotten. Unset (the default, or width or height ≤ 0): lost tracks are kept reid_memory
+  /// wherever they are predicted.
+  void set_image_size(double width, double height);
+
   /// Forgets every track and the time; ids start again at 1.
   void reset();
 
@@ -162,9 +193,11 @@ class Tracker {
     double last_update;  // time of the last matched detection [s]
     bool confirmed;
     bool tracked;  // matched in the previous frame (else coasting)
+    bool fresh;    // confirmed in this update (a candidate for re-identification)
   };
 
   bool ground_measurement(const Detection& d, Vec2& z, std::array<double, 4>& R) const;
+  bool ground_reachable(const Track& track, const Detection& d) const;
   void start_track(const Detection& d, double t);
   void match_detection(Track& track, const Detection& d, double t);
   Vec2 ground_position(const Track& track) const;
@@ -180,13 +213,17 @@ class Tracker {
   void reacquire(Frame& f, const std::vector<int>& left);
   void birth(const Frame& f, const std::vector<int>& dets, std::vector<char>& remove);
   void retire(double t, std::vector<char>& remove);
+  void reidentify(const std::vector<int>& fresh);
+  double reid_distance_sq(const Track& lost, const Track& fresh) const;
   std::vector<TrackState> publish(double t);
 
   TrackerParams params_;
   std::optional<Homography> homography_;
   std::vector<Track> tracks_;
+  std::vector<Track> lost_;  // ended confirmed tracks kept for re-identification, by id
   std::vector<TrackState> states_;
   std::optional<double> last_t_;
+  double image_w_ = 0, image_h_ = 0;
   long next_id_ = 1;
 };
 

@@ -69,7 +69,8 @@ def _cmd_track(args: argparse.Namespace) -> int:
 
     def run(on_frame: Any) -> Any:
         return track(spec, homography=homography, detector=args.detector,
-                     max_frames=args.max_frames, on_frame=on_frame)  # fmt: skip
+                     max_frames=args.max_frames, on_frame=on_frame,
+                     threads=args.threads)  # fmt: skip
 
     if video is not None and overlay is not None:
         with video.open() as out:
@@ -141,7 +142,8 @@ def _cmd_bench_track(args: argparse.Namespace) -> int:
     if spec.gt is None:
         raise FileNotFoundError(f"{args.data}: no gt/gt.txt (bench track needs the MOT layout)")
     homography = _homography_for(args, spec, fallback_to_gt=True)
-    tracks = track(spec, homography=homography, detector=args.detector, max_frames=args.max_frames)
+    tracks = track(spec, homography=homography, detector=args.detector, max_frames=args.max_frames,
+                   threads=args.threads)  # fmt: skip
     metrics = evaluate_tracks(
         spec.gt, tracks, frames=(1, tracks.frames), sequence=spec.name,
         ms_per_frame=tracks.ms_per_frame,
@@ -156,6 +158,19 @@ def _cmd_bench_track(args: argparse.Namespace) -> int:
 
 def _path(text: str) -> Path:
     return Path(text)
+
+
+_THREADS_HELP = "OpenCV threads (default 1: the same output every run; more: faster, not bit-exact)"
+
+
+def _threads(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"--threads must be an integer >= 1, got {text!r}")
+    return n
 
 
 def register(sub: Any, bench_sub: Any) -> None:
@@ -178,6 +193,7 @@ def register(sub: Any, bench_sub: Any) -> None:
     tr.add_argument("--fps", type=float, help="frame rate (a folder of frames needs it)")
     tr.add_argument("--max-frames", type=int, help="stop after N frames")
     tr.add_argument("--json", type=_path, help="a summary: frames, tracks, ms per frame")
+    tr.add_argument("--threads", type=_threads, default=1, help=_THREADS_HELP)
     tr.set_defaults(func=_cmd_track)
 
     cal = sub.add_parser(
@@ -210,4 +226,5 @@ def register(sub: Any, bench_sub: Any) -> None:
     bt.add_argument("--max-frames", type=int, help="only the first N frames")
     bt.add_argument("--tracks", type=_path, help="also write the tracks (MOT format)")
     bt.add_argument("--json", type=_path, help="write the metrics")
+    bt.add_argument("--threads", type=_threads, default=1, help=_THREADS_HELP)
     bt.set_defaults(func=_cmd_bench_track)

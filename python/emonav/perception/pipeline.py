@@ -133,8 +133,13 @@ def track(
     max_frames: int | None = None,
     progress: bool = True,
     on_frame: FrameHook | None = None,
+    threads: int | None = 1,
 ) -> Tracks:
     """Detects and tracks every frame of `source` (see resolve_source).
+
+    threads: OpenCV threads for the run (restored afterwards). 1, the default, makes the output
+    the same run to run: with more, OpenCV's parallel HOG now and then scores a window a little
+    differently (docs/experiments/tracking.md, "Determinism"); None: OpenCV's setting as it is.
 
     homography: an `_core.Homography` (image → ground) or None (no ground positions);
     detector: a registry name, or ``onnx:FILE``; params: `_core.PerceptionParams`;
@@ -142,8 +147,30 @@ def track(
     `TrackFrame` (for overlays). Raises ValueError naming the source and frame on an
     unreadable frame or a frame of another size; nothing is written here.
     """
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
+                                or threads < 1):  # fmt: skip
+        raise ValueError(f"threads must be an integer >= 1 or None, got {threads!r}")
     spec = source if isinstance(source, SourceSpec) else resolve_source(source, fps=fps)
     perception = _perception(detector, homography, params)
+    previous = _core.opencv_threads()
+    if threads is not None:
+        _core.set_opencv_threads(threads)
+    try:
+        return _run(spec, perception, homography, max_frames, progress, on_frame)
+    finally:
+        if threads is not None:
+            _core.set_opencv_threads(previous)
+
+
+def _run(
+    spec: SourceSpec,
+    perception: Any,
+    homography: Any,
+    max_frames: int | None,
+    progress: bool,
+    on_frame: FrameHook | None,
+) -> Tracks:
+    """track()'s loop over the frames."""
     frames = _core.FrameSource(spec.path, spec.fps or 0.0)
     info = frames.info
     total = info.frames if info.frames > 0 else None
