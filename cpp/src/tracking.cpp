@@ -382,7 +382,9 @@ void Tracker::reacquire(Frame& f, const std::vector<int>& left) {
   f.cost.assign(nr * nc, 0.0);
   for (std::size_t r = 0; r < nr; ++r)
     for (std::size_t c = 0; c < nc; ++c)
-      f.cost[r * nc + c] = tracks_[rows[r]].box.mahalanobis_sq(f.detections[cols[c]]);
+      f.cost[r * nc + c] = ground_reachable(tracks_[rows[r]], f.detections[cols[c]])
+                               ? tracks_[rows[r]].box.mahalanobis_sq(f.detections[cols[c]])
+                               : params_.reacquire_gate;  // beyond the ground gate: never
   const Assignment a = solve_assignment_limited(f.cost, static_cast<int>(nr), static_cast<int>(nc),
                                                 params_.reacquire_gate);
   for (std::size_t r = 0; r < nr; ++r) {

@@ -141,7 +141,8 @@ TEST(Tracker, ShortOcclusionKeepsTheIdLongerOneEndsTheTrack) {
   EXPECT_TRUE(tracker.tracks().empty());
   tracker.update(k * dt, {{900, 20, 40, 100, 0.9}});  // someone far from where 1 would be
   const std::vector<TrackState> out = tracker.update((k + 1) * dt, {{900, 20, 40, 100, 0.9}});
-  EXPECT_EQ(ids_of(out), (std::vector<long>{3}));  // a new id, 1 is never reused
+  EXPECT_EQ(ids_of(out), (std::vector<long>{2}));             // a new id, 1 is never reused
+  EXPECT_EQ(ids_of(tracker.lost()), (std::vector<long>{1}));  // 1 was not near: still lost
   tracker.reset();
   EXPECT_TRUE(tracker.tracks().empty());
   tracker.update(0, {walker(0, 100, 200, 0, 0)});
@@ -254,7 +255,9 @@ TEST(Tracker, ADetectionBeyondTheGroundGateDoesNotUpdateTheTrack) {
     const double t = k * 0.1;
     const Vec2 foot = H.to_image({0.5 + 1.4 * t, 1.0});
     const auto out = tracker.update(t, {{foot.x - 20, foot.y - 100, 40, 100, 0.9}});
-    if (k > 0) EXPECT_EQ(ids_of(out), (std::vector<long>{1})) << "t = " << t;
+    if (k > 0) {
+      EXPECT_EQ(ids_of(out), (std::vector<long>{1})) << "t = " << t;
+    }
   }
 }
 

@@ -45,12 +45,11 @@ struct TrackerParams {
   double reacquire_gate = 9.4877;  ///< stage 3: coasting tracks re-take left-over high detections
                                    ///< within this squared Mahalanobis distance of their box
                                    ///< (χ²₄ at 95 %, DeepSORT's gate); 0: no stage 3, ≥ 0
-  double ground_gate = 5.9915;     ///< stages 1–2: a detection whose ground position lies beyond
-                                   ///< this squared Mahalanobis distance of a track's predicted
-                                   ///< ground position (its covariance plus the detection's) cannot
-                                ///< update it: a person does not jump (χ²₂ at 95 %, DeepSORT's
-                                ///< gating level); needs a homography and two measurements of the
-                                ///< track; 0: no gate, ≥ 0
+  /// Stages 1–2: a detection whose ground position lies beyond this squared Mahalanobis distance
+  /// of a track's predicted ground position (its covariance plus the detection's) cannot update
+  /// it: a person does not jump (χ²₂ at 95 %, DeepSORT's gating level). Needs a homography and
+  /// two ground measurements of the track; 0: no gate, ≥ 0.
+  double ground_gate = 5.9915;
   bool fuse_score = true;       ///< weight the IoU of stages 1 and 4 by the detection's score
   double duplicate_iou = 0.85;  ///< a tracked and a coasting track overlapping by more than this
                                 ///< IoU are one person: the younger is dropped, (0, 1]
@@ -76,7 +75,8 @@ struct TrackerParams {
 
 /// One track as the tracker reports it.
 struct TrackState {
-  long id = 0;    ///< stable id, 1, 2, … in order of birth, never reused
+  long id = 0;    ///< stable id, 1, 2, … in order of birth, never given to another track
+                  ///< (a lost track's id revived by reid_memory is that track's)
   Detection box;  ///< the filtered box [px] at the last update's time; score: the last
                   ///< matched detection's
   Vec2 position;  ///< ground-plane position [m] (ground filter); without a homography the
