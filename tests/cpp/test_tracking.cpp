@@ -244,7 +244,7 @@ TEST(Tracker, ADetectionBeyondTheGroundGateDoesNotUpdateTheTrack) {
     if (gate > 0) {
       EXPECT_TRUE(out.empty());  // 1 coasts; the box starts a tentative track
       ASSERT_EQ(tracker.tracks().size(), 2u);
-      EXPECT_EQ(tracker.tracks()[0].time_since_update, 0.1);
+      EXPECT_NEAR(tracker.tracks()[0].time_since_update, 0.1, 1e-12);
     } else {
       EXPECT_EQ(ids_of(out), (std::vector<long>{1}));  // without the gate, 1 takes it
     }

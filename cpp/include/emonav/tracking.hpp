@@ -8,7 +8,7 @@
 ///
 /// One update, in order: (1) predict every track to t; (2) match confirmed tracks (tracked and
 /// coasting) to the high-score detections by score-weighted IoU, pairs whose ground positions
-/// are beyond the ground filter's gate forbidden (here and in stage 3a); (3) match the tracks still
+/// are beyond the ground filter's gate forbidden (here and in stage 3); (3) match the tracks still
 /// unmatched that were tracked last frame to the low-score detections by IoU, then coasting
 /// tracks to the high-score detections left by the Mahalanobis distance of their Kalman
 /// prediction (re-acquisition after an occlusion, when the predicted box has drifted off the
@@ -45,7 +45,7 @@ struct TrackerParams {
   double reacquire_gate = 9.4877;  ///< stage 3: coasting tracks re-take left-over high detections
                                    ///< within this squared Mahalanobis distance of their box
                                    ///< (χ²₄ at 95 %, DeepSORT's gate); 0: no stage 3, ≥ 0
-  /// Stages 1–2: a detection whose ground position lies beyond this squared Mahalanobis distance
+  /// Stages 2–3: a detection whose ground position lies beyond this squared Mahalanobis distance
   /// of a track's predicted ground position (its covariance plus the detection's) cannot update
   /// it: a person does not jump (χ²₂ at 95 %, DeepSORT's gating level). Needs a homography and
   /// two ground measurements of the track; 0: no gate, ≥ 0.
