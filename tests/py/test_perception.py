@@ -166,6 +166,16 @@ def test_track_refuses_outputs_it_could_not_write_before_any_work(tmp_path: Path
     assert code == 2 and not (tmp_path / "t.txt").exists()
 
 
+def test_threads_flag_is_checked(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    commands = [["track", str(tmp_path), "--out", str(tmp_path / "t.txt")],
+                ["bench", "track", "--data", str(tmp_path)]]  # fmt: skip
+    for args in commands:
+        with pytest.raises(SystemExit) as exc:
+            main([*args, "--threads", "0"])
+        assert exc.value.code == 2
+        assert "--threads must be an integer >= 1, got '0'" in capsys.readouterr().err
+
+
 def test_bench_track_reports_every_metric_the_issue_names(sequence: Path, tmp_path: Path) -> None:
     js = tmp_path / "m.json"
     assert main(["bench", "track", "--data", str(sequence), "--detector", "mog2",
