@@ -70,7 +70,9 @@ add_library(emonav STATIC
   cpp/src/replay_bound.cpp
   cpp/src/robot.cpp
   cpp/src/spacetime.cpp
+  cpp/src/spacetime_field.cpp
   cpp/src/tracking.cpp
+  cpp/src/tracking_filters.cpp
   cpp/src/video.cpp
 )
 add_library(emonav::emonav ALIAS emonav)

@@ -42,15 +42,8 @@ py::array_t<double> map_rows(std::size_t n, F f) {
   return out;
 }
 
-}  // namespace
-
-void bind_emotion(py::module_& m) {
-  py::enum_<Emotion>(m, "Emotion")
-      .value("HAPPY", Emotion::kHappy)
-      .value("ANGRY", Emotion::kAngry)
-      .value("SAD", Emotion::kSad)
-      .value("NEUTRAL", Emotion::kNeutral);
-
+// TEM (Eq. 1) and its inverse, row by row.
+void bind_tem(py::module_& m) {
   m.def(
       "tem_raw",
       [](const DoubleArray& p, const std::array<double, 9>& matrix,
@@ -68,6 +61,10 @@ void bind_emotion(py::module_& m) {
       },
       py::arg("E"), py::arg("matrix"), py::arg("intercept"),
       "(N, 3) P = M⁻¹(E − b); ValueError for a singular M.");
+}
+
+// The label (Eq. 2), the bounds (§V-A), clamping and fusion (Eq. 3), row by row.
+void bind_labels_and_fusion(py::module_& m) {
   m.def(
       "emotion_labels",
       [](const DoubleArray& e, double theta) {
@@ -126,6 +123,18 @@ void bind_emotion(py::module_& m) {
       py::arg("trajectory_emotion"), py::arg("alpha"), py::arg("face_emotion"), py::arg("has_face"),
       py::arg("face_confidence"),
       "(N, 3) joint emotions of Eq. 3, each face weighted by its confidence (1: Eq. 3).");
+}
+
+}  // namespace
+
+void bind_emotion(py::module_& m) {
+  py::enum_<Emotion>(m, "Emotion")
+      .value("HAPPY", Emotion::kHappy)
+      .value("ANGRY", Emotion::kAngry)
+      .value("SAD", Emotion::kSad)
+      .value("NEUTRAL", Emotion::kNeutral);
+  bind_tem(m);
+  bind_labels_and_fusion(m);
 }
 
 }  // namespace emonav::bindings
