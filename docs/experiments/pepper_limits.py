@@ -29,13 +29,13 @@ KEYS = ("success", "collisions_moving", "collisions_moving_appeared", "collision
         "comfort_intrusions")  # fmt: skip
 
 
-def one(job: tuple[str, int, dict[str, Any]]) -> dict[str, float]:
-    name, episodes, gvo = job
+def one(job: tuple[str, int, float, dict[str, Any]]) -> dict[str, float]:
+    name, episodes, max_speed, gvo = job
     scene = load_scene(SCENES[name])
     eps = [generate_episodes(scene, 1, seed=s)[0] for s in range(episodes)]
     results = run_planner(
         scene, eps, "proxemic", evaluation_labels(scene),
-        robot=RobotConfig(max_speed=0.35, max_accel=0.3),
+        robot=RobotConfig(max_speed=max_speed, max_accel=0.3),
         navigator=NavigatorParams(gvo=GvoParams(**gvo)),
     )  # fmt: skip
     return {k: sum(float(m[k]) for m, _ in results) for k in KEYS}
@@ -45,13 +45,14 @@ def cli() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--gvo", action="append", default=[], metavar="NAME=VALUE")
+    ap.add_argument("--max-speed", type=float, default=0.35, help="MaxVelXY [m/s] (default 0.35)")
     a = ap.parse_args()
     gvo: dict[str, Any] = {}
     for item in a.gvo:
         k, v = item.split("=", 1)
         gvo[k] = v.lower() == "true" if v.lower() in ("true", "false") else float(v)
     with Pool(2) as pool:
-        rows = pool.map(one, [(name, a.episodes, gvo) for name in SCENES])
+        rows = pool.map(one, [(name, a.episodes, a.max_speed, gvo) for name in SCENES])
     total = {k: sum(r[k] for r in rows) for k in KEYS}
     print("scene        success  moving (appeared)  at rest  comfort")
     for name, r in [*zip(SCENES, rows, strict=True), ("all", total)]:
