@@ -214,8 +214,8 @@ PlanResult Pipeline::search() {
         best_cost = e.cost;
         best = i;
       }
-    } else if (!std::isfinite(best_cost) && brake_.safe(e.first)) {
-      fallback.consider(i, e);
+    } else if (!std::isfinite(best_cost) && fallback.better(e) && brake_.safe(e.first)) {
+      fallback.take(i, e);  // braking is simulated only for a sample that would be the best
     }
   }
   out.feasible = std::isfinite(best_cost);

@@ -374,24 +374,28 @@ class BeyondHorizonCritic {
 class FallbackRanker {
  public:
   explicit FallbackRanker(double progress_weight) : progress_weight_(progress_weight) {}
-  /// Considers sample `i` (complete, infeasible).
-  void consider(std::size_t i, const Evaluation& e) {
+  /// Sample `i` (complete, infeasible) ranks above the best so far.
+  bool better(const Evaluation& e) const {
     const bool touch = e.contact < 0;
     const double score = e.intrusion + progress_weight_ * e.velocity_cost;
-    const bool better =
-        (touch_ && !touch) ||
-        (touch == touch_ && (score < score_ - kFallbackTie ||
-                             (score < score_ + kFallbackTie && e.first_speed < speed_)));
-    if (better) {
-      score_ = score;
-      speed_ = e.first_speed;
-      touch_ = touch;
-      best_ = i;
-    }
+    return (touch_ && !touch) ||
+           (touch == touch_ && (score < score_ - kFallbackTie ||
+                                (score < score_ + kFallbackTie && e.first_speed < speed_)));
+  }
+  /// Takes sample `i` as the best (where better(e)).
+  void take(std::size_t i, const Evaluation& e) {
+    score_ = e.intrusion + progress_weight_ * e.velocity_cost;
+    speed_ = e.first_speed;
+    touch_ = e.contact < 0;
+    best_ = i;
+  }
+  /// Considers sample `i` (complete, infeasible).
+  void consider(std::size_t i, const Evaluation& e) {
+    if (better(e)) take(i, e);
   }
   /// The best sample so far (0 before any).
   std::size_t best() const { return best_; }
-  /// Some sample was considered.
+  /// Some sample was taken.
   bool any() const { return std::isfinite(speed_); }
   /// The best sample touches someone within contact_horizon (so does every sample): stop.
   bool touches() const { return touch_; }

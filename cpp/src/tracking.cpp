@@ -1,23 +1,19 @@
 // Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
 #include "emonav/tracking.hpp"
 
-#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <utility>
 
 #include "emonav/assignment.hpp"
 #include "emonav/error.hpp"
+#include "tracking_internal.hpp"
 
 namespace emonav {
 
-namespace {
+using namespace tracking;  // the filter states' Eigen views
 
-using Vec8 = Eigen::Matrix<double, 8, 1>;
-using Mat8 = Eigen::Matrix<double, 8, 8, Eigen::RowMajor>;
-using Vec4 = Eigen::Matrix<double, 4, 1>;
-using Mat4 = Eigen::Matrix<double, 4, 4, Eigen::RowMajor>;
-using Mat48 = Eigen::Matrix<double, 4, 8, Eigen::RowMajor>;
+namespace {
 
 void check_fraction(double v, const char* what, bool allow_zero) {
   EMONAV_CHECK(std::isfinite(v) && (allow_zero ? v >= 0 : v > 0) && v <= 1,

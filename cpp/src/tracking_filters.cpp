@@ -1,22 +1,16 @@
 // Copyright emonav contributors. SPDX-License-Identifier: Apache-2.0
 // The tracker's two Kalman filters (tracking.hpp): the image box's, after ByteTrack's, and the
 // ground position's.
-#include <Eigen/Dense>
 #include <cmath>
 
-#include "emonav/error.hpp"
 #include "emonav/tracking.hpp"
+#include "tracking_internal.hpp"
 
 namespace emonav {
 
-namespace {
+using namespace tracking;  // the filter states' Eigen views
 
-using Vec8 = Eigen::Matrix<double, 8, 1>;
-using Mat8 = Eigen::Matrix<double, 8, 8, Eigen::RowMajor>;
-using Vec4 = Eigen::Matrix<double, 4, 1>;
-using Mat4 = Eigen::Matrix<double, 4, 4, Eigen::RowMajor>;
-using Mat2 = Eigen::Matrix<double, 2, 2, Eigen::RowMajor>;
-using Mat48 = Eigen::Matrix<double, 4, 8, Eigen::RowMajor>;
+namespace {
 
 Vec4 measurement_of(const Detection& d) { return {d.x + d.w / 2, d.y + d.h / 2, d.w / d.h, d.h}; }
 

@@ -10,28 +10,21 @@ comfort intrusions of `proxemic`.
 from __future__ import annotations
 
 import argparse
-import os
 from multiprocessing import Pool
 from typing import Any
 
 from emonav.bench.nav import evaluation_labels
-from emonav.datasets import load_scene
+from emonav.datasets import DEV_SCENES, load_scene
 from emonav.navigation import GvoParams, NavigatorParams
 from emonav.replay import RobotConfig, generate_episodes, run_planner
 
-DATA = os.environ.get("EMONAV_DATA", "../shared/data")
-SCENES = {
-    "eth": "eth", "hotel": "hotel", "zara01": "zara01",
-    "zara03": f"{DATA}/trajectories/sgan/crowds_zara03.txt",
-    "students01": f"{DATA}/trajectories/sgan/students001.txt",
-}  # fmt: skip
 KEYS = ("success", "collisions_moving", "collisions_moving_appeared", "collisions_standing",
         "comfort_intrusions")  # fmt: skip
 
 
 def one(job: tuple[str, int, float, dict[str, Any]]) -> dict[str, float]:
     name, episodes, max_speed, gvo = job
-    scene = load_scene(SCENES[name])
+    scene = load_scene(name)
     eps = [generate_episodes(scene, 1, seed=s)[0] for s in range(episodes)]
     results = run_planner(
         scene, eps, "proxemic", evaluation_labels(scene),
@@ -52,10 +45,10 @@ def cli() -> None:
         k, v = item.split("=", 1)
         gvo[k] = v.lower() == "true" if v.lower() in ("true", "false") else float(v)
     with Pool(2) as pool:
-        rows = pool.map(one, [(name, a.episodes, a.max_speed, gvo) for name in SCENES])
+        rows = pool.map(one, [(name, a.episodes, a.max_speed, gvo) for name in DEV_SCENES])
     total = {k: sum(r[k] for r in rows) for k in KEYS}
     print("scene        success  moving (appeared)  at rest  comfort")
-    for name, r in [*zip(SCENES, rows, strict=True), ("all", total)]:
+    for name, r in [*zip(DEV_SCENES, rows, strict=True), ("all", total)]:
         print(f"{name:<12} {r['success']:7.0f}  {r['collisions_moving']:6.0f} "
               f"({r['collisions_moving_appeared']:.0f})  {r['collisions_standing']:12.0f}  "
               f"{r['comfort_intrusions']:7.0f}")  # fmt: skip

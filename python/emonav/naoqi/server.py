@@ -61,8 +61,9 @@ class Crowd:
             from emonav.replay import tracks_of
 
             self._tracks = tracks_of(scene)
-            for i in np.unique(scene.ped_id):
-                self._first[int(i)] = float(scene.t[scene.ped_id == i].min())
+            # Rows are sorted by time: each id's first row is its first appearance.
+            ids, first_row = np.unique(scene.ped_id, return_index=True)
+            self._first = dict(zip(ids.tolist(), scene.t[first_row].tolist(), strict=True))
             self._start = float(self._tracks.start_time if start is None else start)
 
     def scene_time(self, mono: float | None = None) -> float:
