@@ -17,7 +17,7 @@ import math
 import os
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -27,10 +27,14 @@ import torch.nn.functional as F
 from numpy.typing import NDArray
 
 from emonav.face.augment import augment
+from emonav.face.checkpoint import RunState, generators, load_checkpoint, save_checkpoint
 from emonav.face.classes import FOUR_CLASSES
 from emonav.face.dataset import ImageFolder, load_image_folder
-from emonav.face.model import MiniXception, fold_batch_norm
-from emonav.face.weights import LoadedWeights, load_weights, save_weights
+from emonav.face.losses import Mix, class_weights, label_loss, mix_batch
+from emonav.face.model import MiniXception
+from emonav.face.schedule import learning_rate_schedule, next_epoch
+from emonav.face.teacher import initialise, teacher_logits
+from emonav.face.weights import save_weights
 
 __all__ = ["TrainConfig", "TrainResult", "augment", "train", "train_arrays", "training_loss"]
 
@@ -73,6 +77,11 @@ class TrainConfig:
     distill_weight : share of the distillation term in the loss, in [0, 1]: (1 − w) · label
         cross-entropy + w · T² · KL(teacher_T ‖ student_T)
     distill_temperature : T, > 0
+    class_balanced : weigh each class's samples by N / (K · n_c) in the label term
+        (`emonav.face.losses.class_weights`)
+    mixup : α of mixup's Beta(α, α) blend of each batch with a shuffled copy (0: off)
+    cutmix : α of CutMix's box pasted from a shuffled copy (0: off; with mixup too, each batch
+        takes one of the two at random)
     """
 
     epochs: int = 12
@@ -94,6 +103,9 @@ class TrainConfig:
     teacher: str | None = None
     distill_weight: float = 0.7
     distill_temperature: float = 3.0
+    class_balanced: bool = False
+    mixup: float = 0.0
+    cutmix: float = 0.0
 
     def __post_init__(self) -> None:
         checks = [
@@ -115,6 +127,8 @@ class TrainConfig:
                 "distill_temperature",
                 math.isfinite(self.distill_temperature) and self.distill_temperature > 0,
             ),
+            ("mixup", math.isfinite(self.mixup) and self.mixup >= 0),
+            ("cutmix", math.isfinite(self.cutmix) and self.cutmix >= 0),
         ]
         for name, ok in checks:
             if not ok:
@@ -161,11 +175,15 @@ def training_loss(
     labels: torch.Tensor,
     config: TrainConfig,
     teacher_logits: torch.Tensor | None = None,
+    *,
+    weights: torch.Tensor | None = None,
+    mix: Mix | None = None,
 ) -> torch.Tensor:
-    """Label-smoothed cross-entropy; with `teacher_logits`, (1 − w) · that + w · T² ·
+    """Label-smoothed cross-entropy (class-weighted with `weights`, mixed with `mix`: see
+    `emonav.face.losses`); with `teacher_logits`, (1 − w) · that + w · T² ·
     KL(softmax(teacher / T) ‖ softmax(student / T)), w = distill_weight, T =
     distill_temperature (the T² keeps the soft term's gradients on the scale of the hard one's)."""
-    loss = F.cross_entropy(logits, labels, label_smoothing=config.label_smoothing)
+    loss = label_loss(logits, labels, config.label_smoothing, weights, mix)
     if teacher_logits is None:
         return loss
     temp, w = config.distill_temperature, config.distill_weight
@@ -178,47 +196,14 @@ def training_loss(
     return (1 - w) * loss + w * temp * temp * soft
 
 
-def _load_rows(source: str, classes: tuple[str, ...], role: str) -> tuple[LoadedWeights, list[int]]:
-    """`source`'s weights and the output row of each of `classes` (ValueError naming the missing
-    ones; `role` says what the weights are for)."""
-    loaded = load_weights(source)
-    missing = [c for c in classes if c not in loaded.classes]
-    if missing:
-        raise ValueError(f"{role} weights {source} have no output for {missing}")
-    return loaded, [loaded.classes.index(c) for c in classes]
-
-
-def _teacher(source: str, classes: tuple[str, ...]) -> Callable[[torch.Tensor], torch.Tensor]:
-    """`source`'s logits restricted to `classes` (batch norm folded, inference only)."""
-    loaded, rows = _load_rows(source, classes, "teacher")
-    index = torch.tensor(rows)
-    net = fold_batch_norm(loaded.model).to(memory_format=CL)  # type: ignore[call-overload]
-
-    def logits(x: torch.Tensor) -> torch.Tensor:
-        with torch.inference_mode():
-            out: torch.Tensor = net(x)[:, index]
-        return out.clone()
-
-    return logits
-
-
-def _initialise(model: MiniXception, source: str, classes: tuple[str, ...]) -> None:
-    """Copies `source`'s weights into `model`; the head keeps the rows of `classes`."""
-    loaded, rows = _load_rows(source, classes, "init")
-    sd = loaded.model.state_dict()
-    sd["classifier.weight"] = sd["classifier.weight"][rows].clone()
-    sd["classifier.bias"] = sd["classifier.bias"][rows].clone()
-    model.load_state_dict(sd)
-
-
 def _model_for(config: TrainConfig, say: Callable[[str], None]) -> tuple[MiniXception, Any]:
     """The network to train (from `config.init` if given, batch-norm momentum set) and the
     teacher's logits (None without `config.teacher`)."""
     model = MiniXception(len(config.classes))
     if config.init is not None:
-        _initialise(model, config.init, config.classes)
+        initialise(model, config.init, config.classes)
         say(f"initialised from {config.init} weights")
-    teacher = None if config.teacher is None else _teacher(config.teacher, config.classes)
+    teacher = None if config.teacher is None else teacher_logits(config.teacher, config.classes)
     if teacher is not None:
         say(
             f"distilling from {config.teacher} (weight {config.distill_weight}, T = "
@@ -231,21 +216,20 @@ def _model_for(config: TrainConfig, say: Callable[[str], None]) -> tuple[MiniXce
     return model, teacher
 
 
-def _schedule(config: TrainConfig, steps_per_epoch: int) -> Callable[[int], float]:
-    """The learning rate at a step: one warm-up epoch, then cosine to zero."""
-    total = steps_per_epoch * config.epochs
-    warmup = steps_per_epoch
+@dataclass(frozen=True)
+class _Run:
+    """What stays fixed over a run's epochs."""
 
-    def lr_at(step: int) -> float:
-        if step < warmup:
-            return config.learning_rate * (step + 1) / warmup
-        return (
-            config.learning_rate
-            * 0.5
-            * (1 + math.cos(math.pi * (step - warmup) / max(1, total - warmup)))
-        )
-
-    return lr_at
+    model: MiniXception
+    opt: torch.optim.Optimizer
+    train: ImageFolder
+    val: ImageFolder
+    config: TrainConfig
+    lr_at: Callable[[int], float]
+    steps_per_epoch: int
+    teacher: Any
+    weights: torch.Tensor | None
+    progress: bool
 
 
 @dataclass
@@ -259,22 +243,14 @@ class _Epoch:
 
 
 def _train_epoch(
-    model: MiniXception,
-    opt: torch.optim.Optimizer,
-    data: ImageFolder,
-    config: TrainConfig,
-    lr_at: Callable[[int], float],
-    epoch: int,
-    steps_per_epoch: int,
-    random: tuple[np.random.Generator, torch.Generator],
-    teacher: Any,
-    progress: bool,
+    run: _Run, epoch: int, random: tuple[np.random.Generator, torch.Generator]
 ) -> _Epoch:
-    """One pass over a permutation of `data` (random[0] shuffles, random[1] augments), on
-    random crops in the low-resolution epochs."""
+    """One pass over a permutation of the training data (random[0] shuffles and mixes,
+    random[1] augments and pairs), on random crops in the low-resolution epochs."""
     from tqdm import tqdm
 
     rng, gen = random
+    config, data, model = run.config, run.train, run.model
     is_low = epoch <= config.low_res_epochs
     size = config.crop_size if is_low else int(data.images.shape[1])
     c0 = (data.images.shape[1] - config.crop_size) // 2
@@ -282,15 +258,15 @@ def _train_epoch(
     order = rng.permutation(len(data))
     out = _Epoch(lr=config.learning_rate)
     bar = tqdm(
-        range(steps_per_epoch),
+        range(run.steps_per_epoch),
         desc=f"epoch {epoch}/{config.epochs} ({size}×{size})",
-        disable=not progress,
+        disable=not run.progress,
         leave=False,
         unit="batch",
     )
     for step in bar:
-        out.lr = lr_at((epoch - 1) * steps_per_epoch + step)
-        for group in opt.param_groups:
+        out.lr = run.lr_at((epoch - 1) * run.steps_per_epoch + step)
+        for group in run.opt.param_groups:
             group["lr"] = out.lr
         idx = order[step * config.batch_size : (step + 1) * config.batch_size]
         x = _to_input(data.images[idx])
@@ -299,11 +275,13 @@ def _train_epoch(
             x = augment(x, gen, size=size).contiguous(memory_format=CL)
         elif is_low:
             x = x[:, :, c0 : c0 + size, c0 : c0 + size].contiguous(memory_format=CL)
+        x, mix = mix_batch(x, config.mixup, config.cutmix, rng, gen)
         logits = model(x)
-        loss = training_loss(logits, y, config, None if teacher is None else teacher(x))
-        opt.zero_grad(set_to_none=True)
+        soft = None if run.teacher is None else run.teacher(x)
+        loss = training_loss(logits, y, config, soft, weights=run.weights, mix=mix)
+        run.opt.zero_grad(set_to_none=True)
         torch.autograd.backward(loss)
-        opt.step()
+        run.opt.step()
         out.loss_sum += loss.item() * len(idx)
         out.correct += int((logits.argmax(dim=1) == y).sum())
         out.seen += len(idx)
@@ -340,32 +318,55 @@ def _epoch_line(row: dict[str, float], is_low: bool, better: bool) -> str:
     )
 
 
-def _next_epoch(
-    config: TrainConfig,
-    epoch: int,
-    full: int,
-    spent: float,
-    epoch_time: float,
-    say: Callable[[str], None],
-) -> tuple[int | None, str | None]:
-    """The epoch to run next under the time budget (None: stop) and the reason training stops or
-    is cut (None: no change). Cropped epochs are cut first so that the whole-face ones still run."""
-    if epoch == config.epochs:
-        return None, None
-    budget = config.max_minutes * 60.0
+def _fresh_state(model: MiniXception, opt: torch.optim.Optimizer, random: Any) -> RunState:
+    return RunState(
+        model=model.state_dict(),
+        optimiser=opt.state_dict(),
+        numpy_rng=dict(random[0].bit_generator.state),
+        torch_rng=random[1].get_state(),
+        best_state=copy.deepcopy(model.state_dict()),
+    )
+
+
+def _resume(
+    checkpoint: Path, config: TrainConfig, model: MiniXception, opt: torch.optim.Optimizer
+) -> tuple[RunState, tuple[np.random.Generator, torch.Generator]]:
+    state = load_checkpoint(checkpoint, config)
+    model.load_state_dict(state.model)
+    opt.load_state_dict(state.optimiser)
+    return state, generators(state)
+
+
+def _run_epoch(run: _Run, state: RunState, random: Any, t0: float, say: Any) -> None:
+    """Trains epoch `state.next_epoch`, validates it and moves `state` on (best weights,
+    early stopping, the next epoch under the time budget)."""
+    config, epoch = run.config, state.next_epoch
+    assert epoch is not None
+    t_epoch = time.perf_counter()
+    full = int(run.train.images.shape[1])
     is_low = epoch <= config.low_res_epochs
     size = config.crop_size if is_low else full
-    full_res_left = config.epochs - max(epoch, config.low_res_epochs)
-    full_epoch_time = epoch_time * (full / size) ** 2
-    if is_low and spent + epoch_time + full_res_left * full_epoch_time > budget:
-        if spent + full_res_left * full_epoch_time > budget:
-            return None, "time budget"
-        # keep the budget for the full-resolution epochs: skip the rest of the low ones
-        say(f"time budget: skipping to the {full}×… epochs")
-        return config.low_res_epochs + 1, "time budget (low-resolution epochs cut)"
-    if not is_low and spent + epoch_time > budget:
-        return None, "time budget"
-    return epoch + 1, None
+    e = _train_epoch(run, epoch, random)
+    val_acc = _accuracy(run.model, run.val.images, run.val.labels)  # at 64×64, as deployed
+    # the patience signal: val accuracy at the size this epoch trained on
+    c0 = (full - config.crop_size) // 2
+    crops = run.val.images[:, c0 : c0 + config.crop_size, c0 : c0 + config.crop_size]
+    same = _accuracy(run.model, crops, run.val.labels) if is_low else val_acc
+    spent = time.perf_counter() - t0
+    state.history.append(_epoch_row(epoch, size, e, val_acc, same, state.seconds + spent))
+    better = val_acc > state.best_accuracy
+    if better:
+        state.best_accuracy, state.best_epoch = val_acc, epoch
+        state.best_state = copy.deepcopy(run.model.state_dict())
+    say(_epoch_line(state.history[-1], is_low, better))
+    prev = state.best_same_size.get(size)
+    if prev is None or same > prev[0]:
+        state.best_same_size[size] = (same, epoch)
+    if epoch - state.best_same_size[size][1] >= config.patience:
+        state.next_epoch, state.stopped = None, "early stopping"
+        return
+    nxt, why = next_epoch(config, epoch, full, spent, time.perf_counter() - t_epoch, say)
+    state.next_epoch, state.stopped = nxt, why or state.stopped
 
 
 def train_arrays(
@@ -376,11 +377,19 @@ def train_arrays(
     progress: bool = True,
     log: Callable[[str], None] | None = None,
     max_steps: int | None = None,
+    checkpoint: str | os.PathLike[str] | None = None,
+    resume: bool = False,
 ) -> TrainResult:
-    """Trains on loaded 64×64 data; `max_steps` caps the optimiser steps per epoch (smoke tests)."""
+    """Trains on loaded 64×64 data; `max_steps` caps the optimiser steps per epoch (smoke tests).
+
+    With `checkpoint`, the run's state is written there after every epoch (`emonav.face.
+    checkpoint`); with `resume` too, the run continues from it (the time budget counts this
+    call only)."""
     say = log or (lambda _msg: None)
     if train.classes != config.classes or val.classes != config.classes:
         raise ValueError(f"data classes {train.classes}/{val.classes} ≠ {config.classes}")
+    if resume and checkpoint is None:
+        raise ValueError("resume needs the checkpoint file to resume from")
     if config.threads is not None:
         torch.set_num_threads(config.threads)
     torch.manual_seed(config.seed)
@@ -392,52 +401,33 @@ def train_arrays(
     steps_per_epoch = math.ceil(len(train) / config.batch_size)
     if max_steps is not None:
         steps_per_epoch = min(steps_per_epoch, max_steps)
-    lr_at = _schedule(config, steps_per_epoch)
+    weights = class_weights(train.labels, len(config.classes)) if config.class_balanced else None
+    lr_at = learning_rate_schedule(config, steps_per_epoch)
+    run = _Run(model, opt, train, val, config, lr_at, steps_per_epoch, teacher, weights, progress)
+    state = _fresh_state(model, opt, random)
+    if resume:
+        state, random = _resume(Path(checkpoint), config, model, opt)  # type: ignore[arg-type]
+        say(f"resumed from {checkpoint} after epoch {len(state.history)}")
     t0 = time.perf_counter()
-    best_acc, best_epoch, best_state = -1.0, 0, copy.deepcopy(model.state_dict())
-    full = int(train.images.shape[1])
-    c0 = (full - config.crop_size) // 2
-    val_crops = val.images[:, c0 : c0 + config.crop_size, c0 : c0 + config.crop_size]
-    best_same_size: dict[int, tuple[float, int]] = {}  # size → (best val accuracy, its epoch)
-    history: list[dict[str, float]] = []
-    stopped = "epochs"
-    epoch: int | None = 1
-    while epoch is not None and epoch <= config.epochs:
-        t_epoch = time.perf_counter()
-        is_low = epoch <= config.low_res_epochs
-        size = config.crop_size if is_low else full
-        e = _train_epoch(
-            model, opt, train, config, lr_at, epoch, steps_per_epoch, random, teacher, progress
-        )
-        val_acc = _accuracy(model, val.images, val.labels)  # at 64×64, as deployed
-        # the patience signal: val accuracy at the size this epoch trained on
-        same = _accuracy(model, val_crops, val.labels) if is_low else val_acc
-        spent = time.perf_counter() - t0
-        history.append(_epoch_row(epoch, size, e, val_acc, same, spent))
-        better = val_acc > best_acc
-        if better:
-            best_acc, best_epoch = val_acc, epoch
-            best_state = copy.deepcopy(model.state_dict())
-        say(_epoch_line(history[-1], is_low, better))
-        prev = best_same_size.get(size)
-        if prev is None or same > prev[0]:
-            best_same_size[size] = (same, epoch)
-        if epoch - best_same_size[size][1] >= config.patience:
-            stopped = "early stopping"
-            break
-        epoch, why = _next_epoch(config, epoch, full, spent, time.perf_counter() - t_epoch, say)
-        stopped = why or stopped
-    model.load_state_dict(best_state)
+    while state.next_epoch is not None and state.next_epoch <= config.epochs:
+        _run_epoch(run, state, random, t0, say)
+        if checkpoint is not None:
+            state.model, state.optimiser = model.state_dict(), opt.state_dict()
+            state.numpy_rng = dict(random[0].bit_generator.state)
+            state.torch_rng = random[1].get_state()
+            spent = state.seconds + time.perf_counter() - t0
+            save_checkpoint(checkpoint, replace(state, seconds=spent), config)
+    model.load_state_dict(state.best_state)
     model.eval()
     return TrainResult(
         model=model,
         classes=config.classes,
-        best_epoch=best_epoch,
-        val_accuracy=best_acc,
-        epochs_run=len(history),
-        seconds=time.perf_counter() - t0,
-        stopped=stopped,
-        history=history,
+        best_epoch=state.best_epoch,
+        val_accuracy=state.best_accuracy,
+        epochs_run=len(state.history),
+        seconds=state.seconds + time.perf_counter() - t0,
+        stopped=state.stopped,
+        history=state.history,
     )
 
 
@@ -451,13 +441,16 @@ def train(
     log: Callable[[str], None] | None = None,
     extra_meta: dict[str, Any] | None = None,
     max_steps: int | None = None,
+    checkpoint: str | os.PathLike[str] | None = None,
+    resume: bool = False,
 ) -> TrainResult:
     """Trains on `train_dir`, early-stops on `val_dir`, writes the best weights to `out` (.npz).
 
     Both folders hold one sub-folder per class of `config.classes` (other sub-folders, e.g.
     FER-2013's disgust, fear, surprise, are ignored). The file's metadata records the
     configuration, the data counts, the best epoch and its validation accuracy, the history and
-    the time taken, so a model card can be written from it.
+    the time taken, so a model card can be written from it. `checkpoint` / `resume`: as in
+    `train_arrays` (a run stopped by its time budget, or killed, goes on where it was).
     """
     say = log or (lambda _msg: None)
     t0 = time.perf_counter()
@@ -469,7 +462,16 @@ def train(
         f"train: {len(tr)} images {tr.counts} from {tr.root}; val: {len(va)} images from {va.root}"
         f" (loaded in {time.perf_counter() - t0:.1f} s)"
     )
-    result = train_arrays(tr, va, config=config, progress=progress, log=say, max_steps=max_steps)
+    result = train_arrays(
+        tr,
+        va,
+        config=config,
+        progress=progress,
+        log=say,
+        max_steps=max_steps,
+        checkpoint=checkpoint,
+        resume=resume,
+    )
     meta: dict[str, Any] = {
         "classes": list(config.classes),
         "trained_by": "emonav face train",
