@@ -54,6 +54,7 @@ add_library(emonav STATIC
   cpp/src/look_ahead.cpp
   cpp/src/navgrid.cpp
   cpp/src/navigator.cpp
+  cpp/src/negotiation.cpp
   cpp/src/obstacles.cpp
   cpp/src/orca.cpp
   cpp/src/orca_lp.cpp
@@ -152,6 +153,7 @@ if(BUILD_TESTING AND NOT SKBUILD)
     tests/cpp/test_navgrid.cpp
     tests/cpp/test_navigator.cpp
     tests/cpp/test_navigator_twin.cpp
+    tests/cpp/test_negotiation.cpp
     tests/cpp/test_obstacles.cpp
     tests/cpp/test_orca.cpp
     tests/cpp/test_params.cpp

@@ -66,10 +66,11 @@ constexpr const char* kStepDoc =
     "[m/s]; plan : PlanResult; pedestrians : Pedestrians; forecast : (N, K, 2) the predicted\n"
     "centres the plan used [m]; path : (L, 2) the look-ahead's path the preferred velocity\n"
     "tracks, positions every search.dt from path_time [s] (empty without look-ahead);\n"
-    "recovering : recovering from a stall (caution 0, half speed); following : the preferred\n"
-    "velocity tracks the path (else the route); path_cost, route_cost : the search's costs of\n"
-    "its path and of the route's way; rejected : (R,) int64 the tracks held back from the\n"
-    "estimator this cycle (a jump faster than max_person_speed, or a non-finite estimate).";
+    "recovering : recovering from a stall (caution 0, half speed); negotiating : the share of\n"
+    "the caution in force in the final approach, in [0, 1] (1: no stall); following : the\n"
+    "preferred velocity tracks the path (else the route); path_cost, route_cost : the search's\n"
+    "costs of its path and of the route's way; rejected : (R,) int64 the tracks held back from\n"
+    "the estimator this cycle (a jump faster than max_person_speed, or a non-finite estimate).";
 
 void bind_plan_result(py::module_& m) {
   py::class_<PlanResult>(m, "PlanResult", kPlanDoc)
@@ -130,6 +131,7 @@ void bind_step_result(py::module_& m) {
                              })
       .def_property_readonly("path_time", [](const S& s) { return s.command.path_time; })
       .def_property_readonly("recovering", [](const S& s) { return s.command.recovering; })
+      .def_property_readonly("negotiating", [](const S& s) { return s.command.negotiating; })
       .def_property_readonly("following", [](const S& s) { return s.command.following; })
       .def_property_readonly("rejected",
                              [](const S& s) {

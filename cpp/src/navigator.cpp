@@ -32,6 +32,10 @@ LookAheadParams look_ahead_params(const NavigatorParams& p) {
           p.stall_time, p.stall_progress, p.recovery_time};
 }
 
+NegotiationParams negotiation_params(const NavigatorParams& p) {
+  return {p.negotiate_after, p.negotiate_progress, p.negotiate_ramp};
+}
+
 void validate(const NavigatorParams& p) {
   check_magnitudes(p, "navigator");
   validate(p.enkf);
@@ -46,6 +50,8 @@ void validate(const NavigatorParams& p) {
   EMONAV_CHECK(std::isfinite(p.caution) && p.caution >= 0 && p.caution <= 1,
                "navigator caution must be in [0, 1], got " << p.caution);
   validate(look_ahead_params(p));
+  validate(negotiation_params(p));
+  check_positive(p.negotiate_within, "navigator negotiate_within");
 }
 
 Navigator::Navigator(std::shared_ptr<const RobotModel> robot, const NavigatorParams& params,
@@ -56,7 +62,8 @@ Navigator::Navigator(std::shared_ptr<const RobotModel> robot, const NavigatorPar
       emotion_(emotion_params(params)),
       router_(robot_, router_params(params), obstacles),
       planner_(robot_, params.gvo, obstacles),
-      look_(look_ahead_params(params), obstacles) {
+      look_(look_ahead_params(params), obstacles),
+      negotiation_(negotiation_params(params)) {
   reset();
 }
 
@@ -71,6 +78,7 @@ void Navigator::reset() {
   emotion_.reset();
   router_.clear();
   look_.clear();
+  negotiation_.clear();
   has_time_ = has_fed_ = false;
   last_positions_.clear();
   fed_now_.clear();
@@ -81,6 +89,7 @@ void Navigator::reset() {
 void Navigator::set_goal(const Vec2& goal, double tolerance) {
   router_.set_goal(goal, tolerance);
   look_.clear();
+  negotiation_.clear();
 }
 
 NavigatorCommand Navigator::step(double time, const std::vector<Observation>& tracks,
@@ -107,6 +116,8 @@ NavigatorCommand Navigator::step(double time, const std::vector<Observation>& tr
   if (params_.look_ahead && router_.has_goal() && !out.at_goal &&
       robot_->turning_circles(robot).radius <= 0)
     look_ahead(time, robot, route, seen, out);  // 5b. look-ahead
+  else if (router_.has_goal() && !out.at_goal)
+    negotiate(time, robot, out);
   apply_caution(out);
   out.plan = planner_.plan(problem(robot, out, tracks));  // 6. planning
   const bool stop = !router_.has_goal() || out.at_goal;   // the plan still reports stopping's
@@ -122,7 +133,7 @@ double Navigator::caution(bool recovering) const { return recovering ? 0.0 : par
 
 void Navigator::apply_caution(NavigatorCommand& out) const {
   if (params_.proxemics == Proxemics::kOff) return;
-  const double c = caution(out.recovering), r = params_.pedestrian_radius;
+  const double c = caution(out.recovering) * out.negotiating, r = params_.pedestrian_radius;
   const bool looked = !out.path.positions.empty();
   for (PedestrianState& ps : out.pedestrians) {
     ps.hard = r + c * (ps.hard - r);
@@ -135,6 +146,16 @@ void Navigator::apply_caution(NavigatorCommand& out) const {
       ps.soft = 0;
     }
   }
+}
+
+void Navigator::negotiate(double time, const RobotState& robot, NavigatorCommand& out) {
+  if (params_.proxemics == Proxemics::kOff) return;  // no comfort to negotiate
+  const double to_go = router_.cost_to_go(robot.position);
+  if (to_go > params_.negotiate_within) {  // the final approach only
+    negotiation_.clear();
+    return;
+  }
+  out.negotiating = negotiation_.update(time, to_go);
 }
 
 void Navigator::look_ahead(double time, const RobotState& robot, const Route& route,

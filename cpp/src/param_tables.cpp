@@ -207,6 +207,16 @@ const std::vector<ParamField<NavigatorParams>>& param_table<NavigatorParams>() {
       {"stall_progress", &P::stall_progress, "… with less progress along the route than this [m]"},
       {"recovery_time", &P::recovery_time,
        "after a stall, caution 0 and half speed for this long [s], ≥ 0"},
+      {"negotiate_after", &P::negotiate_after,
+       "without the look-ahead, a stall is this long [s] (> 0) …"},
+      {"negotiate_progress", &P::negotiate_progress,
+       "… without this much progress along the route [m] (> 0)"},
+      {"negotiate_ramp", &P::negotiate_ramp,
+       "then the caution in force falls by 1/this per second until the robot gets on [s] "
+       "(≥ 0; 0: never)"},
+      {"negotiate_within", &P::negotiate_within,
+       "negotiation only this close to the goal along the route [m], > 0"},
+
   };
   return table;
 }

@@ -5,6 +5,7 @@ per scene, successes, collisions while moving (of which with people seen < 1 s),
 comfort intrusions of `proxemic`.
 
     python docs/experiments/pepper_limits.py --episodes 20 --gvo brake_spread=0.3
+    python docs/experiments/pepper_limits.py --episodes 20 --navigator negotiate_ramp=4
 """
 
 from __future__ import annotations
@@ -22,30 +23,36 @@ KEYS = ("success", "collisions_moving", "collisions_moving_appeared", "collision
         "comfort_intrusions")  # fmt: skip
 
 
-def one(job: tuple[str, int, float, dict[str, Any]]) -> dict[str, float]:
-    name, episodes, max_speed, gvo = job
+def one(job: tuple[str, int, float, dict[str, Any], dict[str, Any]]) -> dict[str, float]:
+    name, episodes, max_speed, gvo, nav = job
     scene = load_scene(name)
     eps = [generate_episodes(scene, 1, seed=s)[0] for s in range(episodes)]
     results = run_planner(
         scene, eps, "proxemic", evaluation_labels(scene),
         robot=RobotConfig(max_speed=max_speed, max_accel=0.3),
-        navigator=NavigatorParams(gvo=GvoParams(**gvo)),
+        navigator=NavigatorParams(gvo=GvoParams(**gvo), **nav),
     )  # fmt: skip
     return {k: sum(float(m[k]) for m, _ in results) for k in KEYS}
+
+
+def _settings(items: list[str]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for item in items:
+        k, v = item.split("=", 1)
+        out[k] = v.lower() == "true" if v.lower() in ("true", "false") else float(v)
+    return out
 
 
 def cli() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--gvo", action="append", default=[], metavar="NAME=VALUE")
+    ap.add_argument("--navigator", action="append", default=[], metavar="NAME=VALUE")
     ap.add_argument("--max-speed", type=float, default=0.35, help="MaxVelXY [m/s] (default 0.35)")
     a = ap.parse_args()
-    gvo: dict[str, Any] = {}
-    for item in a.gvo:
-        k, v = item.split("=", 1)
-        gvo[k] = v.lower() == "true" if v.lower() in ("true", "false") else float(v)
+    gvo, nav = _settings(a.gvo), _settings(a.navigator)
     with Pool(2) as pool:
-        rows = pool.map(one, [(name, a.episodes, a.max_speed, gvo) for name in DEV_SCENES])
+        rows = pool.map(one, [(name, a.episodes, a.max_speed, gvo, nav) for name in DEV_SCENES])
     total = {k: sum(r[k] for r in rows) for k in KEYS}
     print("scene        success  moving (appeared)  at rest  comfort")
     for name, r in [*zip(DEV_SCENES, rows, strict=True), ("all", total)]:

@@ -1038,10 +1038,11 @@ class NavigatorStep:
     [m/s]; plan : PlanResult; pedestrians : Pedestrians; forecast : (N, K, 2) the predicted
     centres the plan used [m]; path : (L, 2) the look-ahead's path the preferred velocity
     tracks, positions every search.dt from path_time [s] (empty without look-ahead);
-    recovering : recovering from a stall (caution 0, half speed); following : the preferred
-    velocity tracks the path (else the route); path_cost, route_cost : the search's costs of
-    its path and of the route's way; rejected : (R,) int64 the tracks held back from the
-    estimator this cycle (a jump faster than max_person_speed, or a non-finite estimate).
+    recovering : recovering from a stall (caution 0, half speed); negotiating : the share of
+    the caution in force in the final approach, in [0, 1] (1: no stall); following : the
+    preferred velocity tracks the path (else the route); path_cost, route_cost : the search's
+    costs of its path and of the route's way; rejected : (R,) int64 the tracks held back from
+    the estimator this cycle (a jump faster than max_person_speed, or a non-finite estimate).
     """
     @property
     def at_goal(self) -> bool: ...
@@ -1057,6 +1058,8 @@ class NavigatorStep:
     def forecast(self) -> numpy.typing.NDArray[numpy.float64]: ...
     @property
     def goal_blocked(self) -> bool: ...
+    @property
+    def negotiating(self) -> float: ...
     @property
     def path(self) -> numpy.typing.NDArray[numpy.float64]: ...
     @property
@@ -1668,6 +1671,15 @@ class NavigatorParams:
         … with less progress along the route than this [m]
     recovery_time : float = 3.0
         after a stall, caution 0 and half speed for this long [s], ≥ 0
+    negotiate_after : float = 4.0
+        without the look-ahead, a stall is this long [s] (> 0) …
+    negotiate_progress : float = 0.5
+        … without this much progress along the route [m] (> 0)
+    negotiate_ramp : float = 2.0
+        then the caution in force falls by 1/this per second until the robot gets on
+        [s] (≥ 0; 0: never)
+    negotiate_within : float = 3.0
+        negotiation only this close to the goal along the route [m], > 0
     enkf
         the estimator's EnkfParams (or a dict of fields to change)
     prediction
@@ -1720,6 +1732,10 @@ class NavigatorParams:
         stall_time: float = ...,
         stall_progress: float = ...,
         recovery_time: float = ...,
+        negotiate_after: float = ...,
+        negotiate_progress: float = ...,
+        negotiate_ramp: float = ...,
+        negotiate_within: float = ...,
         enkf: EnkfParams | dict[str, typing.Any] = ...,
         prediction: PredictionParams | dict[str, typing.Any] = ...,
         gvo: GvoParams | dict[str, typing.Any] = ...,
@@ -1751,6 +1767,10 @@ class NavigatorParams:
         stall_time: float = ...,
         stall_progress: float = ...,
         recovery_time: float = ...,
+        negotiate_after: float = ...,
+        negotiate_progress: float = ...,
+        negotiate_ramp: float = ...,
+        negotiate_within: float = ...,
         enkf: EnkfParams | dict[str, typing.Any] = ...,
         prediction: PredictionParams | dict[str, typing.Any] = ...,
         gvo: GvoParams | dict[str, typing.Any] = ...,
@@ -1825,6 +1845,27 @@ class NavigatorParams:
         """
         a track faster than this between calls is a glitch: it skips the estimator and
         starts afresh [m/s], > 0
+        """
+    @property
+    def negotiate_after(self) -> float:
+        """
+        without the look-ahead, a stall is this long [s] (> 0) …
+        """
+    @property
+    def negotiate_progress(self) -> float:
+        """
+        … without this much progress along the route [m] (> 0)
+        """
+    @property
+    def negotiate_ramp(self) -> float:
+        """
+        then the caution in force falls by 1/this per second until the robot gets on [s]
+        (≥ 0; 0: never)
+        """
+    @property
+    def negotiate_within(self) -> float:
+        """
+        negotiation only this close to the goal along the route [m], > 0
         """
     @property
     def pedestrian_radius(self) -> float:

@@ -28,6 +28,12 @@
 ///    from them (look_ahead.hpp). After a stall (no
 ///    progress for stall_time) the robot recovers for recovery_time at caution 0 and half
 ///    speed.
+/// 5c. Negotiation (Negotiation, negotiation.hpp; without the look-ahead): within
+///    `negotiate_within` of the goal along the route, after `negotiate_after` seconds without
+///    `negotiate_progress` metres of progress, the caution in force falls by 1/`negotiate_ramp`
+///    per second until the robot gets on; it holds while the robot gets on and returns to full
+///    outside the final approach. A goal in a stream of people that never leaves a gap is
+///    reached by the least intrusive way in.
 /// 6. Planning (GvoPlanner, gvo.hpp): the command.
 /// The goal is set with set_goal(); without one the robot is told to stop.
 
@@ -43,6 +49,7 @@
 #include "emonav/gvo.hpp"
 #include "emonav/look_ahead.hpp"
 #include "emonav/navgrid.hpp"
+#include "emonav/negotiation.hpp"
 #include "emonav/prediction.hpp"
 #include "emonav/robot.hpp"
 
@@ -106,7 +113,19 @@ struct NavigatorParams {
   double stall_time = 4.0;      ///< a stall: this long [s] (> 0) …
   double stall_progress = 0.5;  ///< … with less progress along the route than this [m], ≥ 0
   double recovery_time = 3.0;   ///< then caution 0 and half speed for this long [s], ≥ 0
+  /// Negotiating the final approach (negotiation.hpp; without the look-ahead, which has its
+  /// own recovery above): within negotiate_within of the goal, after negotiate_after seconds
+  /// without negotiate_progress metres of progress along the route, the caution in force falls
+  /// by 1/negotiate_ramp per second (0: never) while the robot is stalled. Chosen on the five
+  /// development scenes (docs/experiments/gvo.md).
+  double negotiate_after = 4.0;     ///< [s], > 0
+  double negotiate_progress = 0.5;  ///< [m], > 0
+  double negotiate_ramp = 2.0;      ///< [s], ≥ 0
+  double negotiate_within = 3.0;    ///< only this close to the goal along the route [m], > 0
 };
+
+/// The negotiation's settings from the Navigator's.
+NegotiationParams negotiation_params(const NavigatorParams& params);
 
 /// The look-ahead's settings from the Navigator's.
 LookAheadParams look_ahead_params(const NavigatorParams& params);
@@ -152,7 +171,9 @@ struct NavigatorCommand {
   SpaceTimePath path;
   double path_time = 0;
   bool recovering = false;  ///< recovering from a stall (caution 0, half speed)
-  bool following = false;   ///< the preferred velocity tracks `path` (false: the route)
+  /// The share of the caution in force while negotiating a stall, in [0, 1] (1: not stalled).
+  double negotiating = 1.0;
+  bool following = false;  ///< the preferred velocity tracks `path` (false: the route)
   std::vector<PedestrianState> pedestrians;  ///< in the order of the input tracks
   Prediction prediction;                     ///< the forecast the plan used
 };
@@ -234,6 +255,8 @@ class Navigator {
   /// Step 5b: the preferred velocity along the look-ahead's path (re-searched when due).
   void look_ahead(double time, const RobotState& robot, const Route& route, const Assessment& seen,
                   NavigatorCommand& out);
+  /// Negotiation (negotiation.hpp): the share of the caution in force, and the preferred speed.
+  void negotiate(double time, const RobotState& robot, NavigatorCommand& out);
   /// The route's way for the look-ahead to compare with: along the grid's directions at the
   /// route's speed, every search step.
   std::vector<Vec2> route_way(const RobotState& robot, const Route& route, const Vec2& goal,
@@ -256,6 +279,7 @@ class Navigator {
   GoalRouter router_;
   GvoPlanner planner_;
   LookAhead look_;
+  Negotiation negotiation_;
   double last_time_ = 0, last_fed_ = 0;
   bool has_time_ = false, has_fed_ = false;
   std::map<long, Vec2> last_positions_;
