@@ -2,6 +2,7 @@
 // The GVO planner: its stages (gvo_stages.hpp) composed into one control cycle.
 #include "emonav/gvo.hpp"
 
+#include <cmath>
 #include <optional>
 
 #include "emonav/error.hpp"
@@ -149,6 +150,24 @@ void Pipeline::prepare(const GvoProblem& pb) {
 template <Pipeline::Mode mode>
 void Pipeline::observe_pedestrians(std::size_t k, const RobotState& s, Evaluation& e,
                                    double& reach) const {
+  if (mode == Mode::kSearch && distance_.disc()) {
+    // BodyDistance::within's arithmetic on step k's contiguous row (the same skips, the same
+    // distances, in the same order).
+    const std::vector<std::size_t>& active = pedestrians_.active();
+    const double *x = pedestrians_.active_x(k), *y = pedestrians_.active_y(k);
+    const double* far_sq = pedestrians_.active_far_sq();
+    for (std::size_t a = 0; a < active.size(); ++a) {
+      const double dx = x[a] - s.position.x, dy = y[a] - s.position.y;
+      const double d2 = dx * dx + dy * dy;
+      if (d2 > far_sq[a]) continue;
+      const double d = std::sqrt(d2) - distance_.radius();
+      e.min_pedestrian = std::min(e.min_pedestrian, d);
+      contact_.observe(k, d, e);
+      comfort_.observe(active[a], d, e);
+      reach_.observe(active[a], d, reach);
+    }
+    return;
+  }
   for (std::size_t j : pedestrians_.active()) {
     double d;
     if (!distance_.within(s, pedestrians_.at(j, k),

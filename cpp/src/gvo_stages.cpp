@@ -96,6 +96,17 @@ void Pedestrians::prepare(const GvoProblem& pb, const RobotModel& model, std::si
     const double far = std::max({required_[j], pb.soft[j], contact_distance}) + body_r + 1.0;
     far_sq_[j] = far * far;
   }
+  const std::size_t A = active_.size();
+  active_x_.resize(K * A);
+  active_y_.resize(K * A);
+  active_far_sq_.resize(A);
+  for (std::size_t a = 0; a < A; ++a) {
+    active_far_sq_[a] = far_sq_[active_[a]];
+    for (std::size_t k = 0; k < K; ++k) {
+      active_x_[k * A + a] = at(active_[a], k).x;
+      active_y_[k * A + a] = at(active_[a], k).y;
+    }
+  }
 }
 
 Rollout::Rollout(const RobotModel& model, const GvoParams& p)

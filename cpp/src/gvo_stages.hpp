@@ -67,6 +67,9 @@ class BodyDistance {
   double operator()(const RobotState& s, const Vec2& q) const {
     return disc_ ? norm(q - s.position) - radius_ : model_.distance_to_body(s, q);
   }
+  /// A disc body (measured from its centre), and its radius.
+  bool disc() const { return disc_; }
+  double radius() const { return radius_; }
   /// The distance into `d`; false, without measuring, for a disc body whose centre is farther
   /// than √far_sq from `q` (kInf: always measure).
   bool within(const RobotState& s, const Vec2& q, double far_sq, double& d) const {
@@ -103,6 +106,11 @@ class Pedestrians {
   double far_sq(std::size_t j) const { return far_sq_[j]; }
   /// Pedestrian j's predicted centre at step k + 1.
   const Vec2& at(std::size_t j, std::size_t k) const { return (*forecast_)[j * steps_ + k]; }
+  /// Step k + 1's centres of the active pedestrians (x, then y), in active() order, and their
+  /// far_sq: one contiguous row per step for the search's distance cull.
+  const double* active_x(std::size_t k) const { return &active_x_[k * active_.size()]; }
+  const double* active_y(std::size_t k) const { return &active_y_[k * active_.size()]; }
+  const double* active_far_sq() const { return active_far_sq_.data(); }
   std::size_t steps() const { return steps_; }
   /// Every pedestrian of the problem, in reach or not.
   std::size_t size() const { return required_.size(); }
@@ -112,6 +120,7 @@ class Pedestrians {
   std::size_t steps_ = 0;
   std::vector<std::size_t> active_;
   std::vector<double> required_, far_sq_;
+  std::vector<double> active_x_, active_y_, active_far_sq_;
 };
 
 /// simulate(): a control through the robot model for `hold` seconds, then the control that

@@ -77,6 +77,9 @@ void ObstacleMap::bound(long node) {
   Node& nd = nodes_[static_cast<std::size_t>(node)];
   const Vec2& a = vertices_[nd.edge].point;
   const Vec2& b = vertices_[vertices_[nd.edge].next].point;
+  nd.a = a;
+  nd.b = b;
+  nd.length_sq = abs_sq(b - a);
   nd.lo = {std::min(a.x, b.x), std::min(a.y, b.y)};
   nd.hi = {std::max(a.x, b.x), std::max(a.y, b.y)};
   for (const long child : {nd.left, nd.right}) {
@@ -209,7 +212,7 @@ long ObstacleMap::build(const std::vector<std::size_t>& edges) {
     }
   }
   const long node = static_cast<long>(nodes_.size());
-  nodes_.push_back({split_edge, -1, -1, {}, {}});
+  nodes_.push_back({split_edge, -1, -1, {}, {}, {}, {}, 0.0});
   const long l = build(left_edges);
   const long r = build(right_edges);
   nodes_[static_cast<std::size_t>(node)].left = l;
@@ -233,13 +236,11 @@ void ObstacleMap::query(long node, const Vec2& p, double range_sq, double reach_
   const double gx = std::max({0.0, nd.lo.x - p.x, p.x - nd.hi.x});
   const double gy = std::max({0.0, nd.lo.y - p.y, p.y - nd.hi.y});
   if (gx * gx + gy * gy > reach_sq) return;
-  const Vec2& a = vertices_[nd.edge].point;
-  const Vec2& b = vertices_[vertices_[nd.edge].next].point;
-  const double side = left_of(a, b, p);
+  const double side = left_of(nd.a, nd.b, p);
   query(side >= 0.0 ? nd.left : nd.right, p, range_sq, reach_sq, out);
-  if (side * side / abs_sq(b - a) >= range_sq) return;  // the far side is out of range
+  if (side * side / nd.length_sq >= range_sq) return;  // the far side is out of range
   if (side < 0.0) {  // p is on the right-hand side: the edge faces it
-    const double d = dist_sq_point_segment(a, b, p);
+    const double d = dist_sq_point_segment(nd.a, nd.b, p);
     if (d < range_sq) {
       out.emplace_back(d, nd.edge);
       std::size_t j = out.size() - 1;
@@ -283,10 +284,30 @@ bool ObstacleMap::visible(long node, const Vec2& p, const Vec2& q, double radius
 }
 
 double ObstacleMap::distance(const Vec2& p) const {
-  double best = std::numeric_limits<double>::infinity();
-  for (const ObstacleVertex& v : vertices_)
-    best = std::min(best, dist_sq_point_segment(v.point, vertices_[v.next].point, p));
-  return std::sqrt(best);
+  // The least squared distance over every edge (each is one node's), visiting the nearer child
+  // first and skipping a subtree whose box lies beyond the best so far by more than any rounding
+  // (the same slack as query's): a skipped edge cannot come out below the minimum, so the
+  // minimum, which does not depend on the order it is taken in, is the scan's to the bit.
+  double best_sq = std::numeric_limits<double>::infinity(), reach_sq = best_sq;
+  nearest(root_, p, best_sq, reach_sq);
+  return std::sqrt(best_sq);
+}
+
+void ObstacleMap::nearest(long node, const Vec2& p, double& best_sq, double& reach_sq) const {
+  if (node < 0) return;
+  const Node& nd = nodes_[static_cast<std::size_t>(node)];
+  const double gx = std::max({0.0, nd.lo.x - p.x, p.x - nd.hi.x});
+  const double gy = std::max({0.0, nd.lo.y - p.y, p.y - nd.hi.y});
+  if (gx * gx + gy * gy > reach_sq) return;
+  const double d = dist_sq_point_segment(nd.a, nd.b, p);
+  if (d < best_sq) {
+    best_sq = d;
+    const double reach = std::sqrt(d) * (1 + 1e-9) + 1e-9;
+    reach_sq = reach * reach;
+  }
+  const bool left_first = left_of(nd.a, nd.b, p) >= 0.0;
+  nearest(left_first ? nd.left : nd.right, p, best_sq, reach_sq);
+  nearest(left_first ? nd.right : nd.left, p, best_sq, reach_sq);
 }
 
 bool ObstacleMap::intersects(const Vec2& a, const Vec2& b) const {

@@ -40,6 +40,7 @@ void SpaceTimePlanner::prepare_layers(const SpaceTimeProblem& pb) {
       hi = {std::max(hi.x, q.x), std::max(hi.y, q.y)};
     }
     L.bucket = reach_max + pb.robot_radius + 1e-6;
+    L.inv_bucket = 1 / L.bucket;
     L.origin = n ? lo : Vec2{};
     L.nx = n ? static_cast<long>(std::floor((hi.x - lo.x) / L.bucket)) + 1 : 0;
     L.ny = n ? static_cast<long>(std::floor((hi.y - lo.y) / L.bucket)) + 1 : 0;
@@ -69,6 +70,7 @@ void SpaceTimePlanner::list_near(Layer& L, std::size_t k) const {
   // by the slack once more) reaches into the square; the others add nothing anywhere in it.
   const std::size_t W = steps_;
   L.square = L.bucket / kSquaresPerBucket;
+  L.inv_square = 1 / L.square;
   L.sx = L.nx * kSquaresPerBucket;
   L.sy = L.ny * kSquaresPerBucket;
   L.square_start.assign(1, 0);
@@ -112,17 +114,18 @@ double SpaceTimePlanner::rate(const SpaceTimeProblem& pb, std::size_t k, const V
     if (d < L.comfort[i]) comfort += (L.comfort[i] - d) * L.scale[i];
     if (d < L.reach[i]) reach += (L.reach[i] - d) * L.scale[i];
   };
-  const double inv_bucket = 1 / L.bucket, inv_square = 1 / L.square;
-  const long bx = floor_quotient(p.x - L.origin.x, L.bucket, inv_bucket);
-  const long by = floor_quotient(p.y - L.origin.y, L.bucket, inv_bucket);
-  const long sx = L.sx > 0 ? floor_quotient(p.x - L.origin.x, L.square, inv_square) : -1;
-  const long sy = L.sx > 0 ? floor_quotient(p.y - L.origin.y, L.square, inv_square) : -1;
-  if (sx >= 0 && sy >= 0 && sx < L.sx && sy < L.sy && sx / kSquaresPerBucket == bx &&
-      sy / kSquaresPerBucket == by) {  // p's square lists who can add something, in order
+  const long sx = L.sx > 0 ? floor_quotient(p.x - L.origin.x, L.square, L.inv_square) : -1;
+  const long sy = L.sx > 0 ? floor_quotient(p.y - L.origin.y, L.square, L.inv_square) : -1;
+  if (sx >= 0 && sy >= 0 && sx < L.sx && sy < L.sy) {
+    // p's square lists who can add something, in order. Its bucket is (sx, sy) / 4: a square is
+    // a quarter bucket exactly (a power of two), so the rounded quotients scale alike and
+    // floor(a / square) / 4 = floor(a / bucket) (floor_quotient is floor of the rounded one).
     const auto q = static_cast<std::size_t>(sx * L.sy + sy);
     for (std::uint32_t e = L.square_start[q]; e < L.square_start[q + 1]; ++e)
       add(L.square_items[e]);
   } else {
+    const long bx = floor_quotient(p.x - L.origin.x, L.bucket, L.inv_bucket);
+    const long by = floor_quotient(p.y - L.origin.y, L.bucket, L.inv_bucket);
     visit_bucket_items(L, bx, by, add);
   }
   return 1.0 + params_.contact_weight * contact +
@@ -192,24 +195,6 @@ void SpaceTimePlanner::rasterize(const SpaceTimeProblem& pb) {
   }
 }
 
-long SpaceTimePlanner::cell_of(const Vec2& p) const {
-  const long cx = floor_quotient(p.x - origin_.x, params_.cell, inv_cell_);
-  const long cy = floor_quotient(p.y - origin_.y, params_.cell, inv_cell_);
-  if (cx < 0 || cy < 0 || cx >= side_ || cy >= side_) return -1;
-  return cx * side_ + cy;
-}
-
-double SpaceTimePlanner::lattice_rate(const SpaceTimeProblem& pb, std::size_t k, const Vec2& p,
-                                      long c) const {
-  k = std::min(k, steps_);  // beyond the horizon, everyone stays where the forecast ends
-  if (c < 0) {
-    double contact, comfort, reach;
-    return rate(pb, k, p, contact, comfort, reach);
-  }
-  return 1.0 + static_cast<double>(lattice_cost_[(k - 1) * static_cast<std::size_t>(side_ * side_) +
-                                                 static_cast<std::size_t>(c)]);
-}
-
 double SpaceTimePlanner::look(const SpaceTimeProblem& pb, std::size_t k, const Vec2& p) const {
   double cost = to_go(pb, p);
   const Vec2 way = pb.goal - p;
@@ -217,9 +202,15 @@ double SpaceTimePlanner::look(const SpaceTimeProblem& pb, std::size_t k, const V
   const double left = length - pb.goal_tolerance, step = pb.max_speed * params_.dt;
   if (left <= 0) return cost;
   const std::size_t last = std::max(k, steps_) + extra_;
+  // The points move monotonically in x and y (a rounded product and sum are monotone), so once
+  // one has left the lattice (a box of cells) every later one is outside too: cell −1.
+  bool was_inside = false, left_lattice = false;
   for (std::size_t j = 1; k + j <= last && static_cast<double>(j - 1) * step < left; ++j) {
     const Vec2 q = p + way * (std::min(left, static_cast<double>(j) * step) / length);
-    cost += params_.dt * (lattice_rate(pb, k + j, q, cell_of(q)) - 1.0);
+    const long c = left_lattice ? -1 : cell_of(q);
+    was_inside = was_inside || c >= 0;
+    left_lattice = was_inside && c < 0;
+    cost += params_.dt * (lattice_rate(pb, k + j, q, c) - 1.0);
   }
   return cost;
 }

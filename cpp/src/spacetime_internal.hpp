@@ -7,6 +7,8 @@
 #include <cmath>
 #include <limits>
 
+#include "emonav/spacetime.hpp"
+
 namespace emonav::spacetime {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -23,12 +25,37 @@ inline long floor_index(double x) {
   return x < static_cast<double>(i) ? i - 1 : i;
 }
 
-// floor(a / h) as a long, given inv_h = 1 / h: a·inv_h is within 4e-16 (relative) of a / h, so
-// unless it lies within 1e-9 (relative) of an integer both floor alike; there, the division.
+// floor(a / h) (of the rounded quotient) as a long, given inv_h = 1 / h: below 2^20, a·inv_h is
+// within 4e-10 of a / h, so unless it lies within 1e-9 of an integer both floor alike; there, and
+// beyond 2^20, the division. (Any margin above the rounding gives the same answer.)
 inline long floor_quotient(double a, double h, double inv_h) {
   const double t = a * inv_h;
+  if (!(std::abs(t) < 1048576.0)) return floor_index(a / h);
   const long i = floor_index(t);
-  const double frac = t - static_cast<double>(i), margin = 1e-9 * std::max(1.0, std::abs(t));
-  return frac > margin && frac < 1 - margin ? i : floor_index(a / h);
+  const double frac = t - static_cast<double>(i);
+  return frac > 1e-9 && frac < 1 - 1e-9 ? i : floor_index(a / h);
 }
 }  // namespace emonav::spacetime
+
+namespace emonav {
+
+// Inline here: both sources call them in their innermost loops.
+inline long SpaceTimePlanner::cell_of(const Vec2& p) const {
+  const long cx = spacetime::floor_quotient(p.x - origin_.x, params_.cell, inv_cell_);
+  const long cy = spacetime::floor_quotient(p.y - origin_.y, params_.cell, inv_cell_);
+  if (cx < 0 || cy < 0 || cx >= side_ || cy >= side_) return -1;
+  return cx * side_ + cy;
+}
+
+inline double SpaceTimePlanner::lattice_rate(const SpaceTimeProblem& pb, std::size_t k,
+                                             const Vec2& p, long c) const {
+  k = std::min(k, steps_);  // beyond the horizon, everyone stays where the forecast ends
+  if (c < 0) {
+    double contact, comfort, reach;
+    return rate(pb, k, p, contact, comfort, reach);
+  }
+  return 1.0 + static_cast<double>(lattice_cost_[(k - 1) * static_cast<std::size_t>(side_ * side_) +
+                                                 static_cast<std::size_t>(c)]);
+}
+
+}  // namespace emonav

@@ -79,12 +79,15 @@ class ObstacleMap {
     long left = -1;    // child subtree on the left of the edge's line, -1 for none
     long right = -1;   // child subtree on the right
     Vec2 lo, hi;       // the bounding box of the subtree's edges (query skips far ones)
+    Vec2 a, b;         // the edge's ends, and its squared length abs_sq(b - a), kept beside
+    double length_sq;  // the box so that a query reads one node (set by bound())
   };
   void add_closed_chain(const std::vector<Vec2>& points, bool is_segment);
   long build(const std::vector<std::size_t>& edges);
   void bound(long node);  // sets the boxes of node's subtree
   void query(long node, const Vec2& p, double range_sq, double reach_sq,
              std::vector<std::pair<double, std::size_t>>& out) const;
+  void nearest(long node, const Vec2& p, double& best_sq, double& reach_sq) const;
   bool visible(long node, const Vec2& p, const Vec2& q, double radius) const;
 
   std::vector<Segment> segments_;

@@ -146,7 +146,7 @@ class SpaceTimePlanner {
   /// The crowd at one layer, bucketed for look-ups.
   struct Layer {
     Vec2 origin;
-    double bucket = 1;
+    double bucket = 1, inv_bucket = 1;  // inv: 1 / bucket, once per layer
     long nx = 0, ny = 0;
     std::vector<std::uint32_t> start;           // bucket b's entries: items[start[b] .. start[b+1])
     std::vector<std::uint32_t> items;           // pedestrian indices
@@ -155,7 +155,7 @@ class SpaceTimePlanner {
     // The last layer only (the look beyond the horizon reads it most): sx × sy squares of
     // `square` m over the buckets, each with the pedestrians that can add to a rate in it
     // (list_near): square q's are square_items[square_start[q] .. square_start[q+1]).
-    double square = 0;
+    double square = 0, inv_square = 0;
     long sx = 0, sy = 0;
     std::vector<std::uint32_t> square_start, square_items;
   };
