@@ -109,34 +109,30 @@ void SpaceTimePlanner::check(const SpaceTimeProblem& pb) const {
     EMONAV_CHECK(is_finite(r), "space-time reference has a non-finite position");
 }
 
-bool SpaceTimePlanner::clear_of_walls(const Vec2& p, long c) const {
-  if (obstacles_.empty()) return true;
-  if (c < 0) return obstacles_.distance(p) >= params_.clearance;
+bool SpaceTimePlanner::clear_in_cell(const Vec2& p, long c) const {
   // The cell centre's distance, once per search; by the triangle inequality it decides for most
-  // points of the cell, the exact query the rest.
+  // cells as a whole (their verdict kept), the exact query the rest of the points.
   double& d = wall_distance_[static_cast<std::size_t>(c)];
+  std::int8_t& verdict = wall_verdict_[static_cast<std::size_t>(c)];
   const double h = params_.cell;
   const auto centre = [&] {
     return origin_ + Vec2{(static_cast<double>(c / side_) + 0.5) * h,
                           (static_cast<double>(c % side_) + 0.5) * h};
   };
-  if (std::isnan(d)) d = obstacles_.distance(centre());
-  // Every point of the cell is within half its diagonal (and rounding) of the centre: the
-  // tests below then decide alike for all of them.
-  const double reach = h * 0.7071067811865476 + 1e-9;
-  if (d - reach >= params_.clearance) return true;
-  if (d + reach < params_.clearance) return false;
+  if (verdict == kCellUnknown) {
+    d = obstacles_.distance(centre());
+    // Every point of the cell is within half its diagonal (and rounding) of the centre: the
+    // tests below then decide alike for all of them.
+    const double reach = h * 0.7071067811865476 + 1e-9;
+    verdict = d - reach >= params_.clearance  ? kCellClear
+              : d + reach < params_.clearance ? kCellBlocked
+                                              : kCellSplit;
+    if (verdict != kCellSplit) return verdict == kCellClear;
+  }
   const double off = norm(p - centre());
   if (d - off >= params_.clearance) return true;
   if (d + off < params_.clearance) return false;
   return obstacles_.distance(p) >= params_.clearance;
-}
-
-bool SpaceTimePlanner::move_ok(const Vec2& a, const Vec2& b, long cell_b, bool short_move) const {
-  if (obstacles_.empty()) return true;
-  if (!clear_of_walls(b, cell_b)) return false;
-  // Two free ends closer than twice the clearance cannot straddle an edge.
-  return short_move || norm(b - a) < 2 * params_.clearance || !obstacles_.intersects(a, b);
 }
 
 bool SpaceTimePlanner::score(const SpaceTimeProblem& pb, const std::vector<Vec2>& positions,

@@ -146,6 +146,7 @@ void SpaceTimePlanner::rasterize(const SpaceTimeProblem& pb) {
   const std::size_t n = pb.comfort.size(), W = steps_;
   lattice_cost_.assign(cells * W, 0.0F);
   wall_distance_.assign(obstacles_.empty() ? 0 : cells, std::numeric_limits<double>::quiet_NaN());
+  wall_verdict_.assign(obstacles_.empty() ? 0 : cells, kCellUnknown);
   // A cell's rate is judged at its centre, contact with the distance grown by half the cell's
   // diagonal: no point of a cell that looks contact-free is in contact.
   const double grow = h * 0.7071067811865476;

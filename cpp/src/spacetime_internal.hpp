@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include "emonav/spacetime.hpp"
@@ -18,6 +19,8 @@ constexpr double kMaxLatticeCells = 1e8;  // cells × layers (0.4 GB of costs)
 // below skip it without changing a sum (rounding errors are some 1e-15 m).
 constexpr double kCullSlack = 1e-6;
 constexpr long kSquaresPerBucket = 4;  // the last layer's squares per bucket side (list_near)
+// A lattice cell's wall verdict (SpaceTimePlanner::wall_verdict_).
+constexpr std::int8_t kCellUnknown = -1, kCellBlocked = 0, kCellClear = 1, kCellSplit = 2;
 
 // std::floor(x) as a long, for finite x within long's range, without libm's call.
 inline long floor_index(double x) {
@@ -56,6 +59,23 @@ inline double SpaceTimePlanner::lattice_rate(const SpaceTimeProblem& pb, std::si
   }
   return 1.0 + static_cast<double>(lattice_cost_[(k - 1) * static_cast<std::size_t>(side_ * side_) +
                                                  static_cast<std::size_t>(c)]);
+}
+
+inline bool SpaceTimePlanner::clear_of_walls(const Vec2& p, long c) const {
+  if (obstacles_.empty()) return true;
+  if (c < 0) return obstacles_.distance(p) >= params_.clearance;
+  const std::int8_t verdict = wall_verdict_[static_cast<std::size_t>(c)];
+  if (verdict == spacetime::kCellClear) return true;
+  if (verdict == spacetime::kCellBlocked) return false;
+  return clear_in_cell(p, c);
+}
+
+inline bool SpaceTimePlanner::move_ok(const Vec2& a, const Vec2& b, long cell_b,
+                                      bool short_move) const {
+  if (obstacles_.empty()) return true;
+  if (!clear_of_walls(b, cell_b)) return false;
+  // Two free ends closer than twice the clearance cannot straddle an edge.
+  return short_move || norm(b - a) < 2 * params_.clearance || !obstacles_.intersects(a, b);
 }
 
 }  // namespace emonav

@@ -191,6 +191,7 @@ class SpaceTimePlanner {
   double lattice_rate(const SpaceTimeProblem& pb, std::size_t k, const Vec2& p, long c) const;
   double to_go(const SpaceTimeProblem& pb, const Vec2& p) const;
   bool clear_of_walls(const Vec2& p, long c) const;  // c = cell_of(p)
+  bool clear_in_cell(const Vec2& p, long c) const;   // the same, for c ≥ 0 not yet decided
   /// short_move: |b − a| is known to be below 2·clearance.
   bool move_ok(const Vec2& a, const Vec2& b, long cell_b, bool short_move = false) const;
   /// Scores the warm start; false when it is not a valid path from the start.
@@ -214,7 +215,10 @@ class SpaceTimePlanner {
   Vec2 origin_;    // the lattice's lower corner
   long side_ = 0;  // cells per side
   mutable std::vector<double>
-      wall_distance_;                // per cell: its centre's obstacle distance, NaN: not yet
+      wall_distance_;  // per cell: its centre's obstacle distance, NaN: not yet
+  // Per cell, what that distance says of all its points: kCellUnknown, kCellClear, kCellBlocked,
+  // or kCellSplit (each point on its own).
+  mutable std::vector<std::int8_t> wall_verdict_;
   std::vector<float> lattice_cost_;  // steps_ × side_² cost rates − 1 [1/s]
   std::vector<Node> nodes_;
   std::vector<unsigned char> corridor_;  // per lattice cell: allowed (empty: everywhere)
