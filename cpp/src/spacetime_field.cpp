@@ -132,11 +132,6 @@ double SpaceTimePlanner::rate(const SpaceTimeProblem& pb, std::size_t k, const V
          pb.comfort_scale * (params_.comfort_weight * comfort + params_.reach_weight * reach);
 }
 
-double SpaceTimePlanner::to_go(const SpaceTimeProblem& pb, const Vec2& p) const {
-  const double d = pb.cost_to_go ? pb.cost_to_go(p) : norm(pb.goal - p);
-  return std::max(0.0, d - pb.goal_tolerance) / pb.max_speed;
-}
-
 void SpaceTimePlanner::rasterize(const SpaceTimeProblem& pb) {
   // The lattice: every position reachable within the horizon, `cell` apart.
   const double h = params_.cell, span = pb.max_speed * params_.horizon + h;

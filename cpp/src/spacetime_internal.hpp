@@ -78,4 +78,9 @@ inline bool SpaceTimePlanner::move_ok(const Vec2& a, const Vec2& b, long cell_b,
   return short_move || norm(b - a) < 2 * params_.clearance || !obstacles_.intersects(a, b);
 }
 
+inline double SpaceTimePlanner::to_go(const SpaceTimeProblem& pb, const Vec2& p) const {
+  const double d = pb.cost_to_go ? pb.cost_to_go(p) : norm(pb.goal - p);
+  return std::max(0.0, d - pb.goal_tolerance) / pb.max_speed;
+}
+
 }  // namespace emonav
