@@ -68,38 +68,7 @@ void PointKdTree::nearest(const Vec2& p, double range_sq, std::size_t k, std::si
                           std::vector<std::pair<double, std::size_t>>& out) const {
   out.clear();
   if (k == 0 || points_.empty()) return;
-  if (points_.size() <= kScanMax && scan(p, range_sq, k, exclude, out)) return;
-  out.clear();
   query_recursive(0, p, range_sq, k, exclude, out);
-}
-
-bool PointKdTree::scan(const Vec2& p, double range_sq, std::size_t k, std::size_t exclude,
-                       std::vector<std::pair<double, std::size_t>>& out) const {
-  // The k + 1 nearest within range, sorted, by the descent's own arithmetic. The descent skips
-  // only what it must (a box's distance, computed alike, bounds its points' from below), so
-  // without ties its answer is the k nearest sorted: this one. A tie (or a NaN) among them
-  // leaves the order to the descent's visits: false, and the caller descends.
-  const std::size_t keep = k + 1;
-  for (std::size_t i = 0; i < points_.size(); ++i) {
-    const double d = abs_sq(points_[i] - p);
-    if (d >= range_sq || index_[i] == exclude) continue;
-    if (out.size() == keep && !(d < out.back().first)) {
-      if (d == out.back().first) continue;        // a tie beyond the k nearest changes nothing
-      if (!(d > out.back().first)) return false;  // NaN
-      continue;
-    }
-    if (out.size() < keep) out.emplace_back(d, index_[i]);
-    std::size_t j = out.size() - 1;
-    while (j > 0 && d < out[j - 1].first) {
-      out[j] = out[j - 1];
-      --j;
-    }
-    out[j] = {d, index_[i]};
-  }
-  for (std::size_t j = 1; j < out.size(); ++j)
-    if (!(out[j - 1].first < out[j].first)) return false;  // a tie, or a NaN
-  if (out.size() == keep) out.pop_back();
-  return true;
 }
 
 void PointKdTree::query_recursive(std::size_t node, const Vec2& p, double& range_sq, std::size_t k,

@@ -25,8 +25,8 @@ class PointKdTree {
   std::size_t size() const { return points_.size(); }
 
   /// The at most `k` points nearest to `p` with squared distance < `range_sq`, other than point
-  /// `exclude`, as (squared distance, index) sorted by increasing distance (ties: the one the
-  /// tree's descent finds first stays first). `out` is cleared first.
+  /// `exclude`, as (squared distance, index) sorted by increasing distance (ties: the one found
+  /// first stays first). `out` is cleared first.
   void nearest(const Vec2& p, double range_sq, std::size_t k, std::size_t exclude,
                std::vector<std::pair<double, std::size_t>>& out) const;
 
@@ -37,12 +37,6 @@ class PointKdTree {
     double min_x = 0, max_x = 0, min_y = 0, max_y = 0;
   };
   static constexpr std::size_t kLeafSize = 8;
-  // Up to this many points a query scans them all (cheaper than the descent) and keeps its
-  // answer when no two of the k + 1 nearest tie, where the answer is the descent's to the bit.
-  static constexpr std::size_t kScanMax = 128;
-
-  bool scan(const Vec2& p, double range_sq, std::size_t k, std::size_t exclude,
-            std::vector<std::pair<double, std::size_t>>& out) const;
 
   void build_recursive(std::size_t begin, std::size_t end, std::size_t node);
   void query_recursive(std::size_t node, const Vec2& p, double& range_sq, std::size_t k,
