@@ -63,6 +63,14 @@ TEST_F(Stages, PrepareSelectsExactlyThePedestriansInReach) {
   EXPECT_DOUBLE_EQ(peds.far_sq(0), 2.6 * 2.6);
   EXPECT_DOUBLE_EQ(peds.far_sq(2), 2.2 * 2.2);
   EXPECT_EQ(peds.at(4, 0), (Vec2{8, 0} + Vec2{-1.5, 0} * 0.1));
+  // The search's per-step rows: the active pedestrians' centres and far_sq, in active() order.
+  for (std::size_t k = 0; k < K; ++k)
+    for (std::size_t a = 0; a < peds.active().size(); ++a) {
+      const std::size_t j = peds.active()[a];
+      EXPECT_EQ(peds.active_x(k)[a], peds.at(j, k).x) << k << " " << j;
+      EXPECT_EQ(peds.active_y(k)[a], peds.at(j, k).y) << k << " " << j;
+      EXPECT_EQ(peds.active_far_sq()[a], peds.far_sq(j)) << j;
+    }
 }
 
 TEST_F(Stages, APedestrianAlreadyInsideMayComeNoCloserThanNow) {

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <random>
 #include <string>
 
@@ -72,6 +74,39 @@ TEST(ObstacleMap, QueryAgreesWithBruteForce) {
     ASSERT_EQ(got.size(), want.size()) << "query " << q;
     for (std::size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i].first, want[i].first);
   }
+}
+
+// distance() prunes the partition by its boxes: the minimum over every edge (split pieces
+// included) must come out to the bit, on points far off, near, on an edge and on a vertex.
+TEST(ObstacleMap, DistanceIsTheBruteForceMinimumToTheBit) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-20.0, 20.0);
+  std::vector<ObstacleMap::Segment> segments;
+  for (int s = 0; s < 120; ++s) {  // long ones too, so that the partition splits some
+    const Vec2 a{u(rng), u(rng)};
+    segments.push_back({a, a + Vec2{u(rng), u(rng)} * (s % 4 == 0 ? 1.0 : 0.15)});
+  }
+  const ObstacleMap map(segments,
+                        {{{30, 30}, {34, 30}, {32, 33}}, {{-30, -30}, {-28, -30}, {-29, -27}}});
+  ASSERT_GT(map.num_edges(), 2 * segments.size() + 6) << "the partition split no edge";
+  auto brute = [&](const Vec2& p) {
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t e = 0; e < map.num_edges(); ++e)
+      best = std::min(best, dist_sq_point_segment(map.vertex(e).point,
+                                                  map.vertex(map.vertex(e).next).point, p));
+    return std::sqrt(best);
+  };
+  std::vector<Vec2> points;
+  for (int q = 0; q < 2000; ++q) points.push_back({u(rng) * 2.0, u(rng) * 2.0});
+  for (std::size_t e = 0; e < map.num_edges(); e += 7) {
+    const Vec2& a = map.vertex(e).point;
+    const Vec2& b = map.vertex(map.vertex(e).next).point;
+    points.push_back(a);                      // on a vertex
+    points.push_back(a + (b - a) * 0.37);     // on an edge
+    points.push_back(a + Vec2{1e-9, -1e-9});  // next to one
+  }
+  for (const Vec2& p : points) ASSERT_EQ(map.distance(p), brute(p)) << p.x << ", " << p.y;
+  EXPECT_EQ(ObstacleMap().distance({1, 2}), std::numeric_limits<double>::infinity());
 }
 
 TEST(ObstacleMap, VisibilityIsBlockedByEdgesAndClearance) {
