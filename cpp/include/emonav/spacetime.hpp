@@ -146,7 +146,7 @@ class SpaceTimePlanner {
   /// The crowd at one layer, bucketed for look-ups.
   struct Layer {
     Vec2 origin;
-    double bucket = 1;
+    double bucket = 1, inv_bucket = 1;  // inv: 1 / bucket, once per layer
     long nx = 0, ny = 0;
     std::vector<std::uint32_t> start;           // bucket b's entries: items[start[b] .. start[b+1])
     std::vector<std::uint32_t> items;           // pedestrian indices
@@ -155,7 +155,7 @@ class SpaceTimePlanner {
     // The last layer only (the look beyond the horizon reads it most): sx × sy squares of
     // `square` m over the buckets, each with the pedestrians that can add to a rate in it
     // (list_near): square q's are square_items[square_start[q] .. square_start[q+1]).
-    double square = 0;
+    double square = 0, inv_square = 0;
     long sx = 0, sy = 0;
     std::vector<std::uint32_t> square_start, square_items;
   };
@@ -191,6 +191,7 @@ class SpaceTimePlanner {
   double lattice_rate(const SpaceTimeProblem& pb, std::size_t k, const Vec2& p, long c) const;
   double to_go(const SpaceTimeProblem& pb, const Vec2& p) const;
   bool clear_of_walls(const Vec2& p, long c) const;  // c = cell_of(p)
+  bool clear_in_cell(const Vec2& p, long c) const;   // the same, for c ≥ 0 not yet decided
   /// short_move: |b − a| is known to be below 2·clearance.
   bool move_ok(const Vec2& a, const Vec2& b, long cell_b, bool short_move = false) const;
   /// Scores the warm start; false when it is not a valid path from the start.
@@ -214,7 +215,10 @@ class SpaceTimePlanner {
   Vec2 origin_;    // the lattice's lower corner
   long side_ = 0;  // cells per side
   mutable std::vector<double>
-      wall_distance_;                // per cell: its centre's obstacle distance, NaN: not yet
+      wall_distance_;  // per cell: its centre's obstacle distance, NaN: not yet
+  // Per cell, what that distance says of all its points: kCellUnknown, kCellClear, kCellBlocked,
+  // or kCellSplit (each point on its own).
+  mutable std::vector<std::int8_t> wall_verdict_;
   std::vector<float> lattice_cost_;  // steps_ × side_² cost rates − 1 [1/s]
   std::vector<Node> nodes_;
   std::vector<unsigned char> corridor_;  // per lattice cell: allowed (empty: everywhere)
