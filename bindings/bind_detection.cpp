@@ -62,6 +62,7 @@ void bind_detector_params(py::module_& m) {
       .def_readwrite("unconfirmed_max", &FusedParams::unconfirmed_max)
       .def_readwrite("proposal_max", &FusedParams::proposal_max)
       .def_readwrite("explained_overlap", &FusedParams::explained_overlap)
+      .def_readwrite("foot_search", &FusedParams::foot_search)
       .def("validate", &FusedParams::validate);
 
   py::class_<OnnxParams>(m, "OnnxParams", "YOLO-style ONNX detector parameters (detection.hpp).")

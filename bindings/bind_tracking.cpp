@@ -149,6 +149,7 @@ void bind_tracker_params(py::module_& m) {
       .def_readwrite("match_iou_tentative", &TrackerParams::match_iou_tentative)
       .def_readwrite("reacquire_gate", &TrackerParams::reacquire_gate)
       .def_readwrite("ground_gate", &TrackerParams::ground_gate)
+      .def_readwrite("direction_weight", &TrackerParams::direction_weight)
       .def_readwrite("fuse_score", &TrackerParams::fuse_score)
       .def_readwrite("duplicate_iou", &TrackerParams::duplicate_iou)
       .def_readwrite("min_hits", &TrackerParams::min_hits)

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <functional>
 #include <map>
+#include <numeric>
 #include <sstream>
 
 #include "detection_internal.hpp"
@@ -72,10 +73,20 @@ class FusedDetector : public Detector {
         explained = overlap_of_smaller(out[i], blob) >= p_.explained_overlap;
       if (!explained) out.push_back(blob);
     }
-    std::stable_sort(out.begin(), out.end(),
-                     [](const Detection& a, const Detection& b) { return a.score > b.score; });
-    last_ = out;
-    return out;
+    // By decreasing score; the next frame's search regions and history (last_) keep HOG's own
+    // boxes, the output has their bottoms refined.
+    std::vector<std::size_t> order(out.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return out[a].score > out[b].score; });
+    last_.clear();
+    std::vector<Detection> result;
+    for (std::size_t i : order) {
+      last_.push_back(out[i]);
+      result.push_back(out[i]);
+      if (i < hog_count && p_.foot_search > 0) refine_bottom(result.back());
+    }
+    return result;
   }
   void reset() override {
     fg_.reset();
@@ -85,6 +96,11 @@ class FusedDetector : public Detector {
   std::string name() const override { return "fused"; }
 
  private:
+  // A HOG box's bottom moved to where the person's foreground ends (foot_from_foreground).
+  void refine_bottom(Detection& d) const {
+    if (const std::optional<double> foot = fg_.foot(d, p_.foot_search)) d.h = *foot - d.y;
+  }
+
   // Foreground blobs and the last frame's confident detections, widened by roi_margin of their
   // height and to at least a HOG window of the smallest person, overlapping ones merged.
   std::vector<cv::Rect> search_regions(const cv::Size& size) const {
@@ -201,6 +217,8 @@ void FusedParams::validate() const {
                "fused.proposal_max must be in [0, 1], got " << proposal_max);
   EMONAV_CHECK(finite_in(explained_overlap, 0, 1) && explained_overlap > 0,
                "fused.explained_overlap must be in (0, 1], got " << explained_overlap);
+  EMONAV_CHECK(finite_in(foot_search, 0, 1) && foot_search < 1,
+               "fused.foot_search must be in [0, 1), got " << foot_search);
 }
 
 std::vector<std::string> detector_names() {

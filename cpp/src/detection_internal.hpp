@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
@@ -105,6 +106,11 @@ class Foreground {
 
   // Foreground fraction of a box given in image pixels.
   double support(const Detection& d) const;
+
+  // Where the person's foreground ends below box `d` (foot_from_foreground on this mask).
+  std::optional<double> foot(const Detection& d, double search) const {
+    return foot_from_foreground(mask_, d, search, scale_);
+  }
 
  private:
   Mog2Params p_;

@@ -3,6 +3,7 @@
 // Foreground is also the foreground half of "fused" (detection.cpp).
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/background_segm.hpp>
@@ -105,6 +106,32 @@ std::unique_ptr<Detector> make_mog2_detector(const Mog2Params& p) {
 }  // namespace detail
 
 using detail::finite_in;
+
+std::optional<double> foot_from_foreground(const cv::Mat& mask, const Detection& box,
+                                           double search, double scale) {
+  EMONAV_CHECK(!mask.empty() && mask.type() == CV_8UC1,
+               "foot_from_foreground: mask must be a non-empty CV_8UC1 image, got "
+                   << mask.cols << "x" << mask.rows << " type " << mask.type());
+  EMONAV_CHECK(finite_in(search, 0, 1) && search > 0 && search < 1,
+               "foot_from_foreground: search must be in (0, 1), got " << search);
+  EMONAV_CHECK(finite_in(scale, 0, 1) && scale > 0,
+               "foot_from_foreground: scale must be in (0, 1], got " << scale);
+  // The box's columns and the scan's rows in mask pixels.
+  const int c0 = std::max(0, static_cast<int>(std::floor(box.x * scale)));
+  const int c1 = std::min(mask.cols, static_cast<int>(std::ceil((box.x + box.w) * scale)));
+  const int start = static_cast<int>(std::floor((box.y + (1 - search) * box.h) * scale));
+  const int limit = std::min(mask.rows,
+                             static_cast<int>(std::ceil((box.y + (1 + search) * box.h) * scale)));
+  if (c1 <= c0 || start < 0 || start >= limit) return std::nullopt;
+  const auto foreground = [&](int r) {
+    return cv::countNonZero(mask.row(r).colRange(c0, c1)) > 0;
+  };
+  if (!foreground(start)) return std::nullopt;
+  int r = start + 1;
+  while (r < limit && foreground(r)) ++r;
+  if (r == limit) return std::nullopt;  // runs on past the search or off the image
+  return r / scale;
+}
 
 void Mog2Params::validate() const {
   EMONAV_CHECK(history >= 1, "mog2.history must be >= 1, got " << history);

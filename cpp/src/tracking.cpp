@@ -15,6 +15,8 @@ using namespace tracking;  // the filter states' Eigen views
 
 namespace {
 
+constexpr double kPi = 3.14159265358979323846;
+
 void check_fraction(double v, const char* what, bool allow_zero) {
   EMONAV_CHECK(std::isfinite(v) && (allow_zero ? v >= 0 : v > 0) && v <= 1,
                what << " must be in " << (allow_zero ? "[0, 1]" : "(0, 1]") << ", got " << v);
@@ -46,6 +48,7 @@ void TrackerParams::validate() const {
   check_fraction(duplicate_iou, "duplicate_iou", false);
   check_non_negative(reacquire_gate, "reacquire_gate");
   check_non_negative(ground_gate, "ground_gate");
+  check_non_negative(direction_weight, "direction_weight");
   EMONAV_CHECK(min_hits >= 1, "min_hits must be >= 1, got " << min_hits);
   check_non_negative(max_coast, "max_coast");
   check_non_negative(reid_memory, "reid_memory");
@@ -55,6 +58,15 @@ void TrackerParams::validate() const {
   check_positive(noise_frame_interval, "noise_frame_interval");
   check_positive(ground_accel_psd, "ground_accel_psd");
   check_positive(ground_init_speed_sigma, "ground_init_speed_sigma");
+}
+
+double direction_consistency(const Vec2& velocity, const Vec2& from, const Vec2& to) {
+  const double ux = to.x - from.x, uy = to.y - from.y;
+  const double norm = std::sqrt((velocity.x * velocity.x + velocity.y * velocity.y) *
+                                (ux * ux + uy * uy));
+  if (!(norm > 0)) return 0;
+  const double cos_angle = std::clamp((velocity.x * ux + velocity.y * uy) / norm, -1.0, 1.0);
+  return (kPi / 2 - std::acos(cos_angle)) / kPi;
 }
 
 // ---- the tracker
@@ -89,14 +101,6 @@ bool Tracker::ground_measurement(const Detection& d, Vec2& z, std::array<double,
   } catch (const invalid_argument&) {
     return false;  // the bottom centre lies on the horizon line (a false detection in the sky)
   }
-}
-
-bool Tracker::ground_reachable(const Track& track, const Detection& d) const {
-  if (!(params_.ground_gate > 0) || !track.ground || track.ground->measurements() < 2) return true;
-  Vec2 z;
-  std::array<double, 4> R{};
-  if (!ground_measurement(d, z, R)) return true;
-  return track.ground->mahalanobis_sq(z, R) <= params_.ground_gate;
 }
 
 void Tracker::start_track(const Detection& d, double t) {
@@ -175,11 +179,17 @@ void check_frame(double t, const std::optional<double>& last_t,
 }  // namespace
 
 // One update's detections, split by score (high enter stages 2, 3b and 4, low stage 3a only, the
-// rest none), which of them are used, and the tracks' predicted boxes.
+// rest none), which of them are used, their ground positions, and the tracks' predicted boxes.
 struct Tracker::Frame {
   Frame(double time, const std::vector<Detection>& dets, const TrackerParams& p,
         const std::vector<Track>& tracks)
-      : t(time), detections(dets), used(dets.size(), 0), predicted(tracks.size()) {
+      : t(time),
+        detections(dets),
+        used(dets.size(), 0),
+        on_ground(dets.size(), 0),
+        ground_z(dets.size()),
+        ground_R(dets.size()),
+        predicted(tracks.size()) {
     for (std::size_t i = 0; i < dets.size(); ++i) {
       const double s = dets[i].score;
       if (s >= p.high_score)
@@ -201,9 +211,28 @@ struct Tracker::Frame {
   const std::vector<Detection>& detections;
   std::vector<int> high, low;
   std::vector<char> used;
+  std::vector<char> on_ground;  // the bottom centre has a ground position (ground_z, ground_R)
+  std::vector<Vec2> ground_z;
+  std::vector<std::array<double, 4>> ground_R;
   std::vector<Detection> predicted;
   std::vector<double> cost;  // the assignment's cost matrix, reused
 };
+
+bool Tracker::ground_reachable(const Track& track, const Frame& f, int det) const {
+  if (!(params_.ground_gate > 0) || !track.ground || track.ground->measurements() < 2) return true;
+  if (!f.on_ground[det]) return true;
+  return track.ground->mahalanobis_sq(f.ground_z[det], f.ground_R[det]) <= params_.ground_gate;
+}
+
+double Tracker::direction_term(const Track& track, const Frame& f, int det) const {
+  // 0 where the track's direction is unknown: its ground speed within one standard deviation
+  // of 0 (a person standing, or a track too young to have a velocity).
+  if (!track.ground || track.ground->measurements() < 2 || !f.on_ground[det]) return 0;
+  const Vec2 v = track.ground->velocity();
+  const auto& P = track.ground->covariance();  // row-major 4 × 4: P_vx,vx = [10], P_vy,vy = [15]
+  if (!(v.x * v.x + v.y * v.y > P[10] + P[15])) return 0;
+  return direction_consistency(v, track.ground->last_measurement(), f.ground_z[det]);
+}
 
 void Tracker::predict(double dt) {
   for (Track& tr : tracks_) {
@@ -218,18 +247,26 @@ void Tracker::predict(double dt) {
 
 std::vector<int> Tracker::associate(Frame& f, const std::vector<int>& rows,
                                     const std::vector<int>& cols, double min_similarity,
-                                    bool fuse) {
+                                    bool fuse, double direction_weight) {
   std::vector<int> left;
   if (rows.empty()) return left;
-  f.cost.assign(rows.size() * cols.size(), 1.0);
+  // Cost 1 − similarity; a pair at or below min_similarity by IoU, or beyond the ground gate,
+  // costs the limit (never matched). The direction term moves a gated pair's cost, never its
+  // gate (OC-SORT gates on IoU alone): kept just below the limit.
+  const double limit = 1.0 - min_similarity;
+  f.cost.assign(rows.size() * cols.size(), limit);
   for (std::size_t r = 0; r < rows.size(); ++r)
     for (std::size_t c = 0; c < cols.size(); ++c) {
       const Detection& d = f.detections[cols[c]];
       const double sim = iou(f.predicted[rows[r]], d) * (fuse ? d.score : 1.0);
-      f.cost[r * cols.size() + c] = ground_reachable(tracks_[rows[r]], d) ? 1.0 - sim : 1.0;
+      if (!(1.0 - sim < limit) || !ground_reachable(tracks_[rows[r]], f, cols[c])) continue;
+      double cost = 1.0 - sim;
+      if (direction_weight > 0)
+        cost -= direction_weight * d.score * direction_term(tracks_[rows[r]], f, cols[c]);
+      f.cost[r * cols.size() + c] = std::min(cost, std::nextafter(limit, 0.0));
     }
-  const Assignment a = solve_assignment_limited(
-      f.cost, static_cast<int>(rows.size()), static_cast<int>(cols.size()), 1.0 - min_similarity);
+  const Assignment a = solve_assignment_limited(f.cost, static_cast<int>(rows.size()),
+                                                static_cast<int>(cols.size()), limit);
   for (std::size_t r = 0; r < rows.size(); ++r) {
     const int c = a.row_to_col[r];
     if (c < 0) {
@@ -252,7 +289,7 @@ void Tracker::reacquire(Frame& f, const std::vector<int>& left) {
   f.cost.assign(nr * nc, 0.0);
   for (std::size_t r = 0; r < nr; ++r)
     for (std::size_t c = 0; c < nc; ++c)
-      f.cost[r * nc + c] = ground_reachable(tracks_[rows[r]], f.detections[cols[c]])
+      f.cost[r * nc + c] = ground_reachable(tracks_[rows[r]], f, cols[c])
                                ? tracks_[rows[r]].box.mahalanobis_sq(f.detections[cols[c]])
                                : params_.reacquire_gate;  // beyond the ground gate: never
   const Assignment a = solve_assignment_limited(f.cost, static_cast<int>(nr), static_cast<int>(nc),
@@ -388,13 +425,15 @@ std::vector<TrackState> Tracker::update(double t, const std::vector<Detection>& 
   last_t_ = t;
   predict(dt);  // (1)
   Frame f(t, detections, params_, tracks_);
+  for (std::size_t i = 0; i < detections.size(); ++i)
+    f.on_ground[i] = ground_measurement(detections[i], f.ground_z[i], f.ground_R[i]);
 
   // (2) Confirmed tracks, tracked or coasting, against the high-score detections.
   std::vector<int> confirmed, tentative;
   for (std::size_t k = 0; k < tracks_.size(); ++k)
     (tracks_[k].confirmed ? confirmed : tentative).push_back(static_cast<int>(k));
-  const std::vector<int> left =
-      associate(f, confirmed, f.high, params_.match_iou_high, params_.fuse_score);
+  const std::vector<int> left = associate(f, confirmed, f.high, params_.match_iou_high,
+                                          params_.fuse_score, params_.direction_weight);
 
   // (3a) Those still unmatched that were tracked last frame, against the low-score detections;
   // (3b) then confirmed tracks still unmatched against the high-score detections left, by the

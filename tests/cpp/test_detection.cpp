@@ -26,6 +26,36 @@ TEST(Detection, HogWindowToBodyIsTheMiddleOfTheWindow) {
   EXPECT_DOUBLE_EQ(body.bottom_centre().y, 152);
 }
 
+TEST(Detection, FootFromForegroundIsWhereTheMaskEndsBelowTheShins) {
+  // A person in the mask: rows 20–59 (feet: the lower edge of row 59 is y = 60), columns 10–29.
+  cv::Mat mask(100, 60, CV_8UC1, cv::Scalar(0));
+  mask(cv::Rect(10, 20, 20, 40)).setTo(255);
+  // The box's bottom 4 px below the feet: the scan from row 20 + 0.75 · 44 = 53 ends at 60.
+  EXPECT_EQ(foot_from_foreground(mask, {10, 20, 20, 44, 0.9}, 0.25), 60.0);
+  // 6 px above the feet: from row floor(20 + 0.75 · 34) = 45 down past the box to 60.
+  EXPECT_EQ(foot_from_foreground(mask, {10, 20, 20, 34, 0.9}, 0.25), 60.0);
+  // Only part of the box's columns has foreground: the same end (any foreground in a row).
+  EXPECT_EQ(foot_from_foreground(mask, {25, 20, 20, 44, 0.9}, 0.25), 60.0);
+  // The same in a half-resolution mask (scale 0.5): image rows are twice the mask's.
+  EXPECT_EQ(foot_from_foreground(mask, {20, 40, 40, 88, 0.9}, 0.25, 0.5), 120.0);
+  // No foreground at the start row (the box is above the person): the box's own bottom.
+  EXPECT_EQ(foot_from_foreground(mask, {10, 0, 20, 16, 0.9}, 0.25), std::nullopt);
+  // Another person right below (rows 60–79): the foreground runs past 1.25 of the height.
+  cv::Mat merged = mask.clone();
+  merged(cv::Rect(12, 60, 20, 20)).setTo(255);
+  EXPECT_EQ(foot_from_foreground(merged, {10, 20, 20, 44, 0.9}, 0.25), std::nullopt);
+  // Foreground down to the image's bottom edge: the feet may be cut off.
+  cv::Mat cut(60, 60, CV_8UC1, cv::Scalar(0));
+  cut(cv::Rect(10, 20, 20, 40)).setTo(255);
+  EXPECT_EQ(foot_from_foreground(cut, {10, 20, 20, 38, 0.9}, 0.25), std::nullopt);
+  // A box outside the mask, bad arguments.
+  EXPECT_EQ(foot_from_foreground(mask, {100, 20, 20, 44, 0.9}, 0.25), std::nullopt);
+  EXPECT_EQ(error_of([&] { foot_from_foreground(mask, {10, 20, 20, 44, 0.9}, 1.0); }),
+            "foot_from_foreground: search must be in (0, 1), got 1");
+  EXPECT_EQ(error_of([&] { foot_from_foreground(cv::Mat(), {10, 20, 20, 44, 0.9}, 0.25); }),
+            "foot_from_foreground: mask must be a non-empty CV_8UC1 image, got 0x0 type 0");
+}
+
 TEST(Detection, IouOfKnownBoxes) {
   EXPECT_DOUBLE_EQ(iou({0, 0, 10, 10, 1}, {0, 0, 10, 10, 1}), 1.0);
   EXPECT_DOUBLE_EQ(iou({0, 0, 10, 10, 1}, {5, 0, 10, 10, 1}), 50.0 / 150.0);

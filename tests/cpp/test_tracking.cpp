@@ -261,6 +261,44 @@ TEST(Tracker, ADetectionBeyondTheGroundGateDoesNotUpdateTheTrack) {
   }
 }
 
+TEST(DirectionConsistency, IsOcSortsAngleTerm) {
+  const Vec2 v{1.4, 0}, from{2, 3};
+  EXPECT_DOUBLE_EQ(direction_consistency(v, from, {3, 3}), 0.5);   // straight ahead
+  EXPECT_DOUBLE_EQ(direction_consistency(v, from, {1, 3}), -0.5);  // straight back
+  EXPECT_NEAR(direction_consistency(v, from, {2, 5}), 0.0, 1e-14);  // sideways
+  EXPECT_NEAR(direction_consistency(v, from, {3, 4}), 0.25, 1e-14);  // 45°: (π/2 − π/4) / π
+  EXPECT_NEAR(direction_consistency({-1, -1}, from, {2 + std::sqrt(3.0), 4}), -5.0 / 12, 1e-12);
+  EXPECT_EQ(direction_consistency({0, 0}, from, {3, 3}), 0.0);  // no velocity: no direction
+  EXPECT_EQ(direction_consistency(v, from, from), 0.0);         // no displacement
+}
+
+TEST(Tracker, DirectionTermPrefersTheDetectionAheadOverTheBetterOverlapBehind) {
+  // A 100 × 100 px box walking at 1.4 m/s to the right (1 px = 1 cm on the ground); at t = 1 s
+  // two boxes: one 26 px ahead of the nominal position (IoU 0.59) and one 20 px behind it
+  // (IoU 0.67), that is 6 px behind the last measurement. IoU takes the one behind; with the
+  // direction term (weight 0.2) the track takes the one ahead: ±0.2 · 0.9 · 0.5 moves the two
+  // costs (0.40 and 0.47) past each other.
+  const Homography H({0.01, 0, 0, 0, 0.01, 0, 0, 0, 1});
+  for (const double weight : {0.0, TrackerParams{}.direction_weight}) {
+    TrackerParams p;
+    p.direction_weight = weight;
+    p.ground_gate = 0;  // both boxes within reach: only the cost decides
+    Tracker tracker(p, H);
+    for (int k = 0; k < 10; ++k)
+      tracker.update(k * 0.1, {walker(k * 0.1, 100, 200, 140, 0, 100, 100)});
+    const double predicted_cx = 100 + 140 * 1.0;
+    const Detection ahead = walker(0, predicted_cx + 26, 200, 0, 0, 100, 100);
+    const Detection behind = walker(0, predicted_cx - 20, 200, 0, 0, 100, 100);
+    const std::vector<TrackState> out = tracker.update(1.0, {ahead, behind});
+    ASSERT_EQ(ids_of(out), (std::vector<long>{1})) << "weight " << weight;
+    const double cx = out[0].box.x + out[0].box.w / 2;  // filtered: between prediction and box
+    if (weight > 0)
+      EXPECT_GT(cx, predicted_cx) << "weight " << weight;
+    else
+      EXPECT_LT(cx, predicted_cx) << "weight " << weight;
+  }
+}
+
 TEST(Tracker, MaxCoastIsInSecondsNotFrames) {
   // The same 0.7 s gap at 30 fps (21 frames) keeps the id as it does at 10 fps (7 frames).
   Tracker tracker;

@@ -19,6 +19,7 @@
 /// default. Images are BGR CV_8UC3 or grayscale CV_8UC1 (ONNX: BGR only).
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,18 @@ std::vector<Detection> non_maximum_suppression(std::vector<Detection> boxes, dou
 /// The HOG window → body box correction: the person fills the middle half of the 64×128 window's
 /// width and its middle three quarters of its height (x + 0.25w, 0.5w, y + 0.125h, 0.75h).
 Detection hog_window_to_body(const Detection& window);
+
+/// The ground contact row of a person's box from a foreground mask (CV_8UC1, nonzero =
+/// foreground, shadows already removed), the mask `scale` mask pixels per image pixel, (0, 1].
+/// From the row at (1 − search) of the box's height (the shins) the scan walks down the mask
+/// while a row has foreground within the box's columns; the first row without is where the
+/// person's foreground ends, returned in image pixels (the lower edge of the last foreground
+/// row). None — keep the box's own bottom — when the start row has no foreground (the person is
+/// not in the mask: standing still, or a false box) or the foreground runs on to (1 + search) of
+/// the height or the image's bottom edge (another person below, or feet cut off). search in
+/// (0, 1).
+std::optional<double> foot_from_foreground(const cv::Mat& mask, const Detection& box,
+                                           double search, double scale = 1.0);
 
 /// "hog". Score = 1 / (1 + exp(−score_slope · margin)), margin the SVM's decision value
 /// (foundWeights): 0.5 at the SVM's own boundary.
@@ -112,6 +125,10 @@ struct FusedParams {
   /// A blob is explained by a HOG box covering at least this fraction of the smaller of the two,
   /// (0, 1].
   double explained_overlap = 0.4;
+  /// A HOG box's bottom is moved to where the foreground below its shins ends
+  /// (foot_from_foreground with this search, a fraction of the box height): the feet that the
+  /// homography projects, rather than the window's fixed 7/8; (0, 1), 0: boxes as HOG gives them.
+  double foot_search = 0.25;
   void validate() const;
 };
 

@@ -50,6 +50,13 @@ struct TrackerParams {
   /// it: a person does not jump (χ²₂ at 95 %, DeepSORT's gating level). Needs a homography and
   /// two ground measurements of the track; 0: no gate, ≥ 0.
   double ground_gate = 5.9915;
+  /// Stage 1: weight of OC-SORT's velocity-direction consistency (Cao et al., "Observation-
+  /// centric SORT", CVPR 2023, Eq. 9; its default 0.2), on the ground plane: the similarity of a
+  /// track and a detection gains direction_weight · score · (π/2 − Δθ) / π, Δθ the angle between
+  /// the track's ground velocity and the direction from its last measured ground position to the
+  /// detection's. Only for tracks whose speed exceeds its own standard deviation; the gate stays
+  /// on IoU (and the ground gate). Needs a homography; 0: IoU alone, ≥ 0.
+  double direction_weight = 0.2;
   bool fuse_score = true;       ///< weight the IoU of stages 1 and 4 by the detection's score
   double duplicate_iou = 0.85;  ///< a tracked and a coasting track overlapping by more than this
                                 ///< IoU are one person: the younger is dropped, (0, 1]
@@ -131,6 +138,8 @@ class GroundFilter {
   double mahalanobis_sq(const Vec2& z, const std::array<double, 4>& R) const;
   /// Measurements so far (1 after construction).
   int measurements() const { return measurements_; }
+  /// The last measured position [m].
+  const Vec2& last_measurement() const { return last_z_; }
   /// Update with position z [m] and its row-major 2 × 2 covariance R [m²], measured dt_since_last
   /// seconds after the previous measurement (used by the two-point start).
   void update(const Vec2& z, const std::array<double, 4>& R, double dt_since_last);
@@ -149,6 +158,11 @@ class GroundFilter {
   double q_;
   int measurements_ = 1;
 };
+
+/// OC-SORT's velocity-direction consistency (Cao et al. 2023, Eq. 9): (π/2 − Δθ) / π, in
+/// [−1/2, 1/2], Δθ ∈ [0, π] the angle between `velocity` and the direction from `from` to `to`:
+/// 1/2 straight ahead, 0 sideways, −1/2 straight back; 0 when either vector is zero.
+double direction_consistency(const Vec2& velocity, const Vec2& from, const Vec2& to);
 
 /// The tracker. Not thread-safe; cheap to move.
 class Tracker {
@@ -196,8 +210,10 @@ class Tracker {
     bool fresh;    // confirmed in this update (a candidate for re-identification)
   };
 
+  struct Frame;
   bool ground_measurement(const Detection& d, Vec2& z, std::array<double, 4>& R) const;
-  bool ground_reachable(const Track& track, const Detection& d) const;
+  bool ground_reachable(const Track& track, const Frame& f, int det) const;
+  double direction_term(const Track& track, const Frame& f, int det) const;
   void start_track(const Detection& d, double t);
   void match_detection(Track& track, const Detection& d, double t);
   Vec2 ground_position(const Track& track) const;
@@ -206,10 +222,9 @@ class Tracker {
 
   // The stages of update() (tracking.cpp): predict, associate by IoU, reacquire by Mahalanobis
   // distance, birth, retire (coasting too long, duplicates), publish.
-  struct Frame;
   void predict(double dt);
   std::vector<int> associate(Frame& f, const std::vector<int>& rows, const std::vector<int>& cols,
-                             double min_similarity, bool fuse);
+                             double min_similarity, bool fuse, double direction_weight = 0);
   void reacquire(Frame& f, const std::vector<int>& left);
   void birth(const Frame& f, const std::vector<int>& dets, std::vector<char>& remove);
   void retire(double t, std::vector<char>& remove);
