@@ -107,8 +107,8 @@ std::unique_ptr<Detector> make_mog2_detector(const Mog2Params& p) {
 
 using detail::finite_in;
 
-std::optional<double> foot_from_foreground(const cv::Mat& mask, const Detection& box,
-                                           double search, double scale) {
+std::optional<double> foot_from_foreground(const cv::Mat& mask, const Detection& box, double search,
+                                           double scale) {
   EMONAV_CHECK(!mask.empty() && mask.type() == CV_8UC1,
                "foot_from_foreground: mask must be a non-empty CV_8UC1 image, got "
                    << mask.cols << "x" << mask.rows << " type " << mask.type());
@@ -120,12 +120,10 @@ std::optional<double> foot_from_foreground(const cv::Mat& mask, const Detection&
   const int c0 = std::max(0, static_cast<int>(std::floor(box.x * scale)));
   const int c1 = std::min(mask.cols, static_cast<int>(std::ceil((box.x + box.w) * scale)));
   const int start = static_cast<int>(std::floor((box.y + (1 - search) * box.h) * scale));
-  const int limit = std::min(mask.rows,
-                             static_cast<int>(std::ceil((box.y + (1 + search) * box.h) * scale)));
+  const int limit =
+      std::min(mask.rows, static_cast<int>(std::ceil((box.y + (1 + search) * box.h) * scale)));
   if (c1 <= c0 || start < 0 || start >= limit) return std::nullopt;
-  const auto foreground = [&](int r) {
-    return cv::countNonZero(mask.row(r).colRange(c0, c1)) > 0;
-  };
+  const auto foreground = [&](int r) { return cv::countNonZero(mask.row(r).colRange(c0, c1)) > 0; };
   if (!foreground(start)) return std::nullopt;
   int r = start + 1;
   while (r < limit && foreground(r)) ++r;

@@ -62,8 +62,8 @@ void TrackerParams::validate() const {
 
 double direction_consistency(const Vec2& velocity, const Vec2& from, const Vec2& to) {
   const double ux = to.x - from.x, uy = to.y - from.y;
-  const double norm = std::sqrt((velocity.x * velocity.x + velocity.y * velocity.y) *
-                                (ux * ux + uy * uy));
+  const double norm =
+      std::sqrt((velocity.x * velocity.x + velocity.y * velocity.y) * (ux * ux + uy * uy));
   if (!(norm > 0)) return 0;
   const double cos_angle = std::clamp((velocity.x * ux + velocity.y * uy) / norm, -1.0, 1.0);
   return (kPi / 2 - std::acos(cos_angle)) / kPi;
@@ -246,8 +246,8 @@ void Tracker::predict(double dt) {
 }
 
 std::vector<int> Tracker::associate(Frame& f, const std::vector<int>& rows,
-                                    const std::vector<int>& cols, double min_similarity,
-                                    bool fuse, double direction_weight) {
+                                    const std::vector<int>& cols, double min_similarity, bool fuse,
+                                    double direction_weight) {
   std::vector<int> left;
   if (rows.empty()) return left;
   // Cost 1 − similarity; a pair at or below min_similarity by IoU, or beyond the ground gate,

@@ -53,7 +53,9 @@ def downscaled(src: Path, out: Path, scale: float) -> None:
     size = (round(768 * scale), round(576 * scale))
     for image in sorted((src / "img1").glob("*.jpg")):
         frame = cv2.imread(str(image), cv2.IMREAD_COLOR)
-        cv2.imwrite(str(out / "img1" / image.name), cv2.resize(frame, size, cv2.INTER_AREA))
+        cv2.imwrite(
+            str(out / "img1" / image.name), cv2.resize(frame, size, interpolation=cv2.INTER_AREA)
+        )
     gt = np.loadtxt(src / "gt" / "gt.txt", delimiter=",")
     gt[:, 2:6] *= scale
     np.savetxt(out / "gt" / "gt.txt", gt, delimiter=",", fmt=FIELDS.split(","))

@@ -263,9 +263,9 @@ TEST(Tracker, ADetectionBeyondTheGroundGateDoesNotUpdateTheTrack) {
 
 TEST(DirectionConsistency, IsOcSortsAngleTerm) {
   const Vec2 v{1.4, 0}, from{2, 3};
-  EXPECT_DOUBLE_EQ(direction_consistency(v, from, {3, 3}), 0.5);   // straight ahead
-  EXPECT_DOUBLE_EQ(direction_consistency(v, from, {1, 3}), -0.5);  // straight back
-  EXPECT_NEAR(direction_consistency(v, from, {2, 5}), 0.0, 1e-14);  // sideways
+  EXPECT_DOUBLE_EQ(direction_consistency(v, from, {3, 3}), 0.5);     // straight ahead
+  EXPECT_DOUBLE_EQ(direction_consistency(v, from, {1, 3}), -0.5);    // straight back
+  EXPECT_NEAR(direction_consistency(v, from, {2, 5}), 0.0, 1e-14);   // sideways
   EXPECT_NEAR(direction_consistency(v, from, {3, 4}), 0.25, 1e-14);  // 45°: (π/2 − π/4) / π
   EXPECT_NEAR(direction_consistency({-1, -1}, from, {2 + std::sqrt(3.0), 4}), -5.0 / 12, 1e-12);
   EXPECT_EQ(direction_consistency({0, 0}, from, {3, 3}), 0.0);  // no velocity: no direction
@@ -279,7 +279,7 @@ TEST(Tracker, DirectionTermPrefersTheDetectionAheadOverTheBetterOverlapBehind) {
   // direction term (weight 0.2) the track takes the one ahead: ±0.2 · 0.9 · 0.5 moves the two
   // costs (0.40 and 0.47) past each other.
   const Homography H({0.01, 0, 0, 0, 0.01, 0, 0, 0, 1});
-  for (const double weight : {0.0, TrackerParams{}.direction_weight}) {
+  for (const double weight : {0.0, 0.2}) {  // 0.2: OC-SORT's
     TrackerParams p;
     p.direction_weight = weight;
     p.ground_gate = 0;  // both boxes within reach: only the cost decides

@@ -11,7 +11,9 @@
 /// - "fused": MOG2 first; HOG only in crops around the foreground blobs (and the last frame's
 ///   detections, so people who stand still are not lost when the background absorbs them);
 ///   HOG boxes with foreground support score high, those without lower, and foreground blobs
-///   that HOG missed are proposed with a low score (for a tracker's low-score stage).
+///   that HOG missed are proposed with a low score (for a tracker's low-score stage); each HOG
+///   box's bottom is moved to where the person's foreground ends (the feet), when it does so
+///   near the box's own bottom.
 /// - "onnx": a user's YOLO-style ONNX model through cv::dnn (letterboxed input, YOLOv5 or
 ///   YOLOv8 output layouts, the person class only, NMS, boxes mapped back to the image).
 /// Sizes are relative (fractions of the image height, person height ranges), so that another
@@ -50,8 +52,8 @@ Detection hog_window_to_body(const Detection& window);
 /// not in the mask: standing still, or a false box) or the foreground runs on to (1 + search) of
 /// the height or the image's bottom edge (another person below, or feet cut off). search in
 /// (0, 1).
-std::optional<double> foot_from_foreground(const cv::Mat& mask, const Detection& box,
-                                           double search, double scale = 1.0);
+std::optional<double> foot_from_foreground(const cv::Mat& mask, const Detection& box, double search,
+                                           double scale = 1.0);
 
 /// "hog". Score = 1 / (1 + exp(−score_slope · margin)), margin the SVM's decision value
 /// (foundWeights): 0.5 at the SVM's own boundary.
@@ -125,10 +127,12 @@ struct FusedParams {
   /// A blob is explained by a HOG box covering at least this fraction of the smaller of the two,
   /// (0, 1].
   double explained_overlap = 0.4;
-  /// A HOG box's bottom is moved to where the foreground below its shins ends
-  /// (foot_from_foreground with this search, a fraction of the box height): the feet that the
-  /// homography projects, rather than the window's fixed 7/8; (0, 1), 0: boxes as HOG gives them.
-  double foot_search = 0.25;
+  /// A HOG box's bottom is moved to where the foreground ends within ± this fraction of its
+  /// height (foot_from_foreground): the feet that the homography projects, rather than the
+  /// window's fixed 7/8. 0.1: twice the tracker's box position std (1/20 of the height), HOG's
+  /// own placement error; 0.25 (down from the shins) let gaps and neighbours move feet and cost
+  /// identities (docs/experiments/tracking.md, "Feet from the foreground"). [0, 1), 0: HOG's boxes.
+  double foot_search = 0.1;
   void validate() const;
 };
 

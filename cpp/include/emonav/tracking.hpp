@@ -51,12 +51,13 @@ struct TrackerParams {
   /// two ground measurements of the track; 0: no gate, ≥ 0.
   double ground_gate = 5.9915;
   /// Stage 1: weight of OC-SORT's velocity-direction consistency (Cao et al., "Observation-
-  /// centric SORT", CVPR 2023, Eq. 9; its default 0.2), on the ground plane: the similarity of a
-  /// track and a detection gains direction_weight · score · (π/2 − Δθ) / π, Δθ the angle between
-  /// the track's ground velocity and the direction from its last measured ground position to the
+  /// centric SORT", CVPR 2023, Eq. 9; 0.2 there), on the ground plane: the similarity of a track
+  /// and a detection gains direction_weight · score · (π/2 − Δθ) / π, Δθ the angle between the
+  /// track's ground velocity and the direction from its last measured ground position to the
   /// detection's. Only for tracks whose speed exceeds its own standard deviation; the gate stays
-  /// on IoU (and the ground gate). Needs a homography; 0: IoU alone, ≥ 0.
-  double direction_weight = 0.2;
+  /// on IoU (and the ground gate). Needs a homography. Off by default: at 0.2 it changed no
+  /// figure on PETS09 at 7 fps, 3.5 fps or ×0.75 (docs/experiments/tracking.md). 0: IoU alone, ≥ 0.
+  double direction_weight = 0;
   bool fuse_score = true;       ///< weight the IoU of stages 1 and 4 by the detection's score
   double duplicate_iou = 0.85;  ///< a tracked and a coasting track overlapping by more than this
                                 ///< IoU are one person: the younger is dropped, (0, 1]
