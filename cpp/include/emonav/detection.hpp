@@ -45,7 +45,7 @@ Detection hog_window_to_body(const Detection& window);
 
 /// The ground contact row of a person's box from a foreground mask (CV_8UC1, nonzero =
 /// foreground, shadows already removed), the mask `scale` mask pixels per image pixel, (0, 1].
-/// From the row at (1 − search) of the box's height (the shins) the scan walks down the mask
+/// From the row at (1 − search) of the box's height the scan walks down the mask
 /// while a row has foreground within the box's columns; the first row without is where the
 /// person's foreground ends, returned in image pixels (the lower edge of the last foreground
 /// row). None — keep the box's own bottom — when the start row has no foreground (the person is
