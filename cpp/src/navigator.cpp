@@ -33,7 +33,7 @@ LookAheadParams look_ahead_params(const NavigatorParams& p) {
 }
 
 NegotiationParams negotiation_params(const NavigatorParams& p) {
-  return {p.negotiate_after, p.negotiate_progress, p.negotiate_ramp};
+  return {p.negotiate_after, p.negotiate_progress, p.negotiate_ramp, p.negotiate_within};
 }
 
 void validate(const NavigatorParams& p) {
@@ -51,7 +51,6 @@ void validate(const NavigatorParams& p) {
                "navigator caution must be in [0, 1], got " << p.caution);
   validate(look_ahead_params(p));
   validate(negotiation_params(p));
-  check_positive(p.negotiate_within, "navigator negotiate_within");
 }
 
 Navigator::Navigator(std::shared_ptr<const RobotModel> robot, const NavigatorParams& params,
@@ -150,12 +149,7 @@ void Navigator::apply_caution(NavigatorCommand& out) const {
 
 void Navigator::negotiate(double time, const RobotState& robot, NavigatorCommand& out) {
   if (params_.proxemics == Proxemics::kOff) return;  // no comfort to negotiate
-  const double to_go = router_.cost_to_go(robot.position);
-  if (to_go > params_.negotiate_within) {  // the final approach only
-    negotiation_.clear();
-    return;
-  }
-  out.negotiating = negotiation_.update(time, to_go);
+  out.negotiating = negotiation_.update(time, router_.cost_to_go(robot.position));
 }
 
 void Navigator::look_ahead(double time, const RobotState& robot, const Route& route,

@@ -11,6 +11,7 @@ void validate(const NegotiationParams& p) {
   check_positive(p.after, "navigator negotiate_after");
   check_positive(p.progress, "navigator negotiate_progress");
   check_non_negative(p.ramp, "navigator negotiate_ramp");
+  check_positive(p.within, "navigator negotiate_within");
 }
 
 Negotiation::Negotiation(const NegotiationParams& params) : params_(params) { validate(params_); }
@@ -21,6 +22,10 @@ void Negotiation::clear() {
 }
 
 double Negotiation::update(double time, double to_goal) {
+  if (to_goal > params_.within) {  // the final approach only
+    clear();
+    return share_;
+  }
   if (!has_reference_ || to_goal <= reference_to_goal_ - params_.progress) {
     has_reference_ = true;
     reference_time_ = time;

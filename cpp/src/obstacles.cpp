@@ -21,6 +21,20 @@ double signed_area(const std::vector<Vec2>& poly) {
   return 0.5 * a;
 }
 
+// A squared distance d_sq widened by more than the rounding of the distances it is compared with:
+// a subtree whose box lies beyond it cannot hold an edge that compares below d_sq.
+double with_slack_sq(double d_sq) {
+  const double reach = std::sqrt(d_sq) * (1 + 1e-9) + 1e-9;
+  return reach * reach;
+}
+
+// The squared distance from p to the box [lo, hi] (0 inside).
+double box_gap_sq(const Vec2& lo, const Vec2& hi, const Vec2& p) {
+  const double gx = std::max({0.0, lo.x - p.x, p.x - hi.x});
+  const double gy = std::max({0.0, lo.y - p.y, p.y - hi.y});
+  return gx * gx + gy * gy;
+}
+
 bool segments_intersect(const Vec2& p1, const Vec2& p2, const Vec2& q1, const Vec2& q2) {
   const double d1 = left_of(q1, q2, p1);
   const double d2 = left_of(q1, q2, p2);
@@ -223,19 +237,16 @@ long ObstacleMap::build(const std::vector<std::size_t>& edges) {
 void ObstacleMap::query(const Vec2& p, double range_sq,
                         std::vector<std::pair<double, std::size_t>>& out) const {
   out.clear();
-  // A subtree whose box is farther than this has no edge in range (the slack outweighs the
-  // rounding of the distances compared below), so skipping it changes nothing in `out`.
-  const double reach = std::sqrt(range_sq) * (1 + 1e-9) + 1e-9;
-  if (root_ >= 0 && range_sq > 0.0) query(root_, p, range_sq, reach * reach, out);
+  // A subtree whose box is farther than this has no edge in range, so skipping it changes
+  // nothing in `out`.
+  if (root_ >= 0 && range_sq > 0.0) query(root_, p, range_sq, with_slack_sq(range_sq), out);
 }
 
 void ObstacleMap::query(long node, const Vec2& p, double range_sq, double reach_sq,
                         std::vector<std::pair<double, std::size_t>>& out) const {
   if (node < 0) return;
   const Node& nd = nodes_[static_cast<std::size_t>(node)];
-  const double gx = std::max({0.0, nd.lo.x - p.x, p.x - nd.hi.x});
-  const double gy = std::max({0.0, nd.lo.y - p.y, p.y - nd.hi.y});
-  if (gx * gx + gy * gy > reach_sq) return;
+  if (box_gap_sq(nd.lo, nd.hi, p) > reach_sq) return;
   const double side = left_of(nd.a, nd.b, p);
   query(side >= 0.0 ? nd.left : nd.right, p, range_sq, reach_sq, out);
   if (side * side / nd.length_sq >= range_sq) return;  // the far side is out of range
@@ -296,14 +307,11 @@ double ObstacleMap::distance(const Vec2& p) const {
 void ObstacleMap::nearest(long node, const Vec2& p, double& best_sq, double& reach_sq) const {
   if (node < 0) return;
   const Node& nd = nodes_[static_cast<std::size_t>(node)];
-  const double gx = std::max({0.0, nd.lo.x - p.x, p.x - nd.hi.x});
-  const double gy = std::max({0.0, nd.lo.y - p.y, p.y - nd.hi.y});
-  if (gx * gx + gy * gy > reach_sq) return;
+  if (box_gap_sq(nd.lo, nd.hi, p) > reach_sq) return;
   const double d = dist_sq_point_segment(nd.a, nd.b, p);
   if (d < best_sq) {
     best_sq = d;
-    const double reach = std::sqrt(d) * (1 + 1e-9) + 1e-9;
-    reach_sq = reach * reach;
+    reach_sq = with_slack_sq(d);
   }
   const bool left_first = left_of(nd.a, nd.b, p) >= 0.0;
   nearest(left_first ? nd.left : nd.right, p, best_sq, reach_sq);

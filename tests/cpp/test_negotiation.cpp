@@ -15,7 +15,7 @@ namespace {
 using testing::error_of;
 
 TEST(Negotiation, TheCautionFallsWhileStalledAndHoldsWhileTheRobotGetsOn) {
-  Negotiation n({4.0, 0.5, 2.0});  // after 4 s without 0.5 m, 1/2 of the caution per second
+  Negotiation n({4.0, 0.5, 2.0, 20.0});  // after 4 s without 0.5 m, 1/2 of the caution a second
   EXPECT_EQ(n.update(0.0, 10.0), 1.0);
   EXPECT_EQ(n.update(3.9, 9.7), 1.0);  // 0.3 m of progress is not enough to reset the clock
   EXPECT_EQ(n.update(4.0, 9.7), 1.0);
@@ -24,10 +24,12 @@ TEST(Negotiation, TheCautionFallsWhileStalledAndHoldsWhileTheRobotGetsOn) {
   EXPECT_DOUBLE_EQ(n.update(5.6, 9.5), 0.25);   // 0.5 m of progress: a new clock, the share held
   EXPECT_DOUBLE_EQ(n.update(9.6, 9.4), 0.25);   // not stalled for more than 4 s yet
   EXPECT_NEAR(n.update(9.8, 9.4), 0.15, 1e-12);
-  EXPECT_EQ(n.update(20.0, 9.4), 0.0);  // never below 0
+  EXPECT_EQ(n.update(20.0, 9.4), 0.0);   // never below 0
+  EXPECT_EQ(n.update(20.1, 25.0), 1.0);  // beyond `within` (20 m): full caution, clock forgotten
+  EXPECT_EQ(n.update(20.2, 9.4), 1.0);
   n.clear();
   EXPECT_EQ(n.update(21.0, 3.0), 1.0);  // a new goal, or out of the final approach and back
-  Negotiation never({4.0, 0.5, 0.0});
+  Negotiation never({4.0, 0.5, 0.0, 20.0});
   EXPECT_EQ(never.update(0.0, 5.0), 1.0);
   EXPECT_EQ(never.update(100.0, 5.0), 1.0);
   EXPECT_EQ(error_of([] { Negotiation({0.0, 0.5, 1.0}); }),

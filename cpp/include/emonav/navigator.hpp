@@ -255,7 +255,7 @@ class Navigator {
   /// Step 5b: the preferred velocity along the look-ahead's path (re-searched when due).
   void look_ahead(double time, const RobotState& robot, const Route& route, const Assessment& seen,
                   NavigatorCommand& out);
-  /// Negotiation (negotiation.hpp): the share of the caution in force, and the preferred speed.
+  /// Negotiation (negotiation.hpp): the share of the caution in force this cycle.
   void negotiate(double time, const RobotState& robot, NavigatorCommand& out);
   /// The route's way for the look-ahead to compare with: along the grid's directions at the
   /// route's speed, every search step.

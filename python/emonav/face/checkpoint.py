@@ -23,21 +23,21 @@ import torch
 
 from emonav import io
 
-__all__ = ["RunState", "generators", "load_checkpoint", "save_checkpoint"]
+__all__ = ["Generators", "RunState", "load_checkpoint", "save_checkpoint"]
 
 #: settings that may change between a run and its resumption
 MAY_CHANGE = ("max_minutes", "threads")
 FORMAT = "emonav-face-train-checkpoint/1"
 
 
+Generators = tuple[np.random.Generator, torch.Generator]  #: (shuffling and mixing, augmentation)
+
+
 @dataclass
 class RunState:
-    """Everything a training run carries from one epoch to the next."""
+    """What a training run carries from one epoch to the next besides the network, the
+    optimiser and the generators (which the checkpoint saves from the live objects)."""
 
-    model: dict[str, torch.Tensor]
-    optimiser: dict[str, Any]
-    numpy_rng: dict[str, Any]
-    torch_rng: torch.Tensor
     best_state: dict[str, torch.Tensor]
     best_accuracy: float = -1.0
     best_epoch: int = 0
@@ -53,21 +53,39 @@ def _schedule_settings(config: Any) -> dict[str, Any]:
     return {k: (list(v) if isinstance(v, tuple) else v) for k, v in out.items()}
 
 
-def save_checkpoint(path: str | os.PathLike[str], state: RunState, config: Any) -> Path:
-    """Writes `state` (and `config`'s schedule settings) to `path` atomically."""
-    payload = {
-        "format": FORMAT,
-        "config": _schedule_settings(config),
-        "state": {**state.__dict__, "best_same_size": dict(state.best_same_size)},
+def save_checkpoint(
+    path: str | os.PathLike[str],
+    config: Any,
+    state: RunState,
+    model: torch.nn.Module,
+    optimiser: torch.optim.Optimizer,
+    random: Generators,
+) -> Path:
+    """Writes the run — `state`, `model`'s and `optimiser`'s state, the generators' and
+    `config`'s schedule settings — to `path` atomically."""
+    saved = {
+        **state.__dict__,
+        "best_same_size": dict(state.best_same_size),
+        "model": model.state_dict(),
+        "optimiser": optimiser.state_dict(),
+        "numpy_rng": dict(random[0].bit_generator.state),
+        "torch_rng": random[1].get_state(),
     }
+    payload = {"format": FORMAT, "config": _schedule_settings(config), "state": saved}
     with io.atomic_path(path) as tmp:
         torch.save(copy.deepcopy(payload), tmp)
     return Path(path)
 
 
-def load_checkpoint(path: str | os.PathLike[str], config: Any) -> RunState:
-    """The state saved at `path` (FileNotFoundError if absent; ValueError if it is not a
-    checkpoint or was made with other schedule settings than `config`, naming them)."""
+def load_checkpoint(
+    path: str | os.PathLike[str],
+    config: Any,
+    model: torch.nn.Module,
+    optimiser: torch.optim.Optimizer,
+) -> tuple[RunState, Generators]:
+    """Loads the run saved at `path` into `model` and `optimiser`; returns its state and its
+    generators (FileNotFoundError if absent; ValueError if it is not a checkpoint or was made
+    with other schedule settings than `config`, naming them)."""
     p = Path(path)
     if not p.is_file():
         raise FileNotFoundError(f"no checkpoint to resume from: {p}")
@@ -83,14 +101,11 @@ def load_checkpoint(path: str | os.PathLike[str], config: Any) -> RunState:
         pairs = ", ".join(f"{k}: checkpoint {have.get(k)!r}, now {want.get(k)!r}" for k in differ)
         raise ValueError(f"{p} was made with other settings ({pairs})")
     raw = payload["state"]
-    raw["best_same_size"] = {int(k): tuple(v) for k, v in raw["best_same_size"].items()}
-    return RunState(**raw)
-
-
-def generators(state: RunState) -> tuple[np.random.Generator, torch.Generator]:
-    """The run's (numpy, torch) generators, set to the state's."""
+    model.load_state_dict(raw.pop("model"))
+    optimiser.load_state_dict(raw.pop("optimiser"))
     rng = np.random.default_rng()
-    rng.bit_generator.state = state.numpy_rng
+    rng.bit_generator.state = raw.pop("numpy_rng")
     gen = torch.Generator()
-    gen.set_state(state.torch_rng)
-    return rng, gen
+    gen.set_state(raw.pop("torch_rng"))
+    raw["best_same_size"] = {int(k): tuple(v) for k, v in raw["best_same_size"].items()}
+    return RunState(**raw), (rng, gen)

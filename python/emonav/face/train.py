@@ -27,7 +27,7 @@ import torch.nn.functional as F
 from numpy.typing import NDArray
 
 from emonav.face.augment import augment
-from emonav.face.checkpoint import RunState, generators, load_checkpoint, save_checkpoint
+from emonav.face.checkpoint import RunState, load_checkpoint, save_checkpoint
 from emonav.face.classes import FOUR_CLASSES
 from emonav.face.dataset import ImageFolder, load_image_folder
 from emonav.face.losses import Mix, class_weights, label_loss, mix_batch
@@ -318,25 +318,6 @@ def _epoch_line(row: dict[str, float], is_low: bool, better: bool) -> str:
     )
 
 
-def _fresh_state(model: MiniXception, opt: torch.optim.Optimizer, random: Any) -> RunState:
-    return RunState(
-        model=model.state_dict(),
-        optimiser=opt.state_dict(),
-        numpy_rng=dict(random[0].bit_generator.state),
-        torch_rng=random[1].get_state(),
-        best_state=copy.deepcopy(model.state_dict()),
-    )
-
-
-def _resume(
-    checkpoint: Path, config: TrainConfig, model: MiniXception, opt: torch.optim.Optimizer
-) -> tuple[RunState, tuple[np.random.Generator, torch.Generator]]:
-    state = load_checkpoint(checkpoint, config)
-    model.load_state_dict(state.model)
-    opt.load_state_dict(state.optimiser)
-    return state, generators(state)
-
-
 def _run_epoch(run: _Run, state: RunState, random: Any, t0: float, say: Any) -> None:
     """Trains epoch `state.next_epoch`, validates it and moves `state` on (best weights,
     early stopping, the next epoch under the time budget)."""
@@ -404,19 +385,16 @@ def train_arrays(
     weights = class_weights(train.labels, len(config.classes)) if config.class_balanced else None
     lr_at = learning_rate_schedule(config, steps_per_epoch)
     run = _Run(model, opt, train, val, config, lr_at, steps_per_epoch, teacher, weights, progress)
-    state = _fresh_state(model, opt, random)
+    state = RunState(best_state=copy.deepcopy(model.state_dict()))
     if resume:
-        state, random = _resume(Path(checkpoint), config, model, opt)  # type: ignore[arg-type]
+        state, random = load_checkpoint(checkpoint, config, model, opt)  # type: ignore[arg-type]
         say(f"resumed from {checkpoint} after epoch {len(state.history)}")
     t0 = time.perf_counter()
     while state.next_epoch is not None and state.next_epoch <= config.epochs:
         _run_epoch(run, state, random, t0, say)
         if checkpoint is not None:
-            state.model, state.optimiser = model.state_dict(), opt.state_dict()
-            state.numpy_rng = dict(random[0].bit_generator.state)
-            state.torch_rng = random[1].get_state()
-            spent = state.seconds + time.perf_counter() - t0
-            save_checkpoint(checkpoint, replace(state, seconds=spent), config)
+            spent = replace(state, seconds=state.seconds + time.perf_counter() - t0)
+            save_checkpoint(checkpoint, config, spent, model, opt, random)
     model.load_state_dict(state.best_state)
     model.eval()
     return TrainResult(
